@@ -1,0 +1,105 @@
+//! BLAKE3 digest over a canonical binary encoding of the trace
+//! (DESIGN.md §2): integers little-endian, floats by `f64::to_bits`, never
+//! formatted text, so the digest does not depend on number formatting.
+
+use super::SimTime;
+
+/// Incremental digest of state-changing events.
+#[derive(Clone)]
+pub struct TraceDigest {
+    hasher: blake3::Hasher,
+    records: u64,
+}
+
+impl Default for TraceDigest {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl TraceDigest {
+    /// An empty digest.
+    pub fn new() -> Self {
+        TraceDigest {
+            hasher: blake3::Hasher::new(),
+            records: 0,
+        }
+    }
+
+    /// Start a record with its type tag and time.
+    pub fn record(&mut self, tag: u8, time: SimTime) -> &mut Self {
+        self.records += 1;
+        self.hasher.update(&[tag]);
+        self.u64(time.as_nanos())
+    }
+
+    /// Append a `u8`.
+    pub fn u8(&mut self, v: u8) -> &mut Self {
+        self.hasher.update(&[v]);
+        self
+    }
+
+    /// Append a `u32`.
+    pub fn u32(&mut self, v: u32) -> &mut Self {
+        self.hasher.update(&v.to_le_bytes());
+        self
+    }
+
+    /// Append a `u64`.
+    pub fn u64(&mut self, v: u64) -> &mut Self {
+        self.hasher.update(&v.to_le_bytes());
+        self
+    }
+
+    /// Append an `f64` by its bit pattern.
+    pub fn f64(&mut self, v: f64) -> &mut Self {
+        self.u64(v.to_bits())
+    }
+
+    /// Append an `f32` by its bit pattern.
+    pub fn f32(&mut self, v: f32) -> &mut Self {
+        self.u32(v.to_bits())
+    }
+
+    /// Append raw bytes, length-prefixed.
+    pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
+        self.u64(b.len() as u64);
+        self.hasher.update(b);
+        self
+    }
+
+    /// Number of records so far.
+    pub fn records(&self) -> u64 {
+        self.records
+    }
+
+    /// Hex digest of everything so far (the digest can keep growing).
+    pub fn hex(&self) -> String {
+        self.hasher.finalize().to_hex().to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn digest_depends_on_every_bit() {
+        let mut a = TraceDigest::new();
+        a.record(1, SimTime(5)).u32(7).f64(0.1);
+        let mut b = TraceDigest::new();
+        b.record(1, SimTime(5)).u32(7).f64(0.1);
+        assert_eq!(a.hex(), b.hex());
+        let mut c = TraceDigest::new();
+        c.record(1, SimTime(5))
+            .u32(7)
+            .f64(f64::from_bits(0.1f64.to_bits() + 1));
+        assert_ne!(a.hex(), c.hex());
+        assert_eq!(a.records(), 1);
+        // Known BLAKE3 value of the empty input.
+        assert_eq!(
+            TraceDigest::new().hex(),
+            "af1349b9f5f9a1a6a0404dea36dcc9499bcb25c9adc112b7cc9a93cae41f3262"
+        );
+    }
+}

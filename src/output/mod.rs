@@ -1,0 +1,55 @@
+//! Outputs of a run: summary, trace, time series, plots (DESIGN.md §12).
+//!
+//! Every file is written under a temporary name and renamed into place, so
+//! an interrupted or failed run never leaves a file that looks complete.
+
+pub mod plot;
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::Error;
+
+/// The temporary name `path` is written under before the rename.
+pub fn temp_path(path: &Path) -> PathBuf {
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+/// Write `bytes` to `path` atomically: write `path.partial`, flush, rename.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let tmp = temp_path(path);
+    let mut f =
+        fs::File::create(&tmp).map_err(|e| Error::io(format!("creating {}", tmp.display()), e))?;
+    f.write_all(bytes)
+        .map_err(|e| Error::io(format!("writing {}", tmp.display()), e))?;
+    f.sync_all().ok();
+    drop(f);
+    fs::rename(&tmp, path).map_err(|e| {
+        Error::io(
+            format!("renaming {} to {}", tmp.display(), path.display()),
+            e,
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atomic_write_leaves_no_partial_file() {
+        let dir = std::env::temp_dir().join(format!("mauv-atomic-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a.txt");
+        atomic_write(&p, b"hello").unwrap();
+        assert_eq!(fs::read(&p).unwrap(), b"hello");
+        assert!(!temp_path(&p).exists());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}
