@@ -1,1 +1,262 @@
-//! TODO
+//! MAC protocols as state machines (DESIGN.md §1, §5).
+//!
+//! A protocol takes inputs ([`MacInput`]: a packet from above, a decoded
+//! frame, a timer, the end of its own transmission) and returns actions
+//! ([`MacAction`]: transmit, set or cancel a timer, deliver a packet,
+//! report a packet's fate). It never touches the event queue or the world,
+//! so it can be tested with hand-written input sequences and exact times.
+
+pub mod aloha;
+pub mod frame;
+mod timing;
+
+pub use frame::{Frame, FrameKind, HopInfo, BROADCAST};
+pub use timing::MacTiming;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{check, FieldError};
+use crate::kernel::{NodeId, SimTime, StreamRng};
+
+/// A unit of traffic handed to the MAC by the layer above.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Packet {
+    /// Unique id across the run (assigned by the traffic layer).
+    pub uid: u64,
+    /// Originating node.
+    pub origin: NodeId,
+    /// Final destination (or [`BROADCAST`]).
+    pub dst: NodeId,
+    /// Creation time.
+    pub created: SimTime,
+    /// Payload size, bits.
+    pub payload_bits: u32,
+    /// Candidate relays for the linear protocol, best first (empty: direct).
+    pub relays: Vec<NodeId>,
+}
+
+/// Timer kinds; a node has at most one armed timer of each kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[repr(u8)]
+pub enum TimerKind {
+    /// Random or slotted backoff before a (re)transmission attempt.
+    Backoff = 0,
+    /// Waiting for a CTS.
+    CtsTimeout = 1,
+    /// Waiting for an ACK.
+    AckTimeout = 2,
+    /// Waiting for DATA after sending a CTS.
+    DataTimeout = 3,
+    /// Scheduled start of a frame (CTS, DATA, ACK at their slot).
+    SendAt = 4,
+    /// End of a deferral (reservation heard in a BTS, RTS or CTS).
+    DeferEnd = 5,
+    /// A relay waiting for the downstream CTS or ACK.
+    RelayTimeout = 6,
+    /// A second scheduled send (e.g. BTS right after CTS).
+    SendAt2 = 7,
+}
+
+/// Number of timer kinds (timer keys are `node * TIMER_KINDS + kind`).
+pub const TIMER_KINDS: u64 = 8;
+
+/// Why a packet was given up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum DropReason {
+    /// The retry limit was reached without an acknowledgement.
+    RetryLimit,
+    /// The transmit queue was full.
+    QueueFull,
+    /// The node's modem was silenced (fault) with the packet queued.
+    Silenced,
+}
+
+impl DropReason {
+    /// Name used in summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            DropReason::RetryLimit => "retry_limit",
+            DropReason::QueueFull => "queue_full",
+            DropReason::Silenced => "silenced",
+        }
+    }
+}
+
+/// The end of a packet's life at its origin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PacketFate {
+    /// Sent without acknowledgement (ALOHA without ACK, broadcasts).
+    Sent,
+    /// Acknowledged by the destination.
+    Acked,
+    /// Given up.
+    Dropped(DropReason),
+}
+
+/// What a node's MAC is told.
+#[derive(Debug)]
+pub enum MacInput<'a> {
+    /// A packet from the layer above.
+    Packet(Packet),
+    /// A frame decoded at this node (addressed to it or overheard).
+    Received(&'a Frame),
+    /// One of this node's timers fired.
+    Timer(TimerKind),
+    /// This node's transmission has ended.
+    TxDone,
+}
+
+/// What a node's MAC asks for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MacAction {
+    /// Start transmitting `frame` now. The MAC fills in everything but the
+    /// sender's kinematics and stamp, which the simulator sets at
+    /// transmission ([`MacCtx`] gives them for frames that must copy them).
+    Transmit(Frame),
+    /// Arm (or re-arm) a timer.
+    SetTimer(TimerKind, SimTime),
+    /// Disarm a timer.
+    CancelTimer(TimerKind),
+    /// A DATA frame reached this node, its final destination, for the
+    /// first time: hand the packet `uid` (from `origin`, created at
+    /// `created`) to the layer above.
+    Deliver {
+        /// Originator.
+        origin: NodeId,
+        /// Originator's sequence number.
+        seq: u16,
+        /// Creation time of the packet.
+        created: SimTime,
+        /// Payload size, bits.
+        payload_bits: u32,
+    },
+    /// A packet's fate at its origin.
+    Done {
+        /// The packet.
+        uid: u64,
+        /// What became of it.
+        fate: PacketFate,
+    },
+}
+
+/// What a MAC may read about its node and the clock.
+#[derive(Clone, Copy, Debug)]
+pub struct MacCtx<'a> {
+    /// Current time.
+    pub now: SimTime,
+    /// This node.
+    pub me: NodeId,
+    /// This node's position now, m (NED).
+    pub pos: [f64; 3],
+    /// This node's velocity now, m/s (NED).
+    pub vel: [f64; 3],
+    /// Frame durations, guard times and timeouts.
+    pub timing: &'a MacTiming,
+}
+
+/// A MAC protocol instance of one node.
+pub trait Mac {
+    /// React to `input`, appending actions to `out`. `rng` is this node's
+    /// own backoff stream.
+    fn handle(
+        &mut self,
+        ctx: &MacCtx,
+        input: MacInput,
+        rng: &mut StreamRng,
+        out: &mut Vec<MacAction>,
+    );
+
+    /// Packets waiting (including one in service).
+    fn queued(&self) -> usize;
+}
+
+/// Which protocol a scenario runs, with its options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MacConfig {
+    /// Protocol.
+    pub kind: MacKind,
+    /// ALOHA: wait for an ACK and retransmit on timeout.
+    #[serde(default)]
+    pub ack: bool,
+    /// Retransmissions before a packet is dropped.
+    #[serde(default = "default_retries")]
+    pub retry_limit: u32,
+    /// ALOHA backoff: retransmission delay uniform in
+    /// `[0, backoff_max_s · 2^attempt]`, s.
+    #[serde(default = "default_backoff")]
+    pub backoff_max_s: f64,
+    /// Contending/RTS-CTS: contention window in slots before the first
+    /// attempt after a timeout doubles up to this many slots.
+    #[serde(default = "default_cw_max")]
+    pub cw_max_slots: u32,
+    /// Transmit queue capacity, packets.
+    #[serde(default = "default_queue")]
+    pub queue_limit: usize,
+}
+
+fn default_retries() -> u32 {
+    4
+}
+fn default_backoff() -> f64 {
+    2.0
+}
+fn default_cw_max() -> u32 {
+    64
+}
+fn default_queue() -> usize {
+    64
+}
+
+impl MacConfig {
+    /// Reject meaningless values.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        check::non_negative("backoff_max_s", self.backoff_max_s)?;
+        if self.cw_max_slots == 0 {
+            return Err(FieldError::new("cw_max_slots", "expected at least 1 slot"));
+        }
+        if self.queue_limit == 0 {
+            return Err(FieldError::new(
+                "queue_limit",
+                "expected room for at least 1 packet",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// MAC protocol kinds (`mac.kind` in a scenario: `aloha`, `rts_cts`,
+/// `contending`, `linear`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MacKind {
+    /// Pure ALOHA, optional ACK.
+    Aloha,
+    /// Plain RTS/CTS/DATA/ACK.
+    RtsCts,
+    /// The paper's one-to-many contending protocol (BTS, CML = Pmax).
+    Contending,
+    /// The paper's linear relay protocol.
+    Linear,
+}
+
+impl MacKind {
+    /// Scenario name.
+    pub fn name(self) -> &'static str {
+        match self {
+            MacKind::Aloha => "aloha",
+            MacKind::RtsCts => "rts_cts",
+            MacKind::Contending => "contending",
+            MacKind::Linear => "linear",
+        }
+    }
+}
+
+/// Build the MAC of one node.
+pub fn build(cfg: &MacConfig, me: NodeId) -> Box<dyn Mac> {
+    match cfg.kind {
+        MacKind::Aloha => Box::new(aloha::Aloha::new(me, cfg)),
+        // Until the handshake protocols land, every kind runs ALOHA.
+        _ => Box::new(aloha::Aloha::new(me, cfg)),
+    }
+}
