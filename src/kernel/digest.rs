@@ -39,6 +39,12 @@ impl TraceDigest {
         self
     }
 
+    /// Append a `u16`.
+    pub fn u16(&mut self, v: u16) -> &mut Self {
+        self.hasher.update(&v.to_le_bytes());
+        self
+    }
+
     /// Append a `u32`.
     pub fn u32(&mut self, v: u32) -> &mut Self {
         self.hasher.update(&v.to_le_bytes());

@@ -2,5 +2,26 @@
 
 pub mod rontree;
 mod source;
+mod types;
 
 pub use source::Source;
+pub use types::*;
+
+use std::path::Path;
+
+use crate::Error;
+
+/// Load `path`, apply `--set` overrides and an optional seed, deserialize
+/// and validate. Every error is an [`Error::Input`] with a location.
+pub fn load(path: &Path, sets: &[String], seed: Option<u64>) -> Result<(Scenario, Source), Error> {
+    let mut src = Source::load(path)?;
+    for s in sets {
+        src.apply_set(s)?;
+    }
+    let mut scn: Scenario = src.deserialize()?;
+    if let Some(seed) = seed {
+        scn.seed = seed;
+    }
+    scn.validate().map_err(|e| src.field_error(&e))?;
+    Ok((scn, src))
+}

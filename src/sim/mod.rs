@@ -1,1 +1,9 @@
-//! TODO
+//! The co-simulator: builds the world from a scenario and runs it on one
+//! event queue (DESIGN.md §1, §2).
+
+pub mod build;
+pub mod network;
+pub mod record;
+mod run;
+
+pub use run::{check_file, run_file, run_to_dir, simulate, RunOptions, RunOutput};

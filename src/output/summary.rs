@@ -1,0 +1,188 @@
+//! `summary.json` (DESIGN.md §12). Nothing in it but `wall_time_s`
+//! depends on the machine.
+
+use serde::Serialize;
+
+/// Counts of lost receptions by reason.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Losses {
+    /// SNR below the detection threshold.
+    pub below_threshold: u64,
+    /// Interference.
+    pub collision: u64,
+    /// Receiver was transmitting.
+    pub half_duplex: u64,
+    /// Bit errors at the frame's SNR.
+    pub bit_errors: u64,
+    /// Addressed receiver beyond range.
+    pub out_of_range: u64,
+}
+
+impl Losses {
+    /// Sum over reasons.
+    pub fn total(&self) -> u64 {
+        self.below_threshold
+            + self.collision
+            + self.half_duplex
+            + self.bit_errors
+            + self.out_of_range
+    }
+}
+
+/// Packets given up at their origin, by reason.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Drops {
+    /// Retry limit reached.
+    pub retry_limit: u64,
+    /// Transmit queue full.
+    pub queue_full: u64,
+    /// Modem silenced by a fault.
+    pub silenced: u64,
+}
+
+/// Frame sizes of the run's frame types, bits (from their fields).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct FrameBits {
+    /// RTS.
+    pub rts: u32,
+    /// CTS (without hop records).
+    pub cts: u32,
+    /// DATA with the configured payload.
+    pub data: u32,
+    /// ACK (without hop records).
+    pub ack: u32,
+    /// BTS.
+    pub bts: u32,
+}
+
+/// The reception ledger: every arrival at a receiver in range ends in
+/// exactly one of received / lost (by reason) / still pending at the end.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Receptions {
+    /// Arrivals scheduled at receivers in range, plus addressed receivers
+    /// out of range.
+    pub audience: u64,
+    /// Decoded.
+    pub received: u64,
+    /// Lost, all reasons.
+    pub lost: u64,
+    /// Still on the way when the run ended.
+    pub pending: u64,
+}
+
+/// Frames transmitted by type.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct FramesByKind {
+    /// RTS.
+    pub rts: u64,
+    /// CTS.
+    pub cts: u64,
+    /// DATA (every hop and retransmission).
+    pub data: u64,
+    /// ACK.
+    pub ack: u64,
+    /// BTS.
+    pub bts: u64,
+}
+
+/// Network results.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct NetworkSummary {
+    /// MAC protocol.
+    pub mac: String,
+    /// All frames transmitted.
+    pub frames_sent: u64,
+    /// Frames transmitted by type.
+    pub frames_by_kind: FramesByKind,
+    /// Packets offered to the MACs.
+    pub packets_generated: u64,
+    /// Distinct packets whose DATA left their origin at least once.
+    pub data_sent: u64,
+    /// Distinct packets delivered at their final destination.
+    pub data_delivered: u64,
+    /// `data_delivered / packets_generated`.
+    pub delivery_ratio: f64,
+    /// Delivered payload bits per simulated second.
+    pub throughput_bps: f64,
+    /// Delivered DATA airtime per simulated time (ALOHA's S).
+    pub normalized_throughput: f64,
+    /// Offered load actually generated: DATA airtime of the generated
+    /// packets per simulated time (ALOHA's G).
+    pub offered_load: f64,
+    /// Mean creation-to-delivery time of delivered packets, s.
+    pub mean_latency_s: f64,
+    /// Energy drawn by all modems (transmit + receive + idle), J.
+    pub energy_j: f64,
+    /// Transmit energy, J.
+    pub energy_tx_j: f64,
+    /// Receive energy, J.
+    pub energy_rx_j: f64,
+    /// Idle (listening) energy, J.
+    pub energy_idle_j: f64,
+    /// `energy_j` per delivered payload bit, J/bit.
+    pub energy_per_bit_j: f64,
+    /// Lost receptions by reason.
+    pub losses: Losses,
+    /// Packets given up at their origin.
+    pub drops: Drops,
+    /// The reception ledger.
+    pub receptions: Receptions,
+    /// Frame sizes, bits.
+    pub frame_bits: FrameBits,
+}
+
+/// Formation results (DESIGN.md §12); `None` fields without vehicles.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct FormationSummary {
+    /// Mean distance to the desired region after convergence, m.
+    pub mean_region_error_m: Option<f64>,
+    /// Maximum of the same, m.
+    pub max_region_error_m: Option<f64>,
+    /// Smallest true distance between two vehicles over the run, m.
+    pub min_separation_m: Option<f64>,
+}
+
+/// Localization results; `None` without vehicles.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LocalizationSummary {
+    /// Mean ‖estimate − truth‖ over neighbour-table pairs and samples, m.
+    pub mean_error_m: Option<f64>,
+    /// Maximum of the same, m.
+    pub max_error_m: Option<f64>,
+}
+
+/// The whole summary.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Master seed.
+    pub seed: u64,
+    /// False when the run failed part-way (then `error` says why).
+    pub complete: bool,
+    /// BLAKE3 digest of the trace (hex).
+    pub digest: String,
+    /// Simulated time reached, s.
+    pub sim_time_s: f64,
+    /// Wall-clock time, s (the only machine-dependent field).
+    pub wall_time_s: f64,
+    /// Events processed.
+    pub events: u64,
+    /// Network results.
+    pub network: NetworkSummary,
+    /// Formation results.
+    pub formation: FormationSummary,
+    /// Localization results.
+    pub localization: LocalizationSummary,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+}
+
+impl Summary {
+    /// Pretty JSON with a trailing newline.
+    pub fn to_json(&self) -> String {
+        let mut s = serde_json::to_string_pretty(self).expect("summary serializes");
+        s.push('\n');
+        s
+    }
+}

@@ -1,0 +1,202 @@
+//! Modem parameters (a `models/*.ron` preset) and the link budget.
+
+use serde::{Deserialize, Serialize};
+
+use crate::acoustic::{ber, db, from_db, packet_error, source_level_db, ChannelModel, Modulation};
+use crate::error::{check, FieldError};
+
+fn zero() -> f64 {
+    0.0
+}
+
+/// An acoustic modem.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModemParams {
+    /// Preset name.
+    pub name: String,
+    /// Bit rate R, bit/s.
+    pub bit_rate_bps: f64,
+    /// Carrier frequency f0, kHz.
+    pub carrier_khz: f64,
+    /// Bandwidth B, Hz.
+    pub bandwidth_hz: f64,
+    /// Modulation (fixes the BER curve).
+    pub modulation: Modulation,
+    /// Electrical transmit power levels, W, ascending (the power-control
+    /// actions); the last is the maximum.
+    pub power_levels_w: Vec<f64>,
+    /// Electro-acoustic efficiency η (0–1).
+    pub efficiency: f64,
+    /// Directivity index DI, dB.
+    #[serde(default = "zero")]
+    pub directivity_db: f64,
+    /// Power drawn while receiving, W.
+    pub rx_power_w: f64,
+    /// Power drawn while idle (listening), W.
+    pub idle_power_w: f64,
+    /// SNR (noise only) below which a frame is not even detected, dB.
+    pub detection_threshold_db: f64,
+    /// Maximum range, m: receivers farther away are not considered, and
+    /// Pmax = range / c sets the protocols' guard times.
+    pub max_range_m: f64,
+    /// Turnaround from the end of a reception to a reply, s.
+    #[serde(default = "zero")]
+    pub turnaround_s: f64,
+}
+
+impl ModemParams {
+    /// Reject meaningless values.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        check::positive("bit_rate_bps", self.bit_rate_bps)?;
+        check::positive("carrier_khz", self.carrier_khz)?;
+        check::positive("bandwidth_hz", self.bandwidth_hz)?;
+        if self.bandwidth_hz / 2000.0 >= self.carrier_khz {
+            return Err(FieldError::new(
+                "bandwidth_hz",
+                format!(
+                    "band [f0 − B/2, f0 + B/2] must stay above 0 Hz (f0 = {} kHz)",
+                    self.carrier_khz
+                ),
+            ));
+        }
+        if self.power_levels_w.is_empty() {
+            return Err(FieldError::new(
+                "power_levels_w",
+                "expected at least one power level",
+            ));
+        }
+        for (i, &p) in self.power_levels_w.iter().enumerate() {
+            check::positive(&format!("power_levels_w[{i}]"), p)?;
+            if i > 0 && p <= self.power_levels_w[i - 1] {
+                return Err(FieldError::new(
+                    format!("power_levels_w[{i}]"),
+                    "levels must be strictly ascending",
+                ));
+            }
+        }
+        check::in_range("efficiency", self.efficiency, 1e-6, 1.0)?;
+        check::finite("directivity_db", self.directivity_db)?;
+        check::non_negative("rx_power_w", self.rx_power_w)?;
+        check::non_negative("idle_power_w", self.idle_power_w)?;
+        check::finite("detection_threshold_db", self.detection_threshold_db)?;
+        check::positive("max_range_m", self.max_range_m)?;
+        check::non_negative("turnaround_s", self.turnaround_s)?;
+        Ok(())
+    }
+
+    /// Index of the maximum power level.
+    pub fn max_level(&self) -> usize {
+        self.power_levels_w.len() - 1
+    }
+}
+
+/// Everything a reception needs that is fixed for the run: source levels,
+/// noise power over the band, the BER curve.
+#[derive(Clone, Debug)]
+pub struct LinkBudget {
+    /// Source level of each power level, dB re 1 µPa at 1 m.
+    pub source_level_db: Vec<f64>,
+    /// Noise level over the band, dB re 1 µPa².
+    pub noise_level_db: f64,
+    /// Noise power over the band, linear (µPa²).
+    pub noise_power: f64,
+    /// Detection threshold as a linear SNR.
+    pub detect_snr: f64,
+    /// `B / R`: Eb/N0 = SINR · B / R.
+    pub band_over_rate: f64,
+    /// Modulation.
+    pub modulation: Modulation,
+    /// Carrier, kHz.
+    pub carrier_khz: f64,
+}
+
+impl LinkBudget {
+    /// The budget of `modem` in `channel`.
+    pub fn new(modem: &ModemParams, channel: &ChannelModel) -> LinkBudget {
+        let nl = channel.noise_level_db(modem.carrier_khz, modem.bandwidth_hz);
+        LinkBudget {
+            source_level_db: modem
+                .power_levels_w
+                .iter()
+                .map(|&p| source_level_db(p, modem.efficiency, modem.directivity_db))
+                .collect(),
+            noise_level_db: nl,
+            noise_power: from_db(nl),
+            detect_snr: from_db(modem.detection_threshold_db),
+            band_over_rate: modem.bandwidth_hz / modem.bit_rate_bps,
+            modulation: modem.modulation,
+            carrier_khz: modem.carrier_khz,
+        }
+    }
+
+    /// Received signal power (linear, µPa²) at power level `level` after a
+    /// path loss of `loss_db`.
+    pub fn rx_power(&self, level: usize, loss_db: f64) -> f64 {
+        from_db(self.source_level_db[level] - loss_db)
+    }
+
+    /// SNR in dB of a received power.
+    pub fn snr_db(&self, rx_power: f64) -> f64 {
+        db(rx_power / self.noise_power)
+    }
+
+    /// Packet error probability of `bits` at linear SINR `sinr`.
+    pub fn packet_error(&self, sinr: f64, bits: u32) -> f64 {
+        packet_error(ber(self.modulation, sinr * self.band_over_rate), bits)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    pub(crate) fn modem() -> ModemParams {
+        ModemParams {
+            name: "test".into(),
+            bit_rate_bps: 4096.0,
+            carrier_khz: 24.0,
+            bandwidth_hz: 4096.0,
+            modulation: Modulation::Bpsk,
+            power_levels_w: vec![1.0, 10.0],
+            efficiency: 0.25,
+            directivity_db: 0.0,
+            rx_power_w: 0.8,
+            idle_power_w: 0.1,
+            detection_threshold_db: 5.0,
+            max_range_m: 3000.0,
+            turnaround_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn budget_matches_the_sonar_equation() {
+        let m = modem();
+        m.validate().unwrap();
+        let ch = ChannelModel::default();
+        let b = LinkBudget::new(&m, &ch);
+        // SL = 170.8 + 10 log(0.25 · 10) = 174.779 dB.
+        assert!((b.source_level_db[1] - (170.8 + 10.0 * 2.5f64.log10())).abs() < 1e-12);
+        // SNR = SL − TL − (NL + 10 log B).
+        let tl = ch.path_loss_db(2000.0, 24.0);
+        let snr = b.snr_db(b.rx_power(1, tl));
+        let expect = b.source_level_db[1] - tl - ch.noise_psd_db(24.0) - 10.0 * 4096f64.log10();
+        assert!((snr - expect).abs() < 1e-9);
+        // With B = R, Eb/N0 = SNR.
+        let p = b.packet_error(10f64.powf(0.96), 1);
+        assert!((p - crate::acoustic::ber(Modulation::Bpsk, 10f64.powf(0.96))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let mut m = modem();
+        m.power_levels_w = vec![10.0, 1.0];
+        assert_eq!(m.validate().unwrap_err().path, "power_levels_w[1]");
+        let mut m = modem();
+        m.bit_rate_bps = -1.0;
+        assert_eq!(m.validate().unwrap_err().path, "bit_rate_bps");
+        let mut m = modem();
+        m.bandwidth_hz = 60_000.0;
+        assert_eq!(m.validate().unwrap_err().path, "bandwidth_hz");
+    }
+}

@@ -1,0 +1,112 @@
+//! From a validated scenario to the objects the run needs.
+
+use std::f64::consts::PI;
+
+use rand::RngExt;
+
+use super::network::{Arrivals, DestRule, Kinematics, NetworkSetup, TrafficSource};
+use crate::kernel::{stream_rng, Purpose, SimDuration, SimTime};
+use crate::mac::{self, Frame, FrameKind};
+use crate::scenario::{Destination, Scenario, TrafficPattern};
+
+/// Positions of the static nodes: explicit `nodes`, then `link`, then `disk`.
+pub fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
+    let mut v: Vec<[f64; 3]> = scn.nodes.iter().map(|n| n.position_m).collect();
+    if let Some(l) = &scn.link {
+        v.push([0.0, 0.0, l.depth_m]);
+        v.push([l.distance_m, 0.0, l.depth_m]);
+    }
+    if let Some(d) = &scn.disk {
+        let mut rng = stream_rng(scn.seed, 0, Purpose::Placement);
+        for _ in 0..d.count {
+            // Uniform in the disk: r = R √u, θ uniform.
+            let r = d.radius_m * libm::sqrt(rng.random::<f64>());
+            let th = 2.0 * PI * rng.random::<f64>();
+            v.push([
+                d.center_m[0] + r * libm::cos(th),
+                d.center_m[1] + r * libm::sin(th),
+                d.center_m[2],
+            ]);
+        }
+    }
+    v
+}
+
+/// Airtime of one DATA frame with `payload_bits`, at the modem's rate.
+pub fn data_airtime(scn: &Scenario, payload_bits: u32) -> SimDuration {
+    let mut d = Frame::new(FrameKind::Data, 0, 1);
+    d.data_bits = payload_bits;
+    // The same rounding as `MacTiming::airtime`.
+    SimDuration::from_secs_f64(d.bits() as f64 / scn.modem.bit_rate_bps)
+}
+
+/// The network part of a scenario.
+pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSetup<'a> {
+    let n = positions.len() as u32;
+    let nodes = positions
+        .iter()
+        .map(|&p| Kinematics {
+            pos: p,
+            vel: [0.0; 3],
+            t_ref: SimTime::ZERO,
+        })
+        .collect();
+    let macs = (0..n).map(|i| mac::build(&scn.mac, i)).collect();
+    let mac_rngs = (0..n)
+        .map(|i| stream_rng(scn.seed, i as u64, Purpose::MacBackoff))
+        .collect();
+    let decode_rngs = (0..n)
+        .map(|i| stream_rng(scn.seed, i as u64, Purpose::Decode))
+        .collect();
+    let mut sources = Vec::new();
+    let mut traffic_start = SimTime::ZERO;
+    if let Some(t) = &scn.traffic {
+        traffic_start = SimTime::from_secs_f64(t.start_s);
+        let ids = t.source_ids(n);
+        let per_source_hz = match (t.offered_load, t.rate_hz) {
+            (Some(g), _) => {
+                let tf = data_airtime(scn, t.payload_bits).as_secs_f64();
+                g / tf / ids.len().max(1) as f64
+            }
+            (None, Some(r)) => r,
+            (None, None) => 0.0,
+        };
+        for &id in &ids {
+            let arrivals = match t.pattern {
+                TrafficPattern::Poisson => Arrivals::Poisson(per_source_hz),
+                TrafficPattern::Periodic => {
+                    Arrivals::Periodic(SimDuration::from_secs_f64(1.0 / per_source_hz))
+                }
+                TrafficPattern::Saturated => Arrivals::Saturated,
+            };
+            let dest = match t.destination {
+                Destination::Node(d) => DestRule::Node(d),
+                Destination::Random => DestRule::Random,
+                Destination::Broadcast => DestRule::Broadcast,
+            };
+            sources.push(TrafficSource {
+                node: id,
+                arrivals,
+                dest,
+                payload_bits: t.payload_bits,
+                rng: stream_rng(scn.seed, id as u64, Purpose::Traffic),
+            });
+        }
+    }
+    let end = SimTime::from_secs_f64(scn.duration_s);
+    let bin = SimDuration::from_secs_f64(scn.output.bin_s.unwrap_or(scn.duration_s / 100.0))
+        .max(SimDuration(1));
+    NetworkSetup {
+        modem: &scn.modem,
+        channel: &scn.channel,
+        collision: scn.phy.collision,
+        nodes,
+        macs,
+        mac_rngs,
+        decode_rngs,
+        sources,
+        traffic_start,
+        bin,
+        end,
+    }
+}

@@ -1,0 +1,229 @@
+//! The run's record: every state-changing network event goes to the
+//! digest (canonical binary encoding) and, when enabled, to `trace.tr` as
+//! one NS-2-style line:
+//!
+//! ```text
+//! s 12.000000000 _3_ MAC --- 17 RTS 392 [3 -> 7] o=3 f=7 seq=5 P=1
+//! r 12.500000000 _7_ MAC --- 17 RTS 392 [3 -> 7]
+//! d 12.500000000 _5_ MAC COL 17 RTS 392 [3 -> 7]
+//! s 10.000000000 _3_ AGT --- p42 DATA 800 [3 -> 7]
+//! r 14.200000000 _7_ AGT --- o=3 seq=5 DATA 800 lat=4.200000000
+//! d 30.000000000 _3_ AGT RET p42 DATA
+//! ```
+//!
+//! Columns: event (`s` send, `r` receive, `d` drop), time in seconds with
+//! nine decimals (exact nanoseconds), node, layer (`MAC` frames, `AGT`
+//! packets), reason (`---` or a drop code: THR below threshold, COL
+//! collision, HDX half-duplex, ERR bit errors, RNG out of range, RET retry
+//! limit, QFL queue full, SIL silenced), transmission id or packet id,
+//! frame type, size in bits, `[sender -> receiver]`, details.
+
+use std::io::Write;
+
+use crate::kernel::{NodeId, SimDuration, SimTime, TraceDigest};
+use crate::mac::{DropReason, Frame, PacketFate, BROADCAST};
+use crate::phy::RxOutcome;
+
+/// Digest and optional text trace.
+pub struct Recorder {
+    digest: TraceDigest,
+    trace: Option<Box<dyn Write>>,
+    line: String,
+    io_error: Option<std::io::Error>,
+}
+
+fn node_str(n: NodeId) -> String {
+    if n == BROADCAST {
+        "*".to_string()
+    } else {
+        n.to_string()
+    }
+}
+
+impl Recorder {
+    /// A recorder writing text lines to `trace` if given.
+    pub fn new(trace: Option<Box<dyn Write>>) -> Recorder {
+        Recorder {
+            digest: TraceDigest::new(),
+            trace,
+            line: String::with_capacity(128),
+            io_error: None,
+        }
+    }
+
+    /// The digest so far.
+    pub fn digest(&self) -> &TraceDigest {
+        &self.digest
+    }
+
+    /// Mutable access for records outside the network (vehicle states).
+    pub fn digest_mut(&mut self) -> &mut TraceDigest {
+        &mut self.digest
+    }
+
+    fn emit(&mut self) {
+        if let Some(w) = self.trace.as_mut() {
+            self.line.push('\n');
+            if let Err(e) = w.write_all(self.line.as_bytes()) {
+                if self.io_error.is_none() {
+                    self.io_error = Some(e);
+                }
+                self.trace = None;
+            }
+        }
+    }
+
+    /// Is a text trace being written?
+    pub fn tracing(&self) -> bool {
+        self.trace.is_some()
+    }
+
+    /// A frame leaves `node`.
+    pub fn tx(&mut self, now: SimTime, node: NodeId, uid: u64, f: &Frame, bits: u32, level: usize) {
+        self.digest
+            .record(1, now)
+            .u32(node)
+            .u64(uid)
+            .u8(f.kind as u8)
+            .u32(bits)
+            .u32(f.dst)
+            .u32(level as u32);
+        self.digest
+            .u16(f.seq)
+            .f32(f.pos[0])
+            .f32(f.pos[1])
+            .f32(f.pos[2]);
+        if self.trace.is_some() {
+            use std::fmt::Write as _;
+            self.line.clear();
+            let _ = write!(
+                self.line,
+                "s {now} _{node}_ MAC --- {uid} {} {bits} [{} -> {}] o={} f={} seq={} P={level}",
+                f.kind.name(),
+                f.src,
+                node_str(f.dst),
+                f.origin,
+                node_str(f.final_dst),
+                f.seq
+            );
+            self.emit();
+        }
+    }
+
+    /// A reception at `node` ends with `outcome`.
+    pub fn rx(
+        &mut self,
+        now: SimTime,
+        node: NodeId,
+        uid: u64,
+        f: &Frame,
+        bits: u32,
+        outcome: RxOutcome,
+    ) {
+        let code = match outcome {
+            RxOutcome::Received => 0u8,
+            RxOutcome::Lost(r) => 1 + r.index() as u8,
+        };
+        self.digest.record(2, now).u32(node).u64(uid).u8(code);
+        if self.trace.is_some() {
+            use std::fmt::Write as _;
+            self.line.clear();
+            let (ev, why) = match outcome {
+                RxOutcome::Received => ('r', "---"),
+                RxOutcome::Lost(r) => ('d', r.code()),
+            };
+            let _ = write!(
+                self.line,
+                "{ev} {now} _{node}_ MAC {why} {uid} {} {bits} [{} -> {}]",
+                f.kind.name(),
+                f.src,
+                node_str(f.dst)
+            );
+            self.emit();
+        }
+    }
+
+    /// A packet is handed to the MAC of `node`.
+    pub fn generate(&mut self, now: SimTime, node: NodeId, puid: u64, dst: NodeId, bits: u32) {
+        self.digest
+            .record(3, now)
+            .u32(node)
+            .u64(puid)
+            .u32(dst)
+            .u32(bits);
+        if self.trace.is_some() {
+            use std::fmt::Write as _;
+            self.line.clear();
+            let _ = write!(
+                self.line,
+                "s {now} _{node}_ AGT --- p{puid} DATA {bits} [{node} -> {}]",
+                node_str(dst)
+            );
+            self.emit();
+        }
+    }
+
+    /// A packet reaches its final destination `node`.
+    pub fn deliver(
+        &mut self,
+        now: SimTime,
+        node: NodeId,
+        origin: NodeId,
+        seq: u16,
+        bits: u32,
+        latency: SimDuration,
+    ) {
+        self.digest
+            .record(4, now)
+            .u32(node)
+            .u32(origin)
+            .u32(seq as u32)
+            .u64(latency.as_nanos());
+        if self.trace.is_some() {
+            use std::fmt::Write as _;
+            self.line.clear();
+            let lat = SimTime::from_nanos(latency.as_nanos());
+            let _ = write!(
+                self.line,
+                "r {now} _{node}_ AGT --- o={origin} seq={seq} DATA {bits} lat={lat}"
+            );
+            self.emit();
+        }
+    }
+
+    /// A packet's life at its origin ends.
+    pub fn done(&mut self, now: SimTime, node: NodeId, puid: u64, fate: PacketFate) {
+        let code = match fate {
+            PacketFate::Sent => 0u8,
+            PacketFate::Acked => 1,
+            PacketFate::Dropped(DropReason::RetryLimit) => 2,
+            PacketFate::Dropped(DropReason::QueueFull) => 3,
+            PacketFate::Dropped(DropReason::Silenced) => 4,
+        };
+        self.digest.record(5, now).u32(node).u64(puid).u8(code);
+        if let PacketFate::Dropped(r) = fate {
+            if self.trace.is_some() {
+                use std::fmt::Write as _;
+                self.line.clear();
+                let why = match r {
+                    DropReason::RetryLimit => "RET",
+                    DropReason::QueueFull => "QFL",
+                    DropReason::Silenced => "SIL",
+                };
+                let _ = write!(self.line, "d {now} _{node}_ AGT {why} p{puid} DATA");
+                self.emit();
+            }
+        }
+    }
+
+    /// Flush the trace; report the first write error, if any.
+    pub fn finish(&mut self) -> std::io::Result<()> {
+        if let Some(e) = self.io_error.take() {
+            return Err(e);
+        }
+        if let Some(w) = self.trace.as_mut() {
+            w.flush()?;
+        }
+        Ok(())
+    }
+}

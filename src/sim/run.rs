@@ -1,0 +1,192 @@
+//! Running a scenario: simulate, then write the outputs of DESIGN.md §12.
+
+use std::fs;
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::build::{network_setup, static_positions};
+use super::network::Network;
+use super::record::Recorder;
+use crate::kernel::SimTime;
+use crate::output::netseries::{self, NetBin};
+use crate::output::summary::Summary;
+use crate::output::{atomic_write, temp_path};
+use crate::scenario::{self, Scenario};
+use crate::Error;
+
+/// The result of a simulation, before anything is written.
+pub struct RunOutput {
+    /// The summary (with `wall_time_s`).
+    pub summary: Summary,
+    /// Network time series.
+    pub bins: Vec<NetBin>,
+    /// Bin width, s.
+    pub bin_s: f64,
+}
+
+/// Simulate `scn`; the text trace goes to `trace` if given. A failure
+/// during the run is returned as `Err` together with what was computed.
+pub fn simulate(
+    scn: &Scenario,
+    trace: Option<Box<dyn Write>>,
+    progress: Option<&ProgressBar>,
+) -> Result<RunOutput, (Error, Box<RunOutput>)> {
+    let started = Instant::now();
+    let positions = static_positions(scn);
+    let setup = network_setup(scn, &positions);
+    let bin_s = setup.bin.as_secs_f64();
+    let end = setup.end;
+    let mut net = Network::new(setup, Recorder::new(trace));
+    let mut tick = |t: SimTime| {
+        if let Some(p) = progress {
+            p.set_position(t.as_nanos() / 1_000_000);
+        }
+    };
+    let reached = net.run_until(end, |_, _, _| {}, &mut tick);
+    let failed = net.error().map(|e| e.to_string());
+    let t_end = if failed.is_some() { reached } else { end };
+    let payload = scn.traffic.as_ref().map_or(0, |t| t.payload_bits);
+    let trace_result = net.rec.finish();
+    let mut summary = Summary {
+        scenario: scn.name.clone(),
+        seed: scn.seed,
+        complete: failed.is_none(),
+        digest: net.rec.digest().hex(),
+        sim_time_s: t_end.as_secs_f64(),
+        wall_time_s: 0.0,
+        events: net.queue.popped(),
+        network: net.summary(t_end, scn.mac.kind.name(), payload),
+        formation: Default::default(),
+        localization: Default::default(),
+        error: failed.clone(),
+    };
+    summary.wall_time_s = started.elapsed().as_secs_f64();
+    let out = RunOutput {
+        summary,
+        bins: net.bins().to_vec(),
+        bin_s,
+    };
+    if let Some(msg) = failed {
+        return Err((Error::Run(msg), Box::new(out)));
+    }
+    if let Err(e) = trace_result {
+        return Err((Error::io("writing trace.tr", e), Box::new(out)));
+    }
+    Ok(out)
+}
+
+/// Options of `mauv run`.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Output directory (default `out/<scenario name>`).
+    pub out: Option<PathBuf>,
+    /// Seed override.
+    pub seed: Option<u64>,
+    /// `--set` overrides.
+    pub sets: Vec<String>,
+    /// No progress bar, no chatter.
+    pub quiet: bool,
+}
+
+fn progress_bar(scn: &Scenario, quiet: bool) -> Option<ProgressBar> {
+    if quiet || !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let pb = ProgressBar::new((scn.duration_s * 1000.0) as u64);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "{spinner} {msg} [{bar:40}] {percent:>3}% sim, {elapsed} wall, eta {eta}",
+        )
+        .expect("template")
+        .progress_chars("=> "),
+    );
+    pb.set_message(scn.name.clone());
+    Some(pb)
+}
+
+/// `mauv run`: load, validate, simulate, write. Returns the summary.
+pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
+    let (scn, _src) = scenario::load(path, &opts.sets, opts.seed)?;
+    let dir = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
+    run_to_dir(&scn, &dir, opts.quiet)
+}
+
+/// Simulate `scn` and write every output into `dir`.
+pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Error> {
+    fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    let trace_path = dir.join("trace.tr");
+    let trace_tmp = temp_path(&trace_path);
+    let trace: Option<Box<dyn Write>> = if scn.output.trace {
+        let f = fs::File::create(&trace_tmp)
+            .map_err(|e| Error::io(format!("creating {}", trace_tmp.display()), e))?;
+        Some(Box::new(BufWriter::with_capacity(1 << 16, f)))
+    } else {
+        None
+    };
+    let pb = progress_bar(scn, quiet);
+    let result = simulate(scn, trace, pb.as_ref());
+    if let Some(p) = pb {
+        p.finish_and_clear();
+    }
+    match result {
+        Ok(out) => {
+            write_outputs(dir, scn, &out)?;
+            if scn.output.trace {
+                fs::rename(&trace_tmp, &trace_path)
+                    .map_err(|e| Error::io(format!("renaming {}", trace_tmp.display()), e))?;
+            } else if trace_path.exists() {
+                // A trace from an earlier run would not match this summary.
+                fs::remove_file(&trace_path).ok();
+            }
+            Ok(out.summary)
+        }
+        Err((e, out)) => {
+            // Keep what was computed, clearly marked incomplete.
+            let mut s = out.summary.clone();
+            s.complete = false;
+            s.error = Some(e.to_string());
+            atomic_write(&dir.join("summary.json"), s.to_json().as_bytes())?;
+            if trace_tmp.exists() {
+                fs::rename(&trace_tmp, dir.join("trace.tr.incomplete")).ok();
+            }
+            Err(e)
+        }
+    }
+}
+
+fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput) -> Result<(), Error> {
+    let t_end = out.summary.sim_time_s;
+    netseries::write_csv(
+        &dir.join("network_timeseries.csv"),
+        &out.bins,
+        out.bin_s,
+        t_end,
+    )?;
+    if scn.output.plots {
+        netseries::write_plots(dir, &scn.name, &out.bins, out.bin_s, t_end)?;
+    }
+    // The summary goes last: its presence means the run is complete.
+    atomic_write(&dir.join("summary.json"), out.summary.to_json().as_bytes())
+}
+
+/// `mauv check`: load and validate; returns a one-paragraph description.
+pub fn check_file(path: &Path, sets: &[String]) -> Result<String, Error> {
+    let (scn, _) = scenario::load(path, sets, None)?;
+    Ok(format!(
+        "{}: ok — scenario `{}`, seed {}, {} s, {} static nodes, MAC {}, modem {} ({} bit/s)",
+        path.display(),
+        scn.name,
+        scn.seed,
+        scn.duration_s,
+        scn.static_node_count(),
+        scn.mac.kind.name(),
+        scn.modem.name,
+        scn.modem.bit_rate_bps
+    ))
+}
