@@ -1,0 +1,44 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use mauv::output::summary::Summary;
+
+/// Repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// An experiment file by name.
+pub fn experiment(name: &str) -> PathBuf {
+    root().join("experiments").join(name)
+}
+
+/// Load a scenario with overrides and simulate it in memory (no files).
+pub fn simulate(path: &Path, sets: &[&str]) -> Summary {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let (scn, _) = mauv::scenario::load(path, &sets, None).expect("scenario loads");
+    match mauv::sim::simulate(&scn, None, None) {
+        Ok(out) => out.summary,
+        Err((e, _)) => panic!("run failed: {e}"),
+    }
+}
+
+/// A fresh, empty temporary directory for one test.
+pub fn tempdir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("mauv-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Run the `mauv` binary.
+pub fn mauv(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_mauv"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("mauv runs")
+}
