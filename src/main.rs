@@ -36,6 +36,32 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a sweep (parameters × seeds) on all cores; resumable.
+    Sweep {
+        /// Sweep file (.ron).
+        sweep: PathBuf,
+        /// Output directory (default out/<sweep name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only the ids with id % N == I.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// No progress bars.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge shard directories of one sweep into DIR/results.csv.
+    Merge {
+        /// Shard directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Validate a scenario file without running it.
     Check {
         /// Scenario file (.ron).
@@ -79,11 +105,55 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
             }
             Ok(())
         }
+        Command::Sweep {
+            sweep,
+            out,
+            jobs,
+            shard,
+            quiet,
+        } => {
+            let shard = match shard {
+                None => None,
+                Some(s) => Some(parse_shard(&s)?),
+            };
+            let opts = mauv::sweep::SweepOptions {
+                out,
+                jobs,
+                shard,
+                quiet,
+            };
+            let (dir, present, failed) = mauv::sweep::run_sweep(&sweep, &opts)?;
+            if !quiet {
+                println!(
+                    "{}: {present} runs in {} ({failed} failed); results in {}",
+                    sweep.display(),
+                    dir.display(),
+                    dir.join("results.csv").display()
+                );
+            }
+            Ok(())
+        }
+        Command::Merge { dirs, out } => {
+            let n = mauv::sweep::merge(&dirs, &out)?;
+            println!("merged {n} runs into {}", out.join("results.csv").display());
+            Ok(())
+        }
         Command::Check { scenario, set } => {
             println!("{}", mauv::sim::check_file(&scenario, &set)?);
             Ok(())
         }
     }
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), mauv::Error> {
+    let bad = || mauv::Error::Input(format!("--shard {s}: expected I/N, e.g. 0/4"));
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let i: usize = i.trim().parse().map_err(|_| bad())?;
+    let n: usize = n.trim().parse().map_err(|_| bad())?;
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
 }
 
 fn main() -> ExitCode {

@@ -2,6 +2,7 @@
 
 pub mod rontree;
 mod source;
+pub mod sweep;
 mod types;
 
 pub use source::Source;

@@ -1,1 +1,16 @@
-//! TODO
+//! Sweeps: parameters × seeds on all cores, resumable, shardable, mergeable
+//! (DESIGN.md §12).
+//!
+//! Layout of a sweep directory:
+//! - `sweep.json`: the manifest (name, number of runs, each run's id,
+//!   parameters, seed and hash); identical for every shard of a sweep.
+//! - `runs/<id>-<hash>.json`: one result per finished run (status, error,
+//!   the selected columns, the digest). A run whose result file exists is
+//!   skipped on restart.
+//! - `results.csv`: every finished run present in the directory, sorted by
+//!   id; machine-independent, so any split of the work gives the same bytes.
+//! - `timing.csv`: wall time per run (machine-dependent, kept apart).
+
+mod runner;
+
+pub use runner::{merge, run_sweep, Manifest, RunRecord, SweepOptions};

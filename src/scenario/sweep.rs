@@ -1,0 +1,156 @@
+//! Sweep files: a base scenario, a grid of `--set` overrides and a list of
+//! seeds (DESIGN.md §12).
+//!
+//! ```ron
+//! Sweep(
+//!     name: "mac_sweep",
+//!     base: "mac_compare.ron",                 // relative to this file
+//!     set: ["duration_s=600.0"],               // applied to every run
+//!     grid: [
+//!         (path: "mac.kind", values: ["aloha", "rts_cts"]),
+//!         (path: "traffic.offered_load", values: ["0.1", "0.3", "0.6"]),
+//!     ],
+//!     seeds: [1, 2, 3],
+//!     columns: ["network.delivery_ratio", "network.throughput_bps"],
+//! )
+//! ```
+//!
+//! Values are RON text, exactly as after `--set path=`. Runs expand in a
+//! fixed order: the first grid axis varies slowest, seeds fastest; the run
+//! id is the index in that order.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::FieldError;
+
+/// One axis of the grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    /// Field path, as in `--set`.
+    pub path: String,
+    /// Values (RON text).
+    pub values: Vec<String>,
+}
+
+/// A sweep file (`Sweep(...)`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "Sweep")]
+pub struct SweepSpec {
+    /// Name (default output directory `out/<name>`).
+    pub name: String,
+    /// Base scenario, relative to the sweep file.
+    pub base: String,
+    /// Overrides applied to every run, before the grid's.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// The grid.
+    #[serde(default)]
+    pub grid: Vec<Axis>,
+    /// Seeds; every grid point runs once per seed.
+    pub seeds: Vec<u64>,
+    /// Summary fields (dotted paths into `summary.json`) for `results.csv`;
+    /// empty means the default set.
+    #[serde(default)]
+    pub columns: Vec<String>,
+}
+
+impl SweepSpec {
+    /// Reject an empty or malformed sweep.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
+            return Err(FieldError::new(
+                "name",
+                "expected a non-empty name without path separators",
+            ));
+        }
+        if self.seeds.is_empty() {
+            return Err(FieldError::new("seeds", "expected at least one seed"));
+        }
+        for (i, a) in self.grid.iter().enumerate() {
+            if a.values.is_empty() {
+                return Err(FieldError::new(
+                    format!("grid[{i}].values"),
+                    "expected at least one value",
+                ));
+            }
+            if a.path.trim().is_empty() {
+                return Err(FieldError::new(
+                    format!("grid[{i}].path"),
+                    "expected a field path",
+                ));
+            }
+        }
+        for (i, s) in self.set.iter().enumerate() {
+            if !s.contains('=') {
+                return Err(FieldError::new(format!("set[{i}]"), "expected path=value"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of runs.
+    pub fn len(&self) -> usize {
+        self.grid.iter().map(|a| a.values.len()).product::<usize>() * self.seeds.len()
+    }
+
+    /// True if the sweep has no runs.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The overrides and seed of run `id` (grid order, seeds fastest).
+    pub fn point(&self, id: usize) -> (Vec<(String, String)>, u64) {
+        let seed = self.seeds[id % self.seeds.len()];
+        let mut rest = id / self.seeds.len();
+        let mut params = vec![(String::new(), String::new()); self.grid.len()];
+        for (k, a) in self.grid.iter().enumerate().rev() {
+            let n = a.values.len();
+            params[k] = (a.path.clone(), a.values[rest % n].clone());
+            rest /= n;
+        }
+        (params, seed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expansion_order_is_grid_then_seeds() {
+        let s = SweepSpec {
+            name: "s".into(),
+            base: "b.ron".into(),
+            set: vec![],
+            grid: vec![
+                Axis {
+                    path: "a".into(),
+                    values: vec!["1".into(), "2".into()],
+                },
+                Axis {
+                    path: "b".into(),
+                    values: vec!["x".into(), "y".into(), "z".into()],
+                },
+            ],
+            seeds: vec![10, 20],
+            columns: vec![],
+        };
+        assert_eq!(s.len(), 12);
+        let p = |id| {
+            let (v, seed) = s.point(id);
+            (
+                v.iter()
+                    .map(|(_, x)| x.clone())
+                    .collect::<Vec<_>>()
+                    .join(","),
+                seed,
+            )
+        };
+        assert_eq!(p(0), ("1,x".into(), 10));
+        assert_eq!(p(1), ("1,x".into(), 20));
+        assert_eq!(p(2), ("1,y".into(), 10));
+        assert_eq!(p(7), ("2,x".into(), 20));
+        assert_eq!(p(11), ("2,z".into(), 20));
+    }
+}

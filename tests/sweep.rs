@@ -1,0 +1,152 @@
+//! Sweeps: `--jobs 1`, `--jobs 2` and three shards merged give
+//! byte-identical `results.csv`; resume skips finished runs; a failing run
+//! is recorded and does not stop the others; merge refuses when a run is
+//! missing.
+
+mod common;
+
+use std::fs;
+use std::path::Path;
+
+fn write_sweep(dir: &Path, extra_value: &str) -> std::path::PathBuf {
+    let base = common::root().join("experiments/quickstart.ron");
+    let text = format!(
+        r#"Sweep(
+    name: "test_sweep",
+    base: "{}",
+    set: ["duration_s=120.0", "output.trace=false"],
+    grid: [
+        (path: "mac.ack", values: ["true", "false"]),
+        (path: "traffic.rate_hz", values: ["0.02", "0.05"{extra_value}]),
+    ],
+    seeds: [1, 2, 3],
+)
+"#,
+        base.display()
+    );
+    let p = dir.join("sweep.ron");
+    fs::write(&p, text).unwrap();
+    p
+}
+
+fn sweep(args: &[&str]) -> std::process::Output {
+    let mut a = vec!["sweep"];
+    a.extend_from_slice(args);
+    a.push("--quiet");
+    common::mauv(&a)
+}
+
+#[test]
+fn splits_agree_byte_for_byte() {
+    let t = common::tempdir("sweep");
+    let spec = write_sweep(&t, "");
+    let spec = spec.to_str().unwrap();
+    let d = |n: &str| t.join(n).to_str().unwrap().to_string();
+    for (out, jobs) in [("j1", "1"), ("j2", "2")] {
+        let o = sweep(&[spec, "--out", &d(out), "--jobs", jobs]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for i in 0..3 {
+        let o = sweep(&[
+            spec,
+            "--out",
+            &d(&format!("s{i}")),
+            "--shard",
+            &format!("{i}/3"),
+            "--jobs",
+            "1",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    // A lone shard is incomplete: merge refuses with exit 2.
+    let o = common::mauv(&["merge", &d("s0"), &d("s1"), "--out", &d("bad")]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
+    let o = common::mauv(&["merge", &d("s0"), &d("s1"), &d("s2"), "--out", &d("merged")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j1 = fs::read(t.join("j1/results.csv")).unwrap();
+    assert_eq!(j1, fs::read(t.join("j2/results.csv")).unwrap());
+    assert_eq!(j1, fs::read(t.join("merged/results.csv")).unwrap());
+    let text = String::from_utf8(j1).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 12);
+    assert!(lines[0].starts_with("id,hash,seed,mac.ack,traffic.rate_hz,status,"));
+    // Rows are sorted by id and vary as the grid says (seeds fastest).
+    for (k, l) in lines[1..].iter().enumerate() {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f[0], k.to_string());
+        assert_eq!(f[2], ["1", "2", "3"][k % 3]);
+        assert_eq!(f[3], if k < 6 { "true" } else { "false" });
+        assert_eq!(f[5], "ok");
+    }
+    // Different seeds give different digests.
+    assert_ne!(lines[1].rsplit(',').nth(1), lines[2].rsplit(',').nth(1));
+    // Wall times live apart.
+    assert!(!text.contains("wall"));
+    assert!(fs::read_to_string(t.join("j1/timing.csv"))
+        .unwrap()
+        .starts_with("id,hash,wall_time_s"));
+    // Running again resumes: nothing is recomputed, the table is the same.
+    let before = fs::metadata(t.join("j1/runs")).unwrap().modified().unwrap();
+    let o = sweep(&[spec, "--out", &d("j1"), "--jobs", "2"]);
+    assert!(o.status.success());
+    assert_eq!(
+        fs::metadata(t.join("j1/runs")).unwrap().modified().unwrap(),
+        before
+    );
+    assert_eq!(fs::read_to_string(t.join("j1/results.csv")).unwrap(), text);
+    fs::remove_dir_all(&t).ok();
+}
+
+#[test]
+fn a_failing_run_is_recorded_and_the_others_finish() {
+    let t = common::tempdir("sweep-fail");
+    // A negative rate fails validation for those grid points only.
+    let spec = write_sweep(&t, ", \"-1.0\"");
+    let out = t.join("o");
+    let o = sweep(&[
+        spec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = fs::read_to_string(out.join("results.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), 18);
+    let failed: Vec<&&str> = rows.iter().filter(|r| r.contains(",failed,")).collect();
+    assert_eq!(failed.len(), 6);
+    assert!(
+        failed.iter().all(|r| r.contains("traffic.rate_hz")),
+        "{failed:?}"
+    );
+    fs::remove_dir_all(&t).ok();
+}
+
+#[test]
+fn bad_sweep_files_exit_2() {
+    let t = common::tempdir("sweep-bad");
+    let p = t.join("s.ron");
+    fs::write(&p, "Sweep(name: \"x\", base: \"nope.ron\", seeds: [1])").unwrap();
+    let o = sweep(&[p.to_str().unwrap(), "--out", t.join("o").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope.ron"));
+    fs::write(&p, "Sweep(name: \"x\", base: \"b.ron\", seeds: [])").unwrap();
+    let o = sweep(&[p.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("seeds"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let spec = write_sweep(&t, "");
+    let o = sweep(&[spec.to_str().unwrap(), "--shard", "3/3"]);
+    assert_eq!(o.status.code(), Some(2));
+    fs::remove_dir_all(&t).ok();
+}
