@@ -130,7 +130,12 @@ mod tests {
     #[test]
     fn near_destinations_go_direct() {
         let cfg = TopologyConfig::default();
-        let r = select_relays(&cfg, [0.0; 3], [1000.0, 0.0, 0.0], &[(2, [500.0, 0.0, 0.0])]);
+        let r = select_relays(
+            &cfg,
+            [0.0; 3],
+            [1000.0, 0.0, 0.0],
+            &[(2, [500.0, 0.0, 0.0])],
+        );
         assert!(r.is_empty());
     }
 
@@ -151,9 +156,24 @@ mod tests {
     #[test]
     fn modes_force_the_choice() {
         let others = [(3, [500.0, 0.0, 0.0])];
-        let lin = TopologyConfig { mode: TopologyMode::ForceLinear, ..TopologyConfig::default() };
-        assert_eq!(select_relays(&lin, [0.0; 3], [1000.0, 0.0, 0.0], &others), vec![3]);
-        let con = TopologyConfig { mode: TopologyMode::ForceContending, ..TopologyConfig::default() };
-        assert!(select_relays(&con, [0.0; 3], [3000.0, 0.0, 0.0], &[(3, [1500.0, 0.0, 0.0])]).is_empty());
+        let lin = TopologyConfig {
+            mode: TopologyMode::ForceLinear,
+            ..TopologyConfig::default()
+        };
+        assert_eq!(
+            select_relays(&lin, [0.0; 3], [1000.0, 0.0, 0.0], &others),
+            vec![3]
+        );
+        let con = TopologyConfig {
+            mode: TopologyMode::ForceContending,
+            ..TopologyConfig::default()
+        };
+        assert!(select_relays(
+            &con,
+            [0.0; 3],
+            [3000.0, 0.0, 0.0],
+            &[(3, [1500.0, 0.0, 0.0])]
+        )
+        .is_empty());
     }
 }
