@@ -1,3 +1,4 @@
-//! Topology selection, traffic, neighbour tables (DESIGN.md §6, §7).
+//! Topology selection, spatial culling, neighbour tables (DESIGN.md §6, §7, §13).
 
+pub mod grid;
 pub mod topology;

@@ -108,5 +108,6 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
         traffic_start,
         bin,
         end,
+        force_grid: false,
     }
 }

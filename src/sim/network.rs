@@ -29,6 +29,7 @@ use crate::phy::{
 
 use super::record::Recorder;
 use crate::acoustic::ChannelModel;
+use crate::net::grid::SpatialGrid;
 
 use rand::RngExt;
 
@@ -196,6 +197,8 @@ pub struct NetworkSetup<'a> {
     pub bin: SimDuration,
     /// End of the run.
     pub end: SimTime,
+    /// Use the spatial grid even for small populations (tests).
+    pub force_grid: bool,
 }
 
 /// The network and its event queue.
@@ -226,7 +229,17 @@ pub struct Network {
     /// Digest and trace.
     pub rec: Recorder,
     error: Option<String>,
+    /// Receiver culling for large populations (`None`: visit everyone).
+    grid: Option<SpatialGrid>,
+    candidates: Vec<NodeId>,
 }
+
+/// Populations above this use the spatial grid to cull receivers.
+pub const GRID_MIN_NODES: usize = 48;
+
+/// Slack added to the range for the grid's cell width, m: covers motion
+/// between position updates and during a propagation delay.
+const GRID_SLACK_M: f64 = 200.0;
 
 impl Network {
     /// Build the network; schedules the first packet of every source.
@@ -293,7 +306,16 @@ impl Network {
             end: setup.end,
             rec,
             error: None,
+            grid: None,
+            candidates: Vec::new(),
         };
+        if n > GRID_MIN_NODES || setup.force_grid {
+            let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
+            net.grid = Some(SpatialGrid::new(
+                setup.modem.max_range_m + GRID_SLACK_M,
+                &pos,
+            ));
+        }
         for i in 0..net.sources.len() {
             let first = match net.sources[i].arrivals.clone() {
                 Arrivals::Poisson(rate) => {
@@ -324,6 +346,9 @@ impl Network {
     /// Update what the network knows of node `n`'s motion (vehicle ticks).
     pub fn set_kinematics(&mut self, n: NodeId, kin: Kinematics) {
         self.nodes[n as usize].kin = kin;
+        if let Some(g) = self.grid.as_mut() {
+            g.update(n, kin.pos);
+        }
     }
 
     /// The first internal error, if any (a MAC asked for the impossible).
@@ -589,7 +614,16 @@ impl Network {
         let c = self.timing.sound_speed_mps;
         let mut pending = 1u32;
         let dst = f.dst;
-        for r in 0..self.nodes.len() as NodeId {
+        let mut dst_reached = false;
+        let mut cands = std::mem::take(&mut self.candidates);
+        match &self.grid {
+            Some(g) => g.candidates(p_s, &mut cands),
+            None => {
+                cands.clear();
+                cands.extend(0..self.nodes.len() as NodeId);
+            }
+        }
+        for &r in &cands {
             if r == n {
                 continue;
             }
@@ -598,21 +632,9 @@ impl Network {
                 propagation_delay_s(p_s, |t| rk.pos_at(now + SimDuration::from_secs_f64(t)), c);
             let d = c * tau;
             if d > self.max_range_m {
-                if r == dst {
-                    self.stats.audience += 1;
-                    self.stats.losses[LossReason::OutOfRange.index()] += 1;
-                    self.bin_of(now).lost[LossReason::OutOfRange.index()] += 1;
-                    self.rec.rx(
-                        now,
-                        r,
-                        uid,
-                        &f,
-                        bits,
-                        RxOutcome::Lost(LossReason::OutOfRange),
-                    );
-                }
                 continue;
             }
+            dst_reached |= r == dst;
             let loss = self.channel.path_loss_db(d, self.carrier_khz);
             let signal = self.budget.rx_power(level, loss);
             let start = now + SimDuration::from_secs_f64(tau);
@@ -629,6 +651,21 @@ impl Network {
             self.stats.audience += 1;
             self.stats.in_flight += 1;
             pending += 1;
+        }
+        self.candidates = cands;
+        if !dst_reached && dst != n && (dst as usize) < self.nodes.len() {
+            // The addressed receiver is beyond range: its loss is recorded.
+            self.stats.audience += 1;
+            self.stats.losses[LossReason::OutOfRange.index()] += 1;
+            self.bin_of(now).lost[LossReason::OutOfRange.index()] += 1;
+            self.rec.rx(
+                now,
+                dst,
+                uid,
+                &f,
+                bits,
+                RxOutcome::Lost(LossReason::OutOfRange),
+            );
         }
         self.txs[slot_id as usize] = Some(TxSlot {
             frame: f,

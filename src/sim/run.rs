@@ -34,9 +34,20 @@ pub fn simulate(
     trace: Option<Box<dyn Write>>,
     progress: Option<&ProgressBar>,
 ) -> Result<RunOutput, (Error, Box<RunOutput>)> {
+    simulate_with(scn, trace, progress, false)
+}
+
+/// [`simulate`], optionally forcing the spatial grid on for any population.
+fn simulate_with(
+    scn: &Scenario,
+    trace: Option<Box<dyn Write>>,
+    progress: Option<&ProgressBar>,
+    force_grid: bool,
+) -> Result<RunOutput, (Error, Box<RunOutput>)> {
     let started = Instant::now();
     let positions = static_positions(scn);
-    let setup = network_setup(scn, &positions);
+    let mut setup = network_setup(scn, &positions);
+    setup.force_grid = force_grid;
     let bin_s = setup.bin.as_secs_f64();
     let end = setup.end;
     let mut net = Network::new(setup, Recorder::new(trace));
@@ -189,4 +200,29 @@ pub fn check_file(path: &Path, sets: &[String]) -> Result<String, Error> {
         scn.modem.name,
         scn.modem.bit_rate_bps
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spatial_grid_changes_nothing() {
+        // A population spread beyond the range, with random destinations
+        // (some out of range): culling by grid must give the same digest.
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/quickstart.ron");
+        let sets = vec![
+            "nodes=[]".to_string(),
+            "disk=Some((count: 30, radius_m: 6000.0, center_m: (0.0, 0.0, 50.0)))".to_string(),
+            "traffic.rate_hz=0.01".to_string(),
+        ];
+        let (scn, _) = scenario::load(&path, &sets, None).unwrap();
+        let a = simulate_with(&scn, None, None, false).ok().unwrap().summary;
+        let b = simulate_with(&scn, None, None, true).ok().unwrap().summary;
+        assert!(a.network.losses.out_of_range > 0);
+        assert!(a.network.receptions.audience > 0);
+        assert_eq!(a.digest, b.digest);
+        assert_eq!(a.network, b.network);
+    }
 }
