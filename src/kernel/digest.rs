@@ -5,11 +5,18 @@
 use super::SimTime;
 
 /// Incremental digest of state-changing events.
+///
+/// Records are appended to a buffer that is fed to BLAKE3 in large
+/// chunks; BLAKE3 is a streaming hash, so the digest is the same as if
+/// every field were hashed on its own, only much cheaper.
 #[derive(Clone)]
 pub struct TraceDigest {
     hasher: blake3::Hasher,
+    buf: Vec<u8>,
     records: u64,
 }
+
+const FLUSH_AT: usize = 1 << 14;
 
 impl Default for TraceDigest {
     fn default() -> Self {
@@ -20,40 +27,41 @@ impl Default for TraceDigest {
 impl TraceDigest {
     /// An empty digest.
     pub fn new() -> Self {
-        TraceDigest {
-            hasher: blake3::Hasher::new(),
-            records: 0,
-        }
+        TraceDigest { hasher: blake3::Hasher::new(), buf: Vec::with_capacity(FLUSH_AT + 256), records: 0 }
     }
 
     /// Start a record with its type tag and time.
     pub fn record(&mut self, tag: u8, time: SimTime) -> &mut Self {
         self.records += 1;
-        self.hasher.update(&[tag]);
+        if self.buf.len() >= FLUSH_AT {
+            self.hasher.update(&self.buf);
+            self.buf.clear();
+        }
+        self.buf.push(tag);
         self.u64(time.as_nanos())
     }
 
     /// Append a `u8`.
     pub fn u8(&mut self, v: u8) -> &mut Self {
-        self.hasher.update(&[v]);
+        self.buf.push(v);
         self
     }
 
     /// Append a `u16`.
     pub fn u16(&mut self, v: u16) -> &mut Self {
-        self.hasher.update(&v.to_le_bytes());
+        self.buf.extend_from_slice(&v.to_le_bytes());
         self
     }
 
     /// Append a `u32`.
     pub fn u32(&mut self, v: u32) -> &mut Self {
-        self.hasher.update(&v.to_le_bytes());
+        self.buf.extend_from_slice(&v.to_le_bytes());
         self
     }
 
     /// Append a `u64`.
     pub fn u64(&mut self, v: u64) -> &mut Self {
-        self.hasher.update(&v.to_le_bytes());
+        self.buf.extend_from_slice(&v.to_le_bytes());
         self
     }
 
@@ -70,7 +78,7 @@ impl TraceDigest {
     /// Append raw bytes, length-prefixed.
     pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
         self.u64(b.len() as u64);
-        self.hasher.update(b);
+        self.buf.extend_from_slice(b);
         self
     }
 
@@ -81,7 +89,9 @@ impl TraceDigest {
 
     /// Hex digest of everything so far (the digest can keep growing).
     pub fn hex(&self) -> String {
-        self.hasher.finalize().to_hex().to_string()
+        let mut h = self.hasher.clone();
+        h.update(&self.buf);
+        h.finalize().to_hex().to_string()
     }
 }
 
@@ -102,6 +112,16 @@ mod tests {
             .f64(f64::from_bits(0.1f64.to_bits() + 1));
         assert_ne!(a.hex(), c.hex());
         assert_eq!(a.records(), 1);
+        // Chunking does not matter: the digest equals BLAKE3 of the bytes.
+        let mut big = TraceDigest::new();
+        let mut flat = Vec::new();
+        for i in 0..10_000u64 {
+            big.record(7, SimTime(i)).u32(i as u32);
+            flat.push(7u8);
+            flat.extend_from_slice(&i.to_le_bytes());
+            flat.extend_from_slice(&(i as u32).to_le_bytes());
+        }
+        assert_eq!(big.hex(), blake3::hash(&flat).to_hex().to_string());
         // Known BLAKE3 value of the empty input.
         assert_eq!(
             TraceDigest::new().hex(),

@@ -97,6 +97,8 @@ impl ModemParams {
 pub struct LinkBudget {
     /// Source level of each power level, dB re 1 µPa at 1 m.
     pub source_level_db: Vec<f64>,
+    /// The same as linear intensities (µPa² at 1 m).
+    pub source_power: Vec<f64>,
     /// Noise level over the band, dB re 1 µPa².
     pub noise_level_db: f64,
     /// Noise power over the band, linear (µPa²).
@@ -115,12 +117,14 @@ impl LinkBudget {
     /// The budget of `modem` in `channel`.
     pub fn new(modem: &ModemParams, channel: &ChannelModel) -> LinkBudget {
         let nl = channel.noise_level_db(modem.carrier_khz, modem.bandwidth_hz);
+        let sl: Vec<f64> = modem
+            .power_levels_w
+            .iter()
+            .map(|&p| source_level_db(p, modem.efficiency, modem.directivity_db))
+            .collect();
         LinkBudget {
-            source_level_db: modem
-                .power_levels_w
-                .iter()
-                .map(|&p| source_level_db(p, modem.efficiency, modem.directivity_db))
-                .collect(),
+            source_power: sl.iter().map(|&l| from_db(l)).collect(),
+            source_level_db: sl,
             noise_level_db: nl,
             noise_power: from_db(nl),
             detect_snr: from_db(modem.detection_threshold_db),
@@ -133,7 +137,13 @@ impl LinkBudget {
     /// Received signal power (linear, µPa²) at power level `level` after a
     /// path loss of `loss_db`.
     pub fn rx_power(&self, level: usize, loss_db: f64) -> f64 {
-        from_db(self.source_level_db[level] - loss_db)
+        self.source_power[level] * from_db(-loss_db)
+    }
+
+    /// Received power at `level` through a linear channel gain `gain`
+    /// (`10^(−loss/10)`), as [`LinkBudget::rx_power`] computes it.
+    pub fn rx_power_gain(&self, level: usize, gain: f64) -> f64 {
+        self.source_power[level] * gain
     }
 
     /// SNR in dB of a received power.

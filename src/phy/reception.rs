@@ -1,18 +1,29 @@
-//! Reception at one node: interference bookkeeping over each reception's
-//! interval, half-duplex, and the decision with a reason for every loss.
+//! Reception at one node: interference over each reception's interval,
+//! half-duplex, and the decision with a reason for every loss.
+//!
+//! The ledger ([`RxState`]) learns of an arrival when its frame is sent —
+//! the sender knows when it will start and end at every receiver — so no
+//! event is needed at arrival start: the decision at arrival end looks at
+//! every other arrival and every own transmission that overlapped the
+//! interval (intervals are half-open, `[start, end)`). Causality holds
+//! because an interferer that starts before a decision was sent before it.
 //!
 //! SINR model (default): a reception is decoded against the worst
-//! interference seen at any instant of its interval (interference only
-//! changes at arrival starts and ends, so the maximum over those instants
-//! is the maximum over the interval). One uniform draw `u` from the
-//! receiver's stream decides: `u < PER(SNR)` is a loss to bit errors (the
-//! frame would have failed without interference), `u < PER(SINR)` a loss
-//! to collision, otherwise the frame is received. Coupling both outcomes to
-//! the same draw keeps "collision" meaning "lost because of interference".
+//! interference at any instant of its interval (the interference sum only
+//! changes at arrival starts, so the maximum over the starts inside the
+//! interval, and its own start, is the maximum over the interval). One
+//! uniform draw `u` from the receiver's stream decides: `u < PER(SNR)` is a
+//! loss to bit errors (the frame would have failed without interference),
+//! `u < PER(SINR)` a loss to collision, otherwise the frame is received.
+//! Coupling both outcomes to the same draw keeps "collision" meaning "lost
+//! because of interference".
 //!
 //! "Destroy" model: any overlap with another arrival at the receiver
 //! destroys both (the textbook ALOHA assumption); frames without overlap
 //! then still face bit errors at their SNR.
+//!
+//! Half-duplex: an arrival that overlaps any transmission of the receiver
+//! itself is lost.
 
 use serde::{Deserialize, Serialize};
 
@@ -92,7 +103,7 @@ pub enum RxOutcome {
     Lost(LossReason),
 }
 
-/// One frame arriving at one node.
+/// One frame arriving at one node, as decided at its end.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reception {
     /// Transmission id.
@@ -103,9 +114,7 @@ pub struct Reception {
     pub start: SimTime,
     /// Arrival end.
     pub end: SimTime,
-    /// Sum of the other arrivals' powers now.
-    interference: f64,
-    /// Worst interference over the interval so far.
+    /// Worst interference over the interval.
     pub max_interference: f64,
     /// Another arrival overlapped this one.
     pub overlapped: bool,
@@ -113,77 +122,87 @@ pub struct Reception {
     pub half_duplex: bool,
 }
 
-/// Reception state of one node.
+#[derive(Clone, Debug)]
+struct Arrival {
+    tx: u64,
+    signal: f64,
+    start: SimTime,
+    end: SimTime,
+    decided: bool,
+}
+
+/// Reception ledger of one node: arrivals announced by their senders and
+/// the node's own transmissions, kept while they can still overlap an
+/// undecided arrival.
 #[derive(Clone, Debug, Default)]
 pub struct RxState {
-    active: Vec<Reception>,
-    transmitting: bool,
+    arrivals: Vec<Arrival>,
+    own_tx: Vec<(SimTime, SimTime)>,
 }
 
 impl RxState {
-    /// Arrivals in progress.
-    pub fn active(&self) -> &[Reception] {
-        &self.active
+    /// An arrival of transmission `tx` with power `signal` over `[start, end)`.
+    pub fn announce(&mut self, tx: u64, signal: f64, start: SimTime, end: SimTime) {
+        self.arrivals.push(Arrival { tx, signal, start, end, decided: false });
     }
 
-    /// Is the node transmitting?
-    pub fn transmitting(&self) -> bool {
-        self.transmitting
+    /// The node transmits over `[start, end)`.
+    pub fn transmit(&mut self, start: SimTime, end: SimTime) {
+        self.own_tx.push((start, end));
     }
 
-    /// Is any arrival in progress (carrier sense)?
-    pub fn busy(&self) -> bool {
-        !self.active.is_empty()
+    /// Is the node transmitting at `now`?
+    pub fn transmitting(&self, now: SimTime) -> bool {
+        self.own_tx.iter().any(|&(a, b)| a <= now && now < b)
     }
 
-    /// An arrival of transmission `tx` with power `signal` begins now.
-    pub fn begin(&mut self, tx: u64, signal: f64, start: SimTime, end: SimTime) {
-        let mut others = 0.0;
-        let overlapped = !self.active.is_empty();
-        for r in &mut self.active {
-            others += r.signal;
-            r.interference += signal;
-            r.overlapped = true;
-            if r.interference > r.max_interference {
-                r.max_interference = r.interference;
+    /// Is any arrival in progress at `now` (carrier sense)?
+    pub fn busy(&self, now: SimTime) -> bool {
+        self.arrivals.iter().any(|a| a.start <= now && now < a.end)
+    }
+
+    /// Number of entries kept (for tests of the pruning).
+    pub fn kept(&self) -> usize {
+        self.arrivals.len() + self.own_tx.len()
+    }
+
+    /// The arrival of `tx` ends at `now`: its interference, overlap and
+    /// half-duplex status over its whole interval.
+    pub fn finish(&mut self, tx: u64, now: SimTime) -> Option<Reception> {
+        let j = self.arrivals.iter().position(|a| a.tx == tx && !a.decided)?;
+        let (s, e, signal) = (self.arrivals[j].start, self.arrivals[j].end, self.arrivals[j].signal);
+        let overlaps = |a: &Arrival| a.start < e && s < a.end;
+        let mut overlapped = false;
+        let mut worst = 0.0f64;
+        // Interference at each instant where it can rise: our start and
+        // every other start inside our interval.
+        for (i, a) in self.arrivals.iter().enumerate() {
+            if i == j || !overlaps(a) {
+                continue;
             }
+            overlapped = true;
+            let t = if a.start > s { a.start } else { s };
+            let at_t: f64 = self
+                .arrivals
+                .iter()
+                .enumerate()
+                .filter(|&(k, b)| k != j && b.start <= t && t < b.end)
+                .map(|(_, b)| b.signal)
+                .sum();
+            worst = worst.max(at_t);
         }
-        self.active.push(Reception {
-            tx,
-            signal,
-            start,
-            end,
-            interference: others,
-            max_interference: others,
-            overlapped,
-            half_duplex: self.transmitting,
-        });
+        let half_duplex = self.own_tx.iter().any(|&(a, b)| a < e && s < b);
+        self.arrivals[j].decided = true;
+        self.prune(now);
+        Some(Reception { tx, signal, start: s, end: e, max_interference: worst, overlapped, half_duplex })
     }
 
-    /// The arrival of `tx` ends now: remove it and return it.
-    pub fn end(&mut self, tx: u64) -> Option<Reception> {
-        let i = self.active.iter().position(|r| r.tx == tx)?;
-        let done = self.active.remove(i);
-        // Recompute from scratch rather than subtract, so no rounding
-        // residue accumulates over a long run.
-        let total: f64 = self.active.iter().map(|r| r.signal).sum();
-        for r in &mut self.active {
-            r.interference = (total - r.signal).max(0.0);
-        }
-        Some(done)
-    }
-
-    /// The node starts transmitting: every arrival in progress is lost.
-    pub fn start_transmit(&mut self) {
-        self.transmitting = true;
-        for r in &mut self.active {
-            r.half_duplex = true;
-        }
-    }
-
-    /// The node's transmission ended.
-    pub fn stop_transmit(&mut self) {
-        self.transmitting = false;
+    /// Drop what can no longer overlap an undecided or future arrival:
+    /// everything that ended by `now` and before the earliest undecided start.
+    fn prune(&mut self, now: SimTime) {
+        let horizon = self.arrivals.iter().filter(|a| !a.decided).map(|a| a.start).min().unwrap_or(now).min(now);
+        self.arrivals.retain(|a| !(a.decided && a.end <= horizon));
+        self.own_tx.retain(|&(_, b)| b > horizon);
     }
 }
 
@@ -242,6 +261,7 @@ mod tests {
     fn budget() -> LinkBudget {
         LinkBudget {
             source_level_db: vec![180.0],
+            source_power: vec![1e18],
             noise_level_db: 0.0,
             noise_power: 1.0,
             detect_snr: 10.0,
@@ -254,42 +274,70 @@ mod tests {
     #[test]
     fn worst_interference_over_the_interval() {
         let mut s = RxState::default();
-        s.begin(1, 1000.0, SimTime(0), SimTime(100));
-        s.begin(2, 50.0, SimTime(10), SimTime(20));
-        s.begin(3, 30.0, SimTime(15), SimTime(40));
-        s.end(2).unwrap();
-        s.begin(4, 10.0, SimTime(30), SimTime(60));
-        let r = s.end(1).unwrap();
-        // Worst instant is 15..20 with 50 + 30; later 30 + 10 is smaller.
-        assert_eq!(r.max_interference, 80.0);
-        assert!(r.overlapped);
-        let r3 = s.end(3).unwrap();
+        s.announce(1, 1000.0, SimTime(0), SimTime(100));
+        s.announce(2, 50.0, SimTime(10), SimTime(20));
+        s.announce(3, 30.0, SimTime(15), SimTime(40));
+        s.announce(4, 10.0, SimTime(30), SimTime(60));
+        let r2 = s.finish(2, SimTime(20)).unwrap();
+        // Frame 2 saw 1000 from its start, plus 30 from t = 15.
+        assert_eq!(r2.max_interference, 1030.0);
+        let r3 = s.finish(3, SimTime(40)).unwrap();
         // Frame 3 saw 1000 + 50 at its start.
         assert_eq!(r3.max_interference, 1050.0);
-        let r4 = s.end(4).unwrap();
+        let r4 = s.finish(4, SimTime(60)).unwrap();
         assert_eq!(r4.max_interference, 1030.0);
-        assert!(s.end(4).is_none());
-        assert!(!s.busy());
+        let r1 = s.finish(1, SimTime(100)).unwrap();
+        // Worst instant is 15..20 with 50 + 30; later 30 + 10 is smaller.
+        assert_eq!(r1.max_interference, 80.0);
+        assert!(r1.overlapped);
+        assert!(s.finish(4, SimTime(100)).is_none());
+        assert!(!s.busy(SimTime(100)));
+        assert_eq!(s.kept(), 0, "everything decided and past is pruned");
     }
 
     #[test]
-    fn half_duplex_marks_arrivals_during_transmission() {
+    fn touching_intervals_do_not_overlap() {
         let mut s = RxState::default();
-        s.begin(1, 1000.0, SimTime(0), SimTime(100));
-        s.start_transmit();
-        s.begin(2, 1000.0, SimTime(5), SimTime(50));
-        s.stop_transmit();
-        s.begin(3, 1000.0, SimTime(60), SimTime(70));
+        s.announce(1, 1.0, SimTime(0), SimTime(10));
+        s.announce(2, 1.0, SimTime(10), SimTime(20));
+        let r1 = s.finish(1, SimTime(10)).unwrap();
+        let r2 = s.finish(2, SimTime(20)).unwrap();
+        assert!(!r1.overlapped && !r2.overlapped);
+        assert_eq!(r2.max_interference, 0.0);
+    }
+
+    #[test]
+    fn half_duplex_marks_arrivals_overlapping_own_transmissions() {
+        let mut s = RxState::default();
+        s.announce(1, 1000.0, SimTime(0), SimTime(100));
+        s.transmit(SimTime(5), SimTime(55));
+        s.announce(2, 1000.0, SimTime(50), SimTime(70));
+        s.announce(3, 1000.0, SimTime(60), SimTime(70));
+        assert!(s.transmitting(SimTime(54)) && !s.transmitting(SimTime(55)));
+        assert!(s.busy(SimTime(0)) && !s.busy(SimTime(100)));
         let b = budget();
-        for tx in [1, 2] {
-            let r = s.end(tx).unwrap();
-            assert_eq!(
-                decide(&r, &b, CollisionModel::Sinr, 100, 0.99),
-                RxOutcome::Lost(LossReason::HalfDuplex)
-            );
+        let r2 = s.finish(2, SimTime(70)).unwrap();
+        assert_eq!(decide(&r2, &b, CollisionModel::Sinr, 100, 0.99), RxOutcome::Lost(LossReason::HalfDuplex));
+        let r3 = s.finish(3, SimTime(70)).unwrap();
+        assert!(!r3.half_duplex);
+        let r1 = s.finish(1, SimTime(100)).unwrap();
+        assert!(r1.half_duplex);
+    }
+
+    #[test]
+    fn pruning_keeps_what_an_undecided_arrival_still_needs() {
+        let mut s = RxState::default();
+        s.announce(1, 5.0, SimTime(0), SimTime(1000)); // long frame
+        for k in 0..50u64 {
+            s.announce(10 + k, 1.0, SimTime(10 * k + 1), SimTime(10 * k + 5));
+            s.finish(10 + k, SimTime(10 * k + 5));
         }
-        let r = s.end(3).unwrap();
-        assert!(!r.half_duplex);
+        // The short ones are kept while the long one is undecided...
+        assert_eq!(s.kept(), 51);
+        let r = s.finish(1, SimTime(1000)).unwrap();
+        assert_eq!(r.max_interference, 1.0);
+        // ...and all go once it is decided.
+        assert_eq!(s.kept(), 0);
     }
 
     #[test]
@@ -300,7 +348,6 @@ mod tests {
             signal,
             start: SimTime(0),
             end: SimTime(1),
-            interference: 0.0,
             max_interference: interf,
             overlapped,
             half_duplex: false,

@@ -11,9 +11,13 @@
 //!   `out_of_range` loss.
 //! - Received power uses the same distance `c·τ`; the delay is rounded to
 //!   the nanosecond once.
-//! - Receive energy is charged while at least one arrival is in progress
-//!   (the union of arrival intervals); idle energy for the rest of the time
-//!   not spent transmitting.
+//! - Receive energy is charged for the airtime of every frame decoded at a
+//!   node (SNR above the detection threshold, not lost to half-duplex),
+//!   as ns-3's UAN energy model does; idle energy for the rest of the time
+//!   not spent transmitting or receiving.
+//! - Arrival starts are not events: the sender announces each arrival to
+//!   the receiver's ledger, and the decision at arrival end sees every
+//!   overlap (see `phy::reception`).
 
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{EventQueue, NodeId, Popped, SimDuration, SimTime, StreamRng};
@@ -36,15 +40,6 @@ use rand::RngExt;
 /// One-shot events of the network.
 #[derive(Debug, Clone)]
 pub enum Event {
-    /// A frame starts arriving at `rx` with power `signal` (µPa²).
-    ArrivalStart {
-        /// Receiver.
-        rx: NodeId,
-        /// Transmission slot.
-        tx: u32,
-        /// Received power, linear.
-        signal: f64,
-    },
     /// A frame's arrival at `rx` ends: decide it.
     ArrivalEnd {
         /// Receiver.
@@ -140,8 +135,8 @@ struct NetNode {
     tx_until: SimTime,
     tx_energy_j: f64,
     tx_time: SimDuration,
+    /// Time spent decoding detected frames (receive energy is charged for it).
     rx_time: SimDuration,
-    rx_busy_since: SimTime,
     /// (final destination, seq) of the last DATA this node originated.
     last_data: Option<u64>,
 }
@@ -232,7 +227,12 @@ pub struct Network {
     /// Receiver culling for large populations (`None`: visit everyone).
     grid: Option<SpatialGrid>,
     candidates: Vec<NodeId>,
+    /// Per ordered pair (a·n + b): last distance and its gain.
+    gain_cache: Vec<(f64, f64)>,
 }
+
+/// Populations up to this size cache pair gains (n² entries).
+const GAIN_CACHE_MAX_NODES: usize = 1024;
 
 /// Populations above this use the spatial grid to cull receivers.
 pub const GRID_MIN_NODES: usize = 48;
@@ -270,7 +270,6 @@ impl Network {
                 tx_energy_j: 0.0,
                 tx_time: SimDuration::ZERO,
                 rx_time: SimDuration::ZERO,
-                rx_busy_since: SimTime::ZERO,
                 last_data: None,
             });
         }
@@ -308,6 +307,7 @@ impl Network {
             error: None,
             grid: None,
             candidates: Vec::new(),
+            gain_cache: if n <= GAIN_CACHE_MAX_NODES { vec![(f64::NAN, 0.0); n * n] } else { Vec::new() },
         };
         if n > GRID_MIN_NODES || setup.force_grid {
             let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
@@ -365,19 +365,8 @@ impl Network {
     /// Handle one network event at `now`.
     pub fn handle_event(&mut self, now: SimTime, ev: Event) {
         match ev {
-            Event::ArrivalStart { rx, tx, signal } => {
-                let airtime = self
-                    .timing
-                    .airtime(self.txs[tx as usize].as_ref().expect("live tx").bits);
-                let node = &mut self.nodes[rx as usize];
-                if !node.rx.busy() {
-                    node.rx_busy_since = now;
-                }
-                node.rx.begin(tx as u64, signal, now, now + airtime);
-            }
             Event::ArrivalEnd { rx, tx } => self.arrival_end(now, rx, tx),
             Event::TxEnd { node, tx } => {
-                self.nodes[node as usize].rx.stop_transmit();
                 self.release(tx);
                 self.mac_input(now, node, MacInput::TxDone);
             }
@@ -405,12 +394,12 @@ impl Network {
     fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32) {
         self.stats.in_flight -= 1;
         let node = &mut self.nodes[rx as usize];
-        let rec = node.rx.end(tx as u64).expect("arrival in progress");
-        if !node.rx.busy() {
-            node.rx_time += now.saturating_since(node.rx_busy_since);
-        }
+        let rec = node.rx.finish(tx as u64, now).expect("arrival announced");
         let slot = self.txs[tx as usize].as_ref().expect("live tx");
         let bits = slot.bits;
+        if !rec.half_duplex && rec.signal >= self.budget.detect_snr * self.budget.noise_power {
+            node.rx_time += rec.end - rec.start;
+        }
         let u = if needs_draw(&rec, &self.budget) {
             node.decode_rng.random::<f64>()
         } else {
@@ -422,10 +411,10 @@ impl Network {
             RxOutcome::Received => {
                 self.stats.received += 1;
                 self.bin_of(now).received += 1;
-                // Hand the frame to the MAC without cloning it.
-                let slot = self.txs[tx as usize].take().expect("live tx");
-                self.mac_input(now, rx, MacInput::Received(&slot.frame));
-                self.txs[tx as usize] = Some(slot);
+                // The frame is borrowed from its slot, not cloned.
+                let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
+                let out = call_mac(&mut self.nodes[rx as usize], &self.timing, now, rx, MacInput::Received(frame));
+                self.apply_all(now, rx, out);
             }
             RxOutcome::Lost(r) => {
                 self.stats.losses[r.index()] += 1;
@@ -480,19 +469,11 @@ impl Network {
 
     /// Feed `input` to node `n`'s MAC and carry out its actions.
     pub fn mac_input(&mut self, now: SimTime, n: NodeId, input: MacInput) {
-        let mut out = Vec::new();
-        {
-            let node = &mut self.nodes[n as usize];
-            let kin = node.kin;
-            let ctx = MacCtx {
-                now,
-                me: n,
-                pos: kin.pos_at(now),
-                vel: kin.vel,
-                timing: &self.timing,
-            };
-            node.mac.handle(&ctx, input, &mut node.mac_rng, &mut out);
-        }
+        let out = call_mac(&mut self.nodes[n as usize], &self.timing, now, n, input);
+        self.apply_all(now, n, out);
+    }
+
+    fn apply_all(&mut self, now: SimTime, n: NodeId, out: Vec<MacAction>) {
         for a in out {
             self.apply(now, n, a);
         }
@@ -555,6 +536,24 @@ impl Network {
         }
     }
 
+    /// Linear channel gain `10^(−loss/10)` over `d` metres from `a` to `b`,
+    /// cached per pair while the distance stays bit-identical (static nodes).
+    fn gain(&mut self, a: NodeId, b: NodeId, d: f64) -> f64 {
+        let n = self.nodes.len();
+        let compute = |d: f64| crate::acoustic::from_db(-self.channel.path_loss_db(d, self.carrier_khz));
+        if self.gain_cache.is_empty() {
+            return compute(d);
+        }
+        let i = a as usize * n + b as usize;
+        let (cd, cg) = self.gain_cache[i];
+        if cd.to_bits() == d.to_bits() {
+            return cg;
+        }
+        let g = compute(d);
+        self.gain_cache[i] = (d, g);
+        g
+    }
+
     fn fail(&mut self, msg: String) {
         if self.error.is_none() {
             self.error = Some(msg);
@@ -602,7 +601,7 @@ impl Network {
             node.tx_until = now + airtime;
             node.tx_time += airtime;
             node.tx_energy_j += self.power_levels_w[level] * airtime.as_secs_f64();
-            node.rx.start_transmit();
+            node.rx.transmit(now, now + airtime);
         }
         let slot_id = match self.free.pop() {
             Some(i) => i,
@@ -635,19 +634,11 @@ impl Network {
                 continue;
             }
             dst_reached |= r == dst;
-            let loss = self.channel.path_loss_db(d, self.carrier_khz);
-            let signal = self.budget.rx_power(level, loss);
+            let gain = self.gain(n, r, d);
+            let signal = self.budget.rx_power_gain(level, gain);
             let start = now + SimDuration::from_secs_f64(tau);
-            self.queue.schedule(
-                start,
-                Event::ArrivalStart {
-                    rx: r,
-                    tx: slot_id,
-                    signal,
-                },
-            );
-            self.queue
-                .schedule(start + airtime, Event::ArrivalEnd { rx: r, tx: slot_id });
+            self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
+            self.queue.schedule(start + airtime, Event::ArrivalEnd { rx: r, tx: slot_id });
             self.stats.audience += 1;
             self.stats.in_flight += 1;
             pending += 1;
@@ -708,11 +699,7 @@ impl Network {
         let mut rx_time = 0.0;
         let mut idle_j = 0.0;
         for n in &self.nodes {
-            let mut r = n.rx_time;
-            if n.rx.busy() {
-                r += t_end.saturating_since(n.rx_busy_since);
-            }
-            let r = r.as_secs_f64().min(secs);
+            let r = n.rx_time.as_secs_f64().min(secs);
             rx_time += r;
             idle_j += self.idle_power_w * (secs - r - n.tx_time.as_secs_f64()).max(0.0);
         }
@@ -793,6 +780,15 @@ impl Network {
         }
         now
     }
+}
+
+/// Feed one input to a node's MAC and collect its actions.
+fn call_mac(node: &mut NetNode, timing: &MacTiming, now: SimTime, n: NodeId, input: MacInput) -> Vec<MacAction> {
+    let mut out = Vec::new();
+    let kin = node.kin;
+    let ctx = MacCtx { now, me: n, pos: kin.pos_at(now), vel: kin.vel, timing };
+    node.mac.handle(&ctx, input, &mut node.mac_rng, &mut out);
+    out
 }
 
 fn exp_interval(rng: &mut StreamRng, rate_hz: f64) -> SimDuration {
