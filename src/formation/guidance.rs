@@ -16,7 +16,11 @@
 //!   `[u_min, u_max]`. When `max_heading_offset_rad` is set and the path
 //!   heading ψ_cd is given, ψ_d is kept within that offset of ψ_cd, so a
 //!   vehicle ahead of its slot slows down (the projection shrinks) instead
-//!   of turning round — an under-actuated vehicle cannot back up.
+//!   of turning round — an under-actuated vehicle cannot back up. This is
+//!   also where the region's heading tolerance θ_h naturally acts for an
+//!   under-actuated vehicle (its heading is tied to its velocity, so the
+//!   heading gradient ∂P/∂ψ of `region` has no free DOF to act on): set
+//!   `max_heading_offset_rad = θ_h` to keep ψ_d inside the tolerance.
 //! - Line-of-sight path following ([`los_heading`]): with cross-track error
 //!   e (positive to starboard) and look-ahead Δ, `ψ_d = ψ_path − atan(e/Δ)`.
 //!   [`depth_pitch_los`] is its vertical analogue for a depth reference.

@@ -12,7 +12,7 @@
 //! How the pieces combine for vehicle i (paper eqs. 20, 25, 27–28, 33):
 //!
 //! ```text
-//! slot c_i       = p_cd + R(ψ_cd) o_i                 (shape, path::slot_reference)
+//! slot c_i       = p_cd + R(ψ_cd) o_i                 (shape::offsets, Path::slot_reference)
 //! Δξ_i           = ∂P/∂p at p_i − c_i                 (region::RegionParams::gradient)
 //! Δρ_ij          = ∂Q/∂p at p_i − p_j  (+ obstacles)  (collision)
 //! Δε_i           = α_i Δξ_i + γ Σ_j Δρ_ij             (guidance::delta_epsilon)

@@ -4,7 +4,7 @@
 //! # Region (interpretation)
 //!
 //! Vehicle i must stay in a ring around its reference point `c_i` (its slot
-//! `p_cd + R(ψ_cd) o_i`, see `path::slot_reference`). With `δp = p_i − c_i`,
+//! `p_cd + R(ψ_cd) o_i`, see `Path::slot_reference`). With `δp = p_i − c_i`,
 //! `r² = δx² + δy²` and `δψ = wrap(ψ_i − ψ_ref)` the region is four scalar
 //! inequalities `f_l ≤ 0`:
 //!
