@@ -233,6 +233,7 @@ mod tests {
             ack,
             retry_limit: 2,
             backoff_max_s: 1.0,
+            cw_min_slots: 2,
             cw_max_slots: 8,
             queue_limit: 4,
         }

@@ -7,10 +7,17 @@
 //! so it can be tested with hand-written input sequences and exact times.
 
 pub mod aloha;
+mod common;
+pub mod contending;
 pub mod frame;
+mod handshake;
+pub mod linear;
+pub mod rts_cts;
 mod timing;
 
+pub use common::contention_window;
 pub use frame::{Frame, FrameKind, HopInfo, BROADCAST};
+pub use handshake::Handshake;
 pub use timing::MacTiming;
 
 use serde::{Deserialize, Serialize};
@@ -186,8 +193,16 @@ pub struct MacConfig {
     /// `[0, backoff_max_s · 2^attempt]`, s.
     #[serde(default = "default_backoff")]
     pub backoff_max_s: f64,
-    /// Contending/RTS-CTS: contention window in slots before the first
-    /// attempt after a timeout doubles up to this many slots.
+    /// Handshake protocols (RTS/CTS, contending, linear): the contention
+    /// window, in backoff slots, after `k` timeouts of the packet at the
+    /// head of the queue is `min(cw_min_slots · 2^k, cw_max_slots)`; a
+    /// backoff is a uniform whole number of slots in `[0, window − 1]`
+    /// (see [`contention_window`]). `k = 0` is the window drawn from when a
+    /// deferral held a waiting packet back.
+    #[serde(default = "default_cw_min")]
+    pub cw_min_slots: u32,
+    /// Upper bound of the doubling contention window, slots (it caps the
+    /// window even below `cw_min_slots`).
     #[serde(default = "default_cw_max")]
     pub cw_max_slots: u32,
     /// Transmit queue capacity, packets.
@@ -201,6 +216,9 @@ fn default_retries() -> u32 {
 fn default_backoff() -> f64 {
     2.0
 }
+fn default_cw_min() -> u32 {
+    2
+}
 fn default_cw_max() -> u32 {
     64
 }
@@ -212,6 +230,9 @@ impl MacConfig {
     /// Reject meaningless values.
     pub fn validate(&self) -> Result<(), FieldError> {
         check::non_negative("backoff_max_s", self.backoff_max_s)?;
+        if self.cw_min_slots == 0 {
+            return Err(FieldError::new("cw_min_slots", "expected at least 1 slot"));
+        }
         if self.cw_max_slots == 0 {
             return Err(FieldError::new("cw_max_slots", "expected at least 1 slot"));
         }
@@ -256,7 +277,8 @@ impl MacKind {
 pub fn build(cfg: &MacConfig, me: NodeId) -> Box<dyn Mac> {
     match cfg.kind {
         MacKind::Aloha => Box::new(aloha::Aloha::new(me, cfg)),
-        // Until the handshake protocols land, every kind runs ALOHA.
-        _ => Box::new(aloha::Aloha::new(me, cfg)),
+        MacKind::RtsCts => Box::new(rts_cts::new(me, cfg)),
+        MacKind::Contending => Box::new(contending::new(me, cfg)),
+        MacKind::Linear => Box::new(linear::new(me, cfg)),
     }
 }

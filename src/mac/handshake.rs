@@ -1,0 +1,679 @@
+//! The exchange engine behind [`rts_cts`](super::rts_cts),
+//! [`contending`](super::contending) and [`linear`](super::linear).
+//!
+//! An exchange is a chain of hop frames in which the receiver of each
+//! frame sends the next one:
+//! - direct: `RTS S→D, CTS D→S, DATA S→D, ACK D→S` (steps 0–3);
+//! - relayed (linear): `RTS S→R, RTS R→D, CTS D→R, CTS R→S, DATA S→R,
+//!   DATA R→D, ACK D→R, ACK R→S` (steps 0–7).
+//!
+//! Every participant learns the chain from the RTS it receives (origin,
+//! final destination, relay = the RTS's `dst` when it differs from its
+//! `final_dst`, or its `src` when that differs from its `origin`, sequence
+//! number, DATA size). After sending step `j` a node waits for the next
+//! step addressed to it, with a timeout; on receiving it, it sends the
+//! following step. The flavour decides *when* a step starts — right after
+//! the previous one is received (plus turnaround: `rts_cts`), or on the
+//! slot grid of the exchange (`contending`, `linear`) — and what frames
+//! carry (a BTS after each CTS, aggregated hop records). All frames of an
+//! exchange carry the packet's `origin`, `final_dst` and `seq`, which
+//! identify it.
+
+use super::common::{before, frame_bits, guard, sent_at, Core, Tx, EPS};
+use super::{
+    Frame, FrameKind, HopInfo, Mac, MacAction, MacConfig, MacCtx, MacInput, MacTiming, PacketFate,
+    TimerKind, BROADCAST,
+};
+use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
+
+/// Which protocol the engine runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Flavor {
+    /// Plain MACA-style handshake, replies right after reception.
+    RtsCts,
+    /// The paper's one-to-many contending protocol: slot grid, BTS.
+    Contending,
+    /// The paper's linear relay protocol: slot grid, hop records, relays.
+    Linear,
+}
+
+impl Flavor {
+    fn slotted(self) -> bool {
+        self != Flavor::RtsCts
+    }
+    fn bts(self) -> bool {
+        self == Flavor::Contending
+    }
+    fn linear(self) -> bool {
+        self == Flavor::Linear
+    }
+}
+
+/// Role of a node in an exchange.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Who {
+    S,
+    R,
+    D,
+}
+
+use FrameKind::{Ack, Cts, Data, Rts};
+use Who::{D, R, S};
+
+const DIRECT: [(FrameKind, Who, Who); 4] = [(Rts, S, D), (Cts, D, S), (Data, S, D), (Ack, D, S)];
+const RELAYED: [(FrameKind, Who, Who); 8] = [
+    (Rts, S, R),
+    (Rts, R, D),
+    (Cts, D, R),
+    (Cts, R, S),
+    (Data, S, R),
+    (Data, R, D),
+    (Ack, D, R),
+    (Ack, R, S),
+];
+
+/// One exchange as a participant sees it.
+#[derive(Clone, Debug)]
+struct Exchange {
+    origin: NodeId,
+    final_dst: NodeId,
+    relay: Option<NodeId>,
+    seq: u16,
+    data_bits: u32,
+    created_ns: u64,
+    /// Start of step 0 in this node's view (slotted flavours).
+    t0: SimTime,
+    /// Airtime of each step's frame.
+    air: Vec<SimDuration>,
+    /// Airtime of each step's slot content (the frame, plus the BTS that
+    /// follows a contending CTS).
+    busy: Vec<SimDuration>,
+}
+
+impl Exchange {
+    fn steps(&self) -> &'static [(FrameKind, Who, Who)] {
+        if self.relay.is_some() {
+            &RELAYED
+        } else {
+            &DIRECT
+        }
+    }
+
+    fn id(&self, w: Who) -> NodeId {
+        match w {
+            S => self.origin,
+            R => self.relay.expect("relayed exchange"),
+            D => self.final_dst,
+        }
+    }
+
+    fn involves(&self, n: NodeId) -> bool {
+        n == self.origin || n == self.final_dst || self.relay == Some(n)
+    }
+
+    /// Offset of step `k` on the slot grid: `Σ_{m<k} (busy_m + guard)`.
+    fn offset(&self, k: usize, g: SimDuration) -> SimDuration {
+        self.busy[..k]
+            .iter()
+            .fold(SimDuration::ZERO, |acc, &b| acc + b + g)
+    }
+
+    /// Slot-grid start of step `k` (`k = len` gives the reservation end).
+    fn start(&self, k: usize, g: SimDuration) -> SimTime {
+        self.t0 + self.offset(k, g)
+    }
+
+    fn end(&self, g: SimDuration) -> SimTime {
+        self.start(self.busy.len(), g)
+    }
+
+    /// `f` is step `k` of this exchange, addressed to `me`.
+    fn is_step(&self, k: usize, f: &Frame, me: NodeId) -> bool {
+        let (kind, from, to) = self.steps()[k];
+        f.kind == kind
+            && f.src == self.id(from)
+            && f.dst == me
+            && self.id(to) == me
+            && f.seq == self.seq
+            && f.origin == self.origin
+            && f.final_dst == self.final_dst
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    /// Step `step` is scheduled or on the air; `overtime` marks a relay's
+    /// report that the next hop did not answer (it ends the relay's part).
+    Send { step: usize, overtime: bool },
+    /// Waiting for step `step`, with `timer` armed.
+    Wait { step: usize, timer: TimerKind },
+}
+
+struct Part {
+    ex: Exchange,
+    me_as: Who,
+    phase: Phase,
+}
+
+/// One node's handshake MAC (RTS/CTS, contending or linear, by flavour).
+pub struct Handshake {
+    flavor: Flavor,
+    core: Core,
+    part: Option<Part>,
+    /// Linear: index into the head packet's `relays` of the relay in use.
+    relay_idx: usize,
+}
+
+impl Handshake {
+    pub(crate) fn new(flavor: Flavor, me: NodeId, cfg: &MacConfig) -> Handshake {
+        Handshake {
+            flavor,
+            core: Core::new(me, cfg),
+            part: None,
+            relay_idx: 0,
+        }
+    }
+
+    fn me(&self) -> NodeId {
+        self.core.me
+    }
+
+    /// Backoff slot: the RTS slot `T_RTS + CML + turnaround`.
+    fn backoff_slot(t: &MacTiming) -> SimDuration {
+        t.airtime(frame_bits(Rts, 0, 0)) + guard(t)
+    }
+
+    /// Hop records carried by step `k` (linear CTS/ACK: one from D, two
+    /// from R).
+    fn hop_count(&self, kind: FrameKind, from: Who) -> usize {
+        match (self.flavor.linear(), kind, from) {
+            (true, Cts | Ack, D) => 1,
+            (true, Cts | Ack, _) => 2,
+            _ => 0,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn exchange(
+        &self,
+        t: &MacTiming,
+        origin: NodeId,
+        final_dst: NodeId,
+        relay: Option<NodeId>,
+        seq: u16,
+        data_bits: u32,
+        t0: SimTime,
+    ) -> Exchange {
+        let mut ex = Exchange {
+            origin,
+            final_dst,
+            relay,
+            seq,
+            data_bits,
+            created_ns: 0,
+            t0,
+            air: Vec::new(),
+            busy: Vec::new(),
+        };
+        let bts = t.airtime(frame_bits(FrameKind::Bts, 0, 0));
+        for &(kind, from, _) in ex.steps() {
+            let bits = frame_bits(kind, self.hop_count(kind, from), data_bits);
+            let a = t.airtime(bits);
+            ex.air.push(a);
+            ex.busy.push(if self.flavor.bts() && kind == Cts {
+                a + bts
+            } else {
+                a
+            });
+        }
+        ex
+    }
+
+    /// The exchange an RTS (step 0 or 1 of its chain) announces, anchored
+    /// by response adjustment for slotted flavours. `None` for an RTS this
+    /// flavour does not relay.
+    fn from_rts(&self, ctx: &MacCtx, f: &Frame) -> Option<(Exchange, usize)> {
+        let step = usize::from(f.src != f.origin);
+        let relay = match step {
+            0 if f.dst != f.final_dst => Some(f.dst),
+            0 => None,
+            _ => Some(f.src),
+        };
+        if relay.is_some() && !self.flavor.linear() {
+            return None;
+        }
+        let mut ex = self.exchange(
+            ctx.timing,
+            f.origin,
+            f.final_dst,
+            relay,
+            f.seq,
+            f.data_bits,
+            SimTime::ZERO,
+        );
+        ex.t0 = if self.flavor.slotted() {
+            let g = guard(ctx.timing);
+            before(sent_at(ctx, f), ex.offset(step, g))
+        } else {
+            ctx.now
+        };
+        Some((ex, step))
+    }
+
+    /// When step `k` starts, decided now (its predecessor just arrived).
+    fn send_time(&self, ctx: &MacCtx, ex: &Exchange, k: usize) -> SimTime {
+        let t = ctx.timing;
+        if self.flavor.slotted() {
+            ex.start(k, guard(t)).max(ctx.now)
+        } else {
+            ctx.now + t.turnaround
+        }
+    }
+
+    /// Timeout for step `i`, armed now (the node's previous frame just
+    /// ended): slotted, one ns past the start of the step after it;
+    /// immediate, `2·Pmax + turnaround + T_i` (+1 ns) after now.
+    fn deadline(&self, ctx: &MacCtx, ex: &Exchange, i: usize) -> SimTime {
+        let t = ctx.timing;
+        let at = if self.flavor.slotted() {
+            ex.start(i + 1, guard(t)) + EPS
+        } else {
+            ctx.now + t.p_max * 2 + t.turnaround + ex.air[i] + EPS
+        };
+        at.max(ctx.now)
+    }
+
+    fn own_record(&self, ctx: &MacCtx) -> HopInfo {
+        HopInfo {
+            node: self.me(),
+            pos: ctx.pos.map(|x| x as f32),
+            vel: ctx.vel.map(|x| x as f32),
+        }
+    }
+
+    fn step_frame(&self, ctx: &MacCtx, ex: &Exchange, k: usize, hops: Vec<HopInfo>) -> Frame {
+        let (kind, _, to) = ex.steps()[k];
+        let mut f = Frame::new(kind, self.me(), ex.id(to));
+        f.seq = ex.seq;
+        f.origin = ex.origin;
+        f.final_dst = ex.final_dst;
+        if kind != Ack {
+            f.data_bits = ex.data_bits;
+        }
+        if kind == Data {
+            f.created_ns = ex.created_ns;
+        }
+        if kind == Cts && self.flavor.slotted() {
+            f.reserve_until_ns = ex.end(guard(ctx.timing)).as_nanos();
+        }
+        f.hops = hops;
+        f
+    }
+
+    /// Start the head packet (RTS, or a broadcast DATA) if contention
+    /// allows.
+    fn kick(&mut self, ctx: &MacCtx, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
+        if self.part.is_some() {
+            return;
+        }
+        let slot = Self::backoff_slot(ctx.timing);
+        if !self.core.may_start(ctx, rng, slot, out) {
+            return;
+        }
+        let p = self.core.head().expect("may_start checked the queue");
+        let me = self.me();
+        if p.dst == BROADCAST {
+            let mut f = Frame::new(Data, me, BROADCAST);
+            f.seq = self.core.seq;
+            f.origin = me;
+            f.final_dst = BROADCAST;
+            f.data_bits = p.payload_bits;
+            f.created_ns = p.created.as_nanos();
+            self.core.transmit(ctx, f, Tx::Bcast, out);
+            return;
+        }
+        let relay = if self.flavor.linear() && !p.relays.is_empty() {
+            Some(p.relays[self.relay_idx % p.relays.len()]).filter(|&r| r != me && r != p.dst)
+        } else {
+            None
+        };
+        let (dst, bits, created) = (p.dst, p.payload_bits, p.created.as_nanos());
+        let mut ex = self.exchange(ctx.timing, me, dst, relay, self.core.seq, bits, ctx.now);
+        ex.created_ns = created;
+        let f = self.step_frame(ctx, &ex, 0, Vec::new());
+        self.core.transmit(ctx, f, Tx::Step(0), out);
+        self.part = Some(Part {
+            ex,
+            me_as: S,
+            phase: Phase::Send {
+                step: 0,
+                overtime: false,
+            },
+        });
+    }
+
+    /// Leave the current exchange (a fresh RTS from the same source
+    /// supersedes it).
+    fn abandon(&mut self, out: &mut Vec<MacAction>) {
+        if let Some(part) = self.part.take() {
+            match part.phase {
+                Phase::Wait { timer, .. } => out.push(MacAction::CancelTimer(timer)),
+                Phase::Send { .. } => self.core.cancel_send(out),
+            }
+        }
+    }
+
+    /// A timeout or a relay's overtime report ends the source's attempt.
+    fn source_failed(
+        &mut self,
+        ctx: &MacCtx,
+        rng: &mut StreamRng,
+        reselect: bool,
+        out: &mut Vec<MacAction>,
+    ) {
+        self.part = None;
+        if reselect {
+            self.relay_idx += 1;
+        }
+        if self
+            .core
+            .fail(ctx, rng, Self::backoff_slot(ctx.timing), out)
+        {
+            self.relay_idx = 0;
+        }
+    }
+
+    fn on_frame(&mut self, ctx: &MacCtx, f: &Frame, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
+        let me = self.me();
+        if f.kind == Data && f.dst == BROADCAST {
+            self.core.deliver(f, out);
+            return;
+        }
+        if f.dst == me {
+            if let Some(part) = &self.part {
+                if let Phase::Wait { step, timer } = part.phase {
+                    if part.ex.is_step(step, f, me) {
+                        out.push(MacAction::CancelTimer(timer));
+                        self.advance(ctx, f, step, rng, out);
+                        return;
+                    }
+                }
+            }
+            match f.kind {
+                Rts => self.join(ctx, f, out),
+                // A copy that arrived outside its exchange: deliver, no ACK.
+                Data if f.final_dst == me => self.core.deliver(f, out),
+                _ => {}
+            }
+            return;
+        }
+        if self.foreign(f) {
+            if let Some(until) = self.reservation(ctx, f) {
+                self.core.hear(ctx, until, out);
+            }
+        }
+    }
+
+    /// Step `i` of the current exchange arrived: send the next one.
+    fn advance(
+        &mut self,
+        ctx: &MacCtx,
+        f: &Frame,
+        i: usize,
+        rng: &mut StreamRng,
+        out: &mut Vec<MacAction>,
+    ) {
+        let me = self.me();
+        let linear = self.flavor.linear();
+        let part = self.part.as_mut().expect("advance within a part");
+        let kind = part.ex.steps()[i].0;
+        if kind == Data {
+            part.ex.created_ns = f.created_ns;
+            if me == part.ex.final_dst {
+                self.core.deliver(f, out);
+            }
+        }
+        if part.me_as == S {
+            let complete = !linear || f.hops.iter().any(|h| h.node == part.ex.final_dst);
+            if !complete {
+                self.source_failed(ctx, rng, false, out);
+                return;
+            }
+            if i + 1 == part.ex.steps().len() {
+                self.part = None;
+                self.relay_idx = 0;
+                self.core.finish(PacketFate::Acked, out);
+                return;
+            }
+        }
+        let part = self.part.as_ref().expect("still in the part");
+        let (next_kind, _, _) = part.ex.steps()[i + 1];
+        let hops = if linear && matches!(next_kind, Cts | Ack) {
+            let mut h = vec![self.own_record(ctx)];
+            if part.me_as == R {
+                if f.hops.is_empty() {
+                    h.push(HopInfo {
+                        node: f.src,
+                        pos: f.pos,
+                        vel: f.vel,
+                    });
+                } else {
+                    h.extend(f.hops.iter().copied());
+                }
+            }
+            h
+        } else {
+            Vec::new()
+        };
+        let frame = self.step_frame(ctx, &part.ex, i + 1, hops);
+        let at = self.send_time(ctx, &part.ex, i + 1);
+        self.part.as_mut().expect("part").phase = Phase::Send {
+            step: i + 1,
+            overtime: false,
+        };
+        self.core.send_at(ctx, at, frame, Tx::Step(i + 1), out);
+    }
+
+    /// An RTS addressed to this node: answer it (destination) or forward
+    /// it (relay) when free.
+    fn join(&mut self, ctx: &MacCtx, f: &Frame, out: &mut Vec<MacAction>) {
+        let me = self.me();
+        let Some((ex, step)) = self.from_rts(ctx, f) else {
+            return;
+        };
+        if step == 1 && ex.final_dst != me {
+            return; // no chains of relays
+        }
+        if self.core.on_air().is_some() || self.core.deferring(ctx.now) {
+            return;
+        }
+        match &self.part {
+            None => {}
+            Some(p) if p.me_as != S && p.ex.origin == f.origin => self.abandon(out),
+            Some(_) => return,
+        }
+        self.core.suspend_backoff(out);
+        let me_as = if ex.relay == Some(me) { R } else { D };
+        let hops = if self.flavor.linear() && me_as == D {
+            vec![self.own_record(ctx)]
+        } else {
+            Vec::new()
+        };
+        let frame = self.step_frame(ctx, &ex, step + 1, hops);
+        let at = self.send_time(ctx, &ex, step + 1);
+        self.part = Some(Part {
+            ex,
+            me_as,
+            phase: Phase::Send {
+                step: step + 1,
+                overtime: false,
+            },
+        });
+        self.core.send_at(ctx, at, frame, Tx::Step(step + 1), out);
+    }
+
+    /// A frame neither addressed to this node nor part of an exchange it
+    /// takes part in (as origin, final destination, or now).
+    fn foreign(&self, f: &Frame) -> bool {
+        let me = self.me();
+        if f.origin == me || f.final_dst == me {
+            return false;
+        }
+        match &self.part {
+            Some(p) => {
+                let ex = &p.ex;
+                !(f.seq == ex.seq
+                    && (f.origin == ex.origin || (f.kind == FrameKind::Bts && ex.involves(f.src))))
+            }
+            None => true,
+        }
+    }
+
+    /// End of the reservation an overheard frame announces.
+    fn reservation(&self, ctx: &MacCtx, f: &Frame) -> Option<SimTime> {
+        let t = ctx.timing;
+        let pm = t.p_max;
+        let ta = t.turnaround;
+        match f.kind {
+            Rts if self.flavor.slotted() => {
+                let (ex, _) = self.from_rts(ctx, f)?;
+                Some(ex.end(guard(t)))
+            }
+            // Long enough for the CTS to come back to the RTS's sender.
+            Rts => Some(ctx.now + pm * 2 + ta + t.airtime(frame_bits(Cts, 0, 0))),
+            Cts if self.flavor.slotted() => Some(SimTime::from_nanos(f.reserve_until_ns)),
+            // Until the ACK of the announced DATA is back at its sender.
+            Cts => Some(
+                ctx.now
+                    + pm * 3
+                    + ta * 2
+                    + t.airtime(frame_bits(Data, 0, f.data_bits))
+                    + t.airtime(frame_bits(Ack, 0, 0)),
+            ),
+            FrameKind::Bts => Some(SimTime::from_nanos(f.reserve_until_ns)),
+            _ => None,
+        }
+    }
+
+    fn on_tx_done(&mut self, ctx: &MacCtx, out: &mut Vec<MacAction>) {
+        match self.core.tx_done() {
+            Some(Tx::Bcast) => self.core.finish(PacketFate::Sent, out),
+            Some(Tx::Bts) => self.after_sent(ctx, out),
+            Some(Tx::Step(k)) => {
+                let bts_follows = self.flavor.bts()
+                    && self.part.as_ref().is_some_and(|p| p.ex.steps()[k].0 == Cts);
+                if bts_follows {
+                    let p = self.part.as_ref().expect("part");
+                    let mut b = Frame::new(FrameKind::Bts, self.me(), BROADCAST);
+                    b.seq = p.ex.seq;
+                    b.origin = p.ex.origin;
+                    b.final_dst = p.ex.final_dst;
+                    b.reserve_until_ns = p.ex.end(guard(ctx.timing)).as_nanos();
+                    self.core.transmit(ctx, b, Tx::Bts, out);
+                    return;
+                }
+                self.after_sent(ctx, out);
+            }
+            None => {}
+        }
+        self.core.release_held(ctx, out);
+    }
+
+    /// The node's step went out: wait for the next step addressed to it,
+    /// or leave the exchange.
+    fn after_sent(&mut self, ctx: &MacCtx, out: &mut Vec<MacAction>) {
+        let Some(part) = &self.part else {
+            return;
+        };
+        let Phase::Send { step, overtime } = part.phase else {
+            return;
+        };
+        let steps = part.ex.steps();
+        let next = (step + 1..steps.len()).find(|&i| steps[i].2 == part.me_as);
+        let (Some(i), false) = (next, overtime) else {
+            self.part = None;
+            return;
+        };
+        let timer = match (steps[i].0, part.me_as) {
+            (Data, _) => TimerKind::DataTimeout,
+            (Cts, S) => TimerKind::CtsTimeout,
+            (Ack, S) => TimerKind::AckTimeout,
+            _ => TimerKind::RelayTimeout,
+        };
+        let at = self.deadline(ctx, &part.ex, i);
+        self.part.as_mut().expect("part").phase = Phase::Wait { step: i, timer };
+        out.push(MacAction::SetTimer(timer, at));
+    }
+
+    /// The awaited step `i` did not come.
+    fn missed(&mut self, ctx: &MacCtx, i: usize, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
+        let part = self.part.as_ref().expect("missed within a part");
+        let kind = part.ex.steps()[i].0;
+        match (part.me_as, kind) {
+            // No CTS at all: the relay (if any) is silent, try the next.
+            (S, _) => self.source_failed(ctx, rng, kind == Cts, out),
+            // The relay reports the destination's silence upstream.
+            (R, Cts | Ack) => {
+                let mut f = self.step_frame(ctx, &part.ex, i + 1, vec![self.own_record(ctx)]);
+                f.reserve_until_ns = 0;
+                self.part.as_mut().expect("part").phase = Phase::Send {
+                    step: i + 1,
+                    overtime: true,
+                };
+                self.core.send_at(ctx, ctx.now, f, Tx::Step(i + 1), out);
+            }
+            _ => self.part = None,
+        }
+    }
+
+    fn on_timer(
+        &mut self,
+        ctx: &MacCtx,
+        kind: TimerKind,
+        rng: &mut StreamRng,
+        out: &mut Vec<MacAction>,
+    ) {
+        match kind {
+            TimerKind::SendAt => self.core.on_send_timer(ctx, out),
+            TimerKind::Backoff => self.core.on_backoff_timer(),
+            TimerKind::DeferEnd => self.core.on_defer_timer(),
+            TimerKind::SendAt2 => {}
+            TimerKind::CtsTimeout
+            | TimerKind::AckTimeout
+            | TimerKind::DataTimeout
+            | TimerKind::RelayTimeout => {
+                if let Some(Part {
+                    phase: Phase::Wait { step, timer },
+                    ..
+                }) = self.part
+                {
+                    if timer == kind {
+                        self.missed(ctx, step, rng, out);
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Mac for Handshake {
+    fn handle(
+        &mut self,
+        ctx: &MacCtx,
+        input: MacInput,
+        rng: &mut StreamRng,
+        out: &mut Vec<MacAction>,
+    ) {
+        match input {
+            MacInput::Packet(p) => self.core.accept(p, out),
+            MacInput::Received(f) => self.on_frame(ctx, f, rng, out),
+            MacInput::TxDone => self.on_tx_done(ctx, out),
+            MacInput::Timer(k) => self.on_timer(ctx, k, rng, out),
+        }
+        self.kick(ctx, rng, out);
+    }
+
+    fn queued(&self) -> usize {
+        self.core.queued()
+    }
+}
