@@ -10,7 +10,10 @@
 //!   as soon as the node takes part in no exchange, is not transmitting,
 //!   waits for no backoff and is not deferring;
 //! - a deferral (a reservation heard in an RTS, CTS or BTS not meant for
-//!   this node) lasts until the reservation's end; a packet it held back
+//!   this node) lasts until the reservation's end, unless news from the
+//!   same exchange's origin replaces it: a fresh RTS from that origin
+//!   (heard, or addressed to this node) proves the old exchange over, and
+//!   a relay's overtime report (reservation 0) ends it; a packet it held back
 //!   then waits a random backoff drawn from the current window (below), so
 //!   that the nodes a reservation silenced do not all start at its end;
 //!   a reservation heard during a backoff cancels it (redrawn at the end of
@@ -119,8 +122,8 @@ pub(crate) struct Core {
     /// A frame waiting for its `SendAt` timer (`false`) or for the end of
     /// the node's own transmission (`true`).
     scheduled: Option<(Frame, Tx, bool)>,
-    /// End of the latest reservation heard.
-    defer_until: SimTime,
+    /// Reservations heard, by the origin of their exchange, unexpired.
+    reservations: Vec<(NodeId, SimTime)>,
     /// Instant the `DeferEnd` timer is armed for.
     defer_armed: Option<SimTime>,
     backoff_armed: bool,
@@ -141,7 +144,7 @@ impl Core {
             failures: 0,
             on_air: None,
             scheduled: None,
-            defer_until: SimTime::ZERO,
+            reservations: Vec::new(),
             defer_armed: None,
             backoff_armed: false,
             redraw: false,
@@ -228,10 +231,11 @@ impl Core {
         if self.queue.is_empty() || self.on_air.is_some() || self.backoff_armed {
             return false;
         }
-        if ctx.now < self.defer_until {
-            if self.defer_armed != Some(self.defer_until) {
-                self.defer_armed = Some(self.defer_until);
-                out.push(MacAction::SetTimer(TimerKind::DeferEnd, self.defer_until));
+        let until = self.defer_until();
+        if ctx.now < until {
+            if self.defer_armed != Some(until) {
+                self.defer_armed = Some(until);
+                out.push(MacAction::SetTimer(TimerKind::DeferEnd, until));
             }
             self.redraw = true;
             return false;
@@ -244,16 +248,33 @@ impl Core {
         true
     }
 
-    /// A reservation until `until` was heard (RTS, CTS or BTS meant for
-    /// others).
-    pub fn hear(&mut self, ctx: &MacCtx, until: SimTime, out: &mut Vec<MacAction>) {
-        if until <= ctx.now {
-            return;
+    /// A reservation until `until` of the exchange of `origin` was heard
+    /// (RTS, CTS or BTS meant for others). It replaces what was heard
+    /// before of `origin`'s exchanges: a node runs one exchange at a time,
+    /// so a later frame (a fresh RTS, a relay's overtime report with
+    /// `until = 0`) supersedes earlier news.
+    pub fn hear(&mut self, ctx: &MacCtx, origin: NodeId, until: SimTime, out: &mut Vec<MacAction>) {
+        self.release(ctx, origin);
+        if until > ctx.now {
+            self.reservations.push((origin, until));
+            self.suspend_backoff(out);
         }
-        if until > self.defer_until {
-            self.defer_until = until;
-        }
-        self.suspend_backoff(out);
+    }
+
+    /// Forget the reservations of `origin`'s exchanges (it has started a
+    /// new one) and the expired ones.
+    pub fn release(&mut self, ctx: &MacCtx, origin: NodeId) {
+        self.reservations
+            .retain(|&(o, until)| o != origin && until > ctx.now);
+    }
+
+    /// End of the latest reservation heard.
+    fn defer_until(&self) -> SimTime {
+        self.reservations
+            .iter()
+            .map(|r| r.1)
+            .max()
+            .unwrap_or(SimTime::ZERO)
     }
 
     /// Cancel a pending backoff (it is redrawn when the node next
@@ -267,7 +288,7 @@ impl Core {
     }
 
     pub fn deferring(&self, now: SimTime) -> bool {
-        now < self.defer_until
+        now < self.defer_until()
     }
 
     pub fn on_backoff_timer(&mut self) {

@@ -47,7 +47,13 @@
 //! of an exchange it takes part in), defers until the reservation end: the
 //! BTS's and CTS's `reserve_until`, and for an RTS the `t_end` it computes
 //! from the RTS (`t0` by response adjustment, `T_DATA` from the announced
-//! size). DATA and ACK defer nobody. A deferring node answers no RTS; a
+//! size). DATA and ACK defer nobody. News of the same origin's exchange
+//! replaces an earlier reservation (a fresh RTS from that origin, heard or
+//! addressed to this node, shows the old exchange over — so a failed RTS
+//! does not block its neighbours once its source tries again). A
+//! deferring node answers no RTS, nor does a node busy in another
+//! exchange; a fresh RTS from the source a destination is serving
+//! supersedes that exchange. A
 //! packet that a deferral held back draws a backoff from the window at its
 //! end. A node keeps deferrals heard during its own exchange for its next
 //! contention (only the BTS of its own exchange is reset).

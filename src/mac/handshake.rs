@@ -232,7 +232,7 @@ impl Handshake {
     /// The exchange an RTS (step 0 or 1 of its chain) announces, anchored
     /// by response adjustment for slotted flavours. `None` for an RTS this
     /// flavour does not relay.
-    fn from_rts(&self, ctx: &MacCtx, f: &Frame) -> Option<(Exchange, usize)> {
+    fn announced(&self, ctx: &MacCtx, f: &Frame) -> Option<(Exchange, usize)> {
         let step = usize::from(f.src != f.origin);
         let relay = match step {
             0 if f.dst != f.final_dst => Some(f.dst),
@@ -409,7 +409,7 @@ impl Handshake {
         }
         if self.foreign(f) {
             if let Some(until) = self.reservation(ctx, f) {
-                self.core.hear(ctx, until, out);
+                self.core.hear(ctx, f.origin, until, out);
             }
         }
     }
@@ -478,12 +478,14 @@ impl Handshake {
     /// it (relay) when free.
     fn join(&mut self, ctx: &MacCtx, f: &Frame, out: &mut Vec<MacAction>) {
         let me = self.me();
-        let Some((ex, step)) = self.from_rts(ctx, f) else {
+        let Some((ex, step)) = self.announced(ctx, f) else {
             return;
         };
         if step == 1 && ex.final_dst != me {
             return; // no chains of relays
         }
+        // A fresh RTS from `origin` ends whatever it reserved before.
+        self.core.release(ctx, f.origin);
         if self.core.on_air().is_some() || self.core.deferring(ctx.now) {
             return;
         }
@@ -536,7 +538,7 @@ impl Handshake {
         let ta = t.turnaround;
         match f.kind {
             Rts if self.flavor.slotted() => {
-                let (ex, _) = self.from_rts(ctx, f)?;
+                let (ex, _) = self.announced(ctx, f)?;
                 Some(ex.end(guard(t)))
             }
             // Long enough for the CTS to come back to the RTS's sender.

@@ -62,7 +62,11 @@
 //! exchange; no chains of relays). Deferral as in `contending` (RTS →
 //! computed `t_end`, CTS → its reservation), except that frames whose
 //! `origin` or `final_dst` is this node never make it defer: D may
-//! overhear S's RTS to R. Duplicate filter at D on `(origin, seq)`.
+//! overhear S's RTS to R. A relay's overtime CTS (reservation 0) ends the
+//! deferral its exchange caused, and S's fresh RTS to the next candidate
+//! ends the deferral that candidate took from S's first RTS (reservations
+//! are kept per exchange origin). Duplicate filter at D on
+//! `(origin, seq)`.
 //!
 //! # Saturated cycle
 //! Relayed: `C = 2·T_RTS + T_CTS¹ + T_CTS² + 2·T_DATA + T_ACK¹ + T_ACK² +

@@ -42,9 +42,13 @@
 //!   RTS may talk over the ACK arriving at the source, the reference's
 //!   known weakness.
 //!
-//! A deferring node does not answer an RTS addressed to it, nor does a
-//! node that takes part in another exchange; a fresh RTS from the source
-//! of the exchange a destination is serving supersedes that exchange.
+//! Reservations are kept per origin of their exchange: news of the same
+//! origin's exchange replaces the old (a CTS lengthens an RTS's
+//! deferral; a fresh RTS from that origin, heard or addressed to this
+//! node, shows the old exchange over). A deferring node does not answer
+//! an RTS addressed to it, nor does a node that takes part in another
+//! exchange; a fresh RTS from the source of the exchange a destination is
+//! serving supersedes that exchange.
 //! Broadcast packets go out as one unacknowledged DATA (fate `Sent`).
 //!
 //! # Saturated single link
