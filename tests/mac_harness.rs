@@ -99,6 +99,8 @@ pub struct Net {
     lose: LossRule,
     saturate: Vec<Option<(NodeId, u32, Vec<NodeId>)>>,
     next_uid: u64,
+    /// (origin, dst) of every packet, by uid.
+    packets: Vec<(NodeId, NodeId)>,
 }
 
 impl Net {
@@ -137,6 +139,7 @@ impl Net {
             lose: Box::new(|_, _, _| false),
             saturate: vec![None; n],
             next_uid: 0,
+            packets: Vec::new(),
         }
     }
 
@@ -175,6 +178,7 @@ impl Net {
             relays: relays.to_vec(),
         };
         self.next_uid += 1;
+        self.packets.push((node, dst));
         self.schedule(at, Ev::Packet(node, p));
     }
 
@@ -342,6 +346,11 @@ impl Net {
             .filter(|f| f.1 == node && f.2 == kind)
             .map(|f| f.0)
             .collect()
+    }
+
+    /// (origin, dst) of packet `uid`.
+    pub fn packet_ends(&self, uid: u64) -> (NodeId, NodeId) {
+        self.packets[uid as usize]
     }
 
     pub fn delay(&self, a: NodeId, b: NodeId) -> u64 {
