@@ -358,3 +358,29 @@ fn saturated_cycle_matches_the_closed_form() {
         assert!(rts.windows(2).all(|w| w[1] - w[0] == by_hand));
     }
 }
+
+#[test]
+fn lost_aggregated_cts_at_the_source_times_out_and_the_relay_is_superseded() {
+    let mut net = line(2150.0, 0.0, 12);
+    drop_first(&mut net, Cts, S);
+    net.packet(0, S, D, 1024, &[R]);
+    net.run_until(ns(80.0));
+    let x = x(RATE, 1024, 0.0);
+    let s = grid(&x, 0);
+    assert_eq!(net.fired_at(S, TimerKind::CtsTimeout), vec![s[4] + 1]);
+    let rts = net.times(S, Rts);
+    assert_eq!(rts.len(), 2);
+    let s2 = grid(&x, rts[1]);
+    // R forwards the fresh RTS on its new grid: a fresh RTS from S
+    // supersedes the exchange R was serving.
+    assert_eq!(net.times(R, Rts), vec![s[1], s2[1]]);
+    // (Seed 12 draws 0 slots: S retries at once, while R still waits for
+    // the first DATA until s5.)
+    assert_eq!(rts[1], s[4] + 1);
+    assert!(rts[1] + x.rts + ns(750.0 / C) < s[5]);
+    assert!(net.fired_at(R, TimerKind::DataTimeout).is_empty());
+    assert_eq!(
+        net.done,
+        vec![(s2[7] + x.ack2 + ns(750.0 / C), S, 0, PacketFate::Acked)]
+    );
+}
