@@ -42,9 +42,7 @@ fn timers_steady_state(d: &[u64], cancel_every: u64) -> u64 {
     let mut sum = 0u64;
     for k in 0..OPS {
         let (t, item) = q.pop().unwrap();
-        let Popped::Timer(key) = item else {
-            unreachable!()
-        };
+        let Popped::Timer(key) = item else { unreachable!() };
         sum = sum.wrapping_add(key);
         q.set_timer(key, SimTime(t.as_nanos() + d[(k as usize) % d.len()]));
         if cancel_every > 0 && k % cancel_every == 0 {
@@ -64,15 +62,9 @@ fn kernel(c: &mut Criterion) {
     let mut g = c.benchmark_group("kernel");
     g.sample_size(10);
     g.throughput(Throughput::Elements(OPS));
-    g.bench_function("heap_schedule_pop_1e6_pending_1e4", |b| {
-        b.iter(|| black_box(heap_steady_state(&d)))
-    });
-    g.bench_function("timers_rearm_pop_1e6_pending_1e4", |b| {
-        b.iter(|| black_box(timers_steady_state(&d, 0)))
-    });
-    g.bench_function("timers_10pct_cancelled_1e6_pending_1e4", |b| {
-        b.iter(|| black_box(timers_steady_state(&d, 10)))
-    });
+    g.bench_function("heap_schedule_pop_1e6_pending_1e4", |b| b.iter(|| black_box(heap_steady_state(&d))));
+    g.bench_function("timers_rearm_pop_1e6_pending_1e4", |b| b.iter(|| black_box(timers_steady_state(&d, 0))));
+    g.bench_function("timers_10pct_cancelled_1e6_pending_1e4", |b| b.iter(|| black_box(timers_steady_state(&d, 10))));
     g.finish();
 }
 

@@ -18,10 +18,7 @@ pub struct FieldError {
 impl FieldError {
     /// A new error at `path`.
     pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
-        FieldError {
-            path: path.into(),
-            message: message.into(),
-        }
+        FieldError { path: path.into(), message: message.into() }
     }
 
     /// The same error seen from one level up: `prefix.path`.
@@ -75,10 +72,7 @@ impl Error {
 
     /// An I/O error with context.
     pub fn io(context: impl Into<String>, source: std::io::Error) -> Self {
-        Error::Io {
-            context: context.into(),
-            source,
-        }
+        Error::Io { context: context.into(), source }
     }
 }
 
@@ -91,10 +85,7 @@ pub mod check {
         if value.is_finite() && value > 0.0 {
             Ok(())
         } else {
-            Err(FieldError::new(
-                path,
-                format!("expected a finite value > 0, got {value}"),
-            ))
+            Err(FieldError::new(path, format!("expected a finite value > 0, got {value}")))
         }
     }
 
@@ -103,10 +94,7 @@ pub mod check {
         if value.is_finite() && value >= 0.0 {
             Ok(())
         } else {
-            Err(FieldError::new(
-                path,
-                format!("expected a finite value >= 0, got {value}"),
-            ))
+            Err(FieldError::new(path, format!("expected a finite value >= 0, got {value}")))
         }
     }
 
@@ -115,10 +103,7 @@ pub mod check {
         if value.is_finite() {
             Ok(())
         } else {
-            Err(FieldError::new(
-                path,
-                format!("expected a finite number, got {value}"),
-            ))
+            Err(FieldError::new(path, format!("expected a finite number, got {value}")))
         }
     }
 
@@ -127,10 +112,7 @@ pub mod check {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(())
         } else {
-            Err(FieldError::new(
-                path,
-                format!("expected a value in [{lo}, {hi}], got {value}"),
-            ))
+            Err(FieldError::new(path, format!("expected a value in [{lo}, {hi}], got {value}")))
         }
     }
 }

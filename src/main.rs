@@ -7,11 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(
-    name = "mauv",
-    version,
-    about = "Deterministic co-simulator for AUV teams on an acoustic network"
-)]
+#[command(name = "mauv", version, about = "Deterministic co-simulator for AUV teams on an acoustic network")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -74,19 +70,8 @@ enum Command {
 
 fn run(cmd: Command) -> Result<(), mauv::Error> {
     match cmd {
-        Command::Run {
-            scenario,
-            out,
-            seed,
-            set,
-            quiet,
-        } => {
-            let opts = mauv::sim::RunOptions {
-                out: out.clone(),
-                seed,
-                sets: set,
-                quiet,
-            };
+        Command::Run { scenario, out, seed, set, quiet } => {
+            let opts = mauv::sim::RunOptions { out: out.clone(), seed, sets: set, quiet };
             let s = mauv::sim::run_file(&scenario, &opts)?;
             if !quiet {
                 let n = &s.network;
@@ -105,23 +90,12 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
             }
             Ok(())
         }
-        Command::Sweep {
-            sweep,
-            out,
-            jobs,
-            shard,
-            quiet,
-        } => {
+        Command::Sweep { sweep, out, jobs, shard, quiet } => {
             let shard = match shard {
                 None => None,
                 Some(s) => Some(parse_shard(&s)?),
             };
-            let opts = mauv::sweep::SweepOptions {
-                out,
-                jobs,
-                shard,
-                quiet,
-            };
+            let opts = mauv::sweep::SweepOptions { out, jobs, shard, quiet };
             let (dir, present, failed) = mauv::sweep::run_sweep(&sweep, &opts)?;
             if !quiet {
                 println!(

@@ -4,8 +4,7 @@
 //! equations (an implementation independent of this crate's).
 
 use mauv::acoustic::{
-    ber, mackenzie_sound_speed, noise_psd_db, packet_error, path_loss_db, thorp_db_per_km,
-    Modulation,
+    ber, mackenzie_sound_speed, noise_psd_db, packet_error, path_loss_db, thorp_db_per_km, Modulation,
 };
 
 fn close(a: f64, b: f64, tol: f64) {
@@ -41,11 +40,7 @@ fn stojanovic_noise() {
 fn path_loss() {
     // 10 log A = k·10 log(l/l_ref) + (l/1000)·α(f).
     close(path_loss_db(1000.0, 10.0, 1.5, 1.0), 45.0 + 1.187_030, 1e-5);
-    close(
-        path_loss_db(5000.0, 25.0, 2.0, 1.0),
-        20.0 * 5000f64.log10() + 5.0 * 6.104_805_101,
-        1e-6,
-    );
+    close(path_loss_db(5000.0, 25.0, 2.0, 1.0), 20.0 * 5000f64.log10() + 5.0 * 6.104_805_101, 1e-6);
     // Stojanovic's convention (l in km): at 1 km only absorption remains.
     close(path_loss_db(1000.0, 10.0, 1.5, 1000.0), 1.187_030, 1e-5);
 }
@@ -57,11 +52,7 @@ fn mackenzie() {
     // c(0 °C, 35 ‰, 0 m) is the constant term.
     close(mackenzie_sound_speed(0.0, 35.0, 0.0), 1448.96, 1e-9);
     // 10 °C, 35 ‰, 1000 m: 1448.96 + 45.91 − 5.304 + 0.2374 + 16.30 + 0.1675 − 0.007139
-    close(
-        mackenzie_sound_speed(10.0, 35.0, 1000.0),
-        1506.263_761,
-        1e-6,
-    );
+    close(mackenzie_sound_speed(10.0, 35.0, 1000.0), 1506.263_761, 1e-6);
 }
 
 #[test]
@@ -71,17 +62,9 @@ fn bit_and_packet_errors() {
     // Coherent BFSK Q(√γ) at γ = 4: Q(2) = 2.275_013e-2.
     close(ber(Modulation::BfskCoherent, 4.0), 2.275_013e-2, 1e-8);
     // Non-coherent BFSK ½e^{−γ/2}, DPSK ½e^{−γ}.
-    close(
-        ber(Modulation::BfskNoncoherent, 4.0),
-        0.5 * (-2.0f64).exp(),
-        1e-15,
-    );
+    close(ber(Modulation::BfskNoncoherent, 4.0), 0.5 * (-2.0f64).exp(), 1e-15);
     close(ber(Modulation::Dpsk, 4.0), 0.5 * (-4.0f64).exp(), 1e-15);
     // P_error = 1 − (1 − BER)^N.
-    close(
-        packet_error(1e-4, 1000),
-        1.0 - (1.0 - 1e-4f64).powi(1000),
-        1e-12,
-    );
+    close(packet_error(1e-4, 1000), 1.0 - (1.0 - 1e-4f64).powi(1000), 1e-12);
     close(packet_error(0.5, 1), 0.5, 1e-15);
 }

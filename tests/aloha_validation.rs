@@ -6,23 +6,13 @@
 mod common;
 
 fn check(g: f64) {
-    let s = common::simulate(
-        &common::experiment("aloha_validation.ron"),
-        &[&format!("traffic.offered_load={g}")],
-    );
+    let s = common::simulate(&common::experiment("aloha_validation.ron"), &[&format!("traffic.offered_load={g}")]);
     let n = &s.network;
     // The generated load matches the request (Poisson counting noise only).
-    assert!(
-        (n.offered_load - g).abs() < 0.03 * g.max(0.5),
-        "generated G = {} for {g}",
-        n.offered_load
-    );
+    assert!((n.offered_load - g).abs() < 0.03 * g.max(0.5), "generated G = {} for {g}", n.offered_load);
     let theory = g * (-2.0 * g).exp();
     let sim = n.normalized_throughput;
-    assert!(
-        (sim - theory).abs() <= 0.02,
-        "G = {g}: S = {sim:.4}, theory {theory:.4}"
-    );
+    assert!((sim - theory).abs() <= 0.02, "G = {g}: S = {sim:.4}, theory {theory:.4}");
     // Every reception at a receiver in range is accounted for.
     let r = &n.receptions;
     assert_eq!(r.audience, r.received + r.lost + r.pending);

@@ -29,13 +29,7 @@ fn run_variant(tag: &str, edit: impl Fn(&str) -> String, extra: &[&str]) -> (i32
     let file = dir.join("scenario.ron");
     fs::write(&file, text).unwrap();
     let out_dir = dir.join("out");
-    let mut args = vec![
-        "run",
-        file.to_str().unwrap(),
-        "--quiet",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ];
+    let mut args = vec!["run", file.to_str().unwrap(), "--quiet", "--out", out_dir.to_str().unwrap()];
     args.extend_from_slice(extra);
     let out = common::mauv(&args);
     let stderr = String::from_utf8_lossy(&out.stderr).to_string();
@@ -48,11 +42,7 @@ fn assert_bad(tag: &str, edit: impl Fn(&str) -> String, extra: &[&str], expect: 
     let (code, stderr, existed) = run_variant(tag, edit, extra);
     assert_eq!(code, 2, "{tag}: exit code, stderr: {stderr}");
     assert!(!existed, "{tag}: an output directory was written");
-    assert_eq!(
-        stderr.trim().lines().count(),
-        1,
-        "{tag}: one message, got: {stderr}"
-    );
+    assert_eq!(stderr.trim().lines().count(), 1, "{tag}: one message, got: {stderr}");
     for e in expect {
         assert!(stderr.contains(e), "{tag}: expected `{e}` in: {stderr}");
     }
@@ -67,22 +57,12 @@ fn the_probe_itself_is_good() {
 
 #[test]
 fn malformed_ron_names_line_and_column() {
-    assert_bad(
-        "syntax",
-        |s| s.replace("seed: 1,", "seed: 1,,"),
-        &[],
-        &["scenario.ron:3:"],
-    );
+    assert_bad("syntax", |s| s.replace("seed: 1,", "seed: 1,,"), &[], &["scenario.ron:3:"]);
 }
 
 #[test]
 fn unknown_field_is_rejected() {
-    assert_bad(
-        "unknown",
-        |s| s.replace("seed: 1,", "seed: 1,\n    sede: 2,"),
-        &[],
-        &["scenario.ron:4:", "sede"],
-    );
+    assert_bad("unknown", |s| s.replace("seed: 1,", "seed: 1,\n    sede: 2,"), &[], &["scenario.ron:4:", "sede"]);
 }
 
 #[test]
@@ -107,12 +87,7 @@ fn negative_duration() {
 
 #[test]
 fn negative_rate() {
-    assert_bad(
-        "rate",
-        |s| s.replace("rate_hz: 0.1", "rate_hz: -0.1"),
-        &[],
-        &["scenario.ron:12:42", "traffic.rate_hz"],
-    );
+    assert_bad("rate", |s| s.replace("rate_hz: 0.1", "rate_hz: -0.1"), &[], &["scenario.ron:12:42", "traffic.rate_hz"]);
 }
 
 #[test]
@@ -121,11 +96,7 @@ fn node_out_of_the_world() {
         "world",
         |s| s.replace("(500.0, 0.0, 10.0)", "(5000.0, 0.0, 10.0)"),
         &[],
-        &[
-            "scenario.ron:10:",
-            "nodes[1].position_m",
-            "outside the world",
-        ],
+        &["scenario.ron:10:", "nodes[1].position_m", "outside the world"],
     );
 }
 
@@ -134,11 +105,7 @@ fn error_in_an_included_model_points_into_it() {
     let dir = common::tempdir("bad-include");
     let bad_modem = dir.join("modem.ron");
     let text = fs::read_to_string(common::root().join("models/modem_4096.ron")).unwrap();
-    fs::write(
-        &bad_modem,
-        text.replace("bit_rate_bps: 4096.0", "bit_rate_bps: -4096.0"),
-    )
-    .unwrap();
+    fs::write(&bad_modem, text.replace("bit_rate_bps: 4096.0", "bit_rate_bps: -4096.0")).unwrap();
     let scen = dir.join("s.ron");
     fs::write(&scen, GOOD.replace("MODEM", "modem.ron")).unwrap();
     let out = common::mauv(&["check", scen.to_str().unwrap()]);
@@ -151,29 +118,13 @@ fn error_in_an_included_model_points_into_it() {
 
 #[test]
 fn bad_override_is_named() {
-    assert_bad(
-        "set-path",
-        |s| s.to_string(),
-        &["--set", "nope.x=1"],
-        &["--set nope.x=1", "no field `nope`"],
-    );
-    assert_bad(
-        "set-value",
-        |s| s.to_string(),
-        &["--set", "duration_s=-1"],
-        &["--set duration_s=-1", "duration_s"],
-    );
+    assert_bad("set-path", |s| s.to_string(), &["--set", "nope.x=1"], &["--set nope.x=1", "no field `nope`"]);
+    assert_bad("set-value", |s| s.to_string(), &["--set", "duration_s=-1"], &["--set duration_s=-1", "duration_s"]);
 }
 
 #[test]
 fn missing_file() {
-    let out = common::mauv(&[
-        "run",
-        "/nonexistent/dir/x.ron",
-        "--quiet",
-        "--out",
-        "/tmp/mauv-never-written",
-    ]);
+    let out = common::mauv(&["run", "/nonexistent/dir/x.ron", "--quiet", "--out", "/tmp/mauv-never-written"]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("/nonexistent/dir/x.ron"), "{stderr}");
@@ -184,11 +135,7 @@ fn missing_file() {
 fn check_accepts_shipped_experiments() {
     for e in ["quickstart.ron", "aloha_validation.ron"] {
         let out = common::mauv(&["check", &format!("experiments/{e}")]);
-        assert!(
-            out.status.success(),
-            "{e}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{e}: {}", String::from_utf8_lossy(&out.stderr));
         assert!(String::from_utf8_lossy(&out.stdout).contains("ok"));
     }
 }

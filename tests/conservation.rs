@@ -23,11 +23,7 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
         "--set",
         "nodes[5].position_m=(2400.0, 2900.0, 50.0)",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let positions: [[f64; 3]; 6] = [
         [0.0, 0.0, 40.0],
         [1200.0, 0.0, 45.0],
@@ -61,11 +57,7 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
                 sent.insert(uid, (node, dst.parse().ok()));
             }
             "r" | "d" => {
-                let what = if f[0] == "r" {
-                    "recv".to_string()
-                } else {
-                    f[4].to_string()
-                };
+                let what = if f[0] == "r" { "recv".to_string() } else { f[4].to_string() };
                 *reasons.entry(what.clone()).or_default() += 1;
                 outcomes.entry((uid, node)).or_default().push(what);
             }
@@ -75,17 +67,12 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
     assert!(sent.len() > 100, "too few frames to mean anything");
     let summary: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let pending = summary["network"]["receptions"]["pending"]
-        .as_u64()
-        .unwrap();
+    let pending = summary["network"]["receptions"]["pending"].as_u64().unwrap();
     let mut missing = 0;
     for (&uid, &(s, dst)) in &sent {
         for r in 0..6 {
             if r == s {
-                assert!(
-                    !outcomes.contains_key(&(uid, r)),
-                    "sender {s} decided its own frame {uid}"
-                );
+                assert!(!outcomes.contains_key(&(uid, r)), "sender {s} decided its own frame {uid}");
                 continue;
             }
             let got = outcomes.get(&(uid, r));
@@ -95,11 +82,7 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
                     None => missing += 1,
                 }
             } else if dst == Some(r) {
-                assert_eq!(
-                    got.map(|v| v.as_slice()),
-                    Some(&["RNG".to_string()][..]),
-                    "uid {uid} at {r}"
-                );
+                assert_eq!(got.map(|v| v.as_slice()), Some(&["RNG".to_string()][..]), "uid {uid} at {r}");
             } else {
                 assert!(got.is_none(), "uid {uid} reached {r} beyond range");
             }
@@ -108,19 +91,13 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
     // Only frames still in the water at the end lack an outcome.
     assert_eq!(missing, pending, "receptions without outcome");
     for reason in ["recv", "COL", "HDX", "RNG"] {
-        assert!(
-            reasons.get(reason).copied().unwrap_or(0) > 0,
-            "no {reason} in {reasons:?}"
-        );
+        assert!(reasons.get(reason).copied().unwrap_or(0) > 0, "no {reason} in {reasons:?}");
     }
     // The summary's ledger agrees with the trace.
     let rec = &summary["network"]["receptions"];
     let total: u64 = reasons.values().sum();
     assert_eq!(rec["received"].as_u64().unwrap(), reasons["recv"]);
-    assert_eq!(
-        rec["received"].as_u64().unwrap() + rec["lost"].as_u64().unwrap(),
-        total
-    );
+    assert_eq!(rec["received"].as_u64().unwrap() + rec["lost"].as_u64().unwrap(), total);
     assert_eq!(rec["audience"].as_u64().unwrap(), total + pending);
     fs::remove_dir_all(dir).ok();
 }

@@ -8,8 +8,8 @@ use mauv::formation::collision::{sum_obstacle_repulsion, sum_vehicle_repulsion};
 use mauv::formation::guidance::{attitude_references, delta_epsilon, reference_velocity};
 use mauv::formation::shape::offsets;
 use mauv::formation::{
-    heading_unit, min_separation_m, wrap_angle_rad, CollisionLayers, GuidanceParams, Obstacle,
-    Path, PathSpec, PotentialShape, RegionParams, ShapeKind, ShapeParams, SlotFrame,
+    heading_unit, min_separation_m, wrap_angle_rad, CollisionLayers, GuidanceParams, Obstacle, Path, PathSpec,
+    PotentialShape, RegionParams, ShapeKind, ShapeParams, SlotFrame,
 };
 use mauv::kernel::{stream_rng, Purpose};
 use nalgebra::Vector3;
@@ -29,21 +29,12 @@ fn region(r_in: f64, r_out: f64, shape: PotentialShape) -> RegionParams {
 }
 
 fn layers() -> CollisionLayers {
-    CollisionLayers {
-        radii_m: vec![6.0, 4.5, 3.0],
-        gains: vec![0.02, 0.1, 1.0],
-        shape: PotentialShape::Quadratic,
-    }
+    CollisionLayers { radii_m: vec![6.0, 4.5, 3.0], gains: vec![0.02, 0.1, 1.0], shape: PotentialShape::Quadratic }
 }
 
 /// Scatter `n` points around `centres` by up to `spread_m`, at least
 /// `min_sep_m` apart.
-fn scatter(
-    centres: &[Vector3<f64>],
-    spread_m: f64,
-    min_sep_m: f64,
-    seed: u64,
-) -> Vec<Vector3<f64>> {
+fn scatter(centres: &[Vector3<f64>], spread_m: f64, min_sep_m: f64, seed: u64) -> Vec<Vector3<f64>> {
     let mut rng = stream_rng(seed, 0, Purpose::Placement);
     loop {
         let p: Vec<Vector3<f64>> = centres
@@ -67,10 +58,7 @@ fn scatter(
 /// come closer than the innermost collision radius.
 #[test]
 fn line_on_a_circle_converges_into_the_regions() {
-    for shape in [
-        PotentialShape::Quadratic,
-        PotentialShape::MagnitudeReduced { scale: 25.0 },
-    ] {
+    for shape in [PotentialShape::Quadratic, PotentialShape::MagnitudeReduced { scale: 25.0 }] {
         let path = Path::new(&PathSpec::Circle {
             centre_m: [0.0, 0.0],
             radius_m: 80.0,
@@ -84,13 +72,8 @@ fn line_on_a_circle_converges_into_the_regions() {
         let guid = GuidanceParams::default();
         let o = offsets(ShapeKind::Line, 3, &ShapeParams::default());
         let (u, dt, s0) = (1.0, 0.05, 30.0);
-        let slots0: Vec<Vector3<f64>> = o
-            .iter()
-            .map(|oi| {
-                path.slot_reference(s0, u, *oi, SlotFrame::AlongPath)
-                    .position_m
-            })
-            .collect();
+        let slots0: Vec<Vector3<f64>> =
+            o.iter().map(|oi| path.slot_reference(s0, u, *oi, SlotFrame::AlongPath).position_m).collect();
         let mut p = scatter(&slots0, 15.0, 4.0, 1);
         let mut min_sep = f64::INFINITY;
         for k in 0..8000 {
@@ -99,8 +82,7 @@ fn line_on_a_circle_converges_into_the_regions() {
                 .map(|i| {
                     let slot = path.slot_reference(s, u, o[i], SlotFrame::AlongPath);
                     let xi = reg.gradient(p[i] - slot.position_m, 0.0).position;
-                    let others: Vec<Vector3<f64>> =
-                        (0..3).filter(|&j| j != i).map(|j| p[j]).collect();
+                    let others: Vec<Vector3<f64>> = (0..3).filter(|&j| j != i).map(|j| p[j]).collect();
                     let rho = sum_vehicle_repulsion(&col, p[i], &others);
                     let v = reference_velocity(slot.velocity_mps, delta_epsilon(&guid, xi, rho));
                     p[i] + v * dt
@@ -115,10 +97,7 @@ fn line_on_a_circle_converges_into_the_regions() {
             let err = reg.region_error_m(p[i] - slot.position_m);
             assert!(err < 1e-3, "{shape:?}: vehicle {i} region error {err}");
         }
-        assert!(
-            min_sep >= col.inner_radius_m(),
-            "{shape:?}: min separation {min_sep}"
-        );
+        assert!(min_sep >= col.inner_radius_m(), "{shape:?}: min separation {min_sep}");
     }
 }
 
@@ -128,11 +107,8 @@ fn line_on_a_circle_converges_into_the_regions() {
 #[test]
 fn swarm_gathers_in_a_common_ring_without_collisions() {
     let reg = region(6.0, 10.0, PotentialShape::Quadratic);
-    let col = CollisionLayers {
-        radii_m: vec![4.0, 3.0, 2.0],
-        gains: vec![0.05, 0.2, 2.0],
-        shape: PotentialShape::Quadratic,
-    };
+    let col =
+        CollisionLayers { radii_m: vec![4.0, 3.0, 2.0], gains: vec![0.05, 0.2, 2.0], shape: PotentialShape::Quadratic };
     let guid = GuidanceParams::default();
     let centre = Vector3::new(50.0, -20.0, 5.0);
     let mut p = scatter(&[centre; 6], 25.0, 3.0, 7);
@@ -165,33 +141,17 @@ fn swarm_gathers_in_a_common_ring_without_collisions() {
 /// nearly all the time, and none collide.
 #[test]
 fn under_actuated_triangle_keeps_its_regions_in_a_current() {
-    let path = Path::new(&PathSpec::Line {
-        start_m: [0.0, 0.0, 10.0],
-        heading_rad: 0.3,
-    })
-    .unwrap();
+    let path = Path::new(&PathSpec::Line { start_m: [0.0, 0.0, 10.0], heading_rad: 0.3 }).unwrap();
     let reg = region(0.0, 4.0, PotentialShape::MagnitudeReduced { scale: 25.0 });
     let col = layers();
     let guid = GuidanceParams::default();
     let current = Vector3::new(0.0, -0.1, 0.0);
-    let o = offsets(
-        ShapeKind::Triangle,
-        3,
-        &ShapeParams {
-            spacing_m: 15.0,
-            ..ShapeParams::default()
-        },
-    );
+    let o = offsets(ShapeKind::Triangle, 3, &ShapeParams { spacing_m: 15.0, ..ShapeParams::default() });
     let (u_lead, dt) = (1.0, 0.05);
     let (t_u, t_psi, r_max) = (2.0, 1.0, 0.15);
     // Start 25 m behind the slots, headings off by up to ±0.6 rad.
-    let mut p: Vec<Vector3<f64>> = o
-        .iter()
-        .map(|oi| {
-            path.slot_reference(-25.0, u_lead, *oi, SlotFrame::Rigid)
-                .position_m
-        })
-        .collect();
+    let mut p: Vec<Vector3<f64>> =
+        o.iter().map(|oi| path.slot_reference(-25.0, u_lead, *oi, SlotFrame::Rigid).position_m).collect();
     let mut psi = [0.9, -0.3, 0.5];
     let mut u = [0.5; 3];
     let mut inside = [0usize; 3];
@@ -218,12 +178,7 @@ fn under_actuated_triangle_keeps_its_regions_in_a_current() {
         if k >= steps / 2 {
             samples += 1;
             for i in 0..3 {
-                let slot = path.slot_reference(
-                    u_lead * dt * (k + 1) as f64,
-                    u_lead,
-                    o[i],
-                    SlotFrame::Rigid,
-                );
+                let slot = path.slot_reference(u_lead * dt * (k + 1) as f64, u_lead, o[i], SlotFrame::Rigid);
                 if reg.region_error_m(p[i] - slot.position_m) == 0.0 {
                     inside[i] += 1;
                 }
@@ -243,29 +198,15 @@ fn under_actuated_triangle_keeps_its_regions_in_a_current() {
 /// back in its region once past the bulge.
 #[test]
 fn a_wall_keeps_its_distance() {
-    let path = Path::new(&PathSpec::Line {
-        start_m: [0.0, 0.0, 5.0],
-        heading_rad: 0.0,
-    })
-    .unwrap();
+    let path = Path::new(&PathSpec::Line { start_m: [0.0, 0.0, 5.0], heading_rad: 0.0 }).unwrap();
     // Region: east 3–7 m around the slot at east 5.
     let reg = region(0.0, 2.0, PotentialShape::Quadratic);
-    let wall_layers = CollisionLayers {
-        radii_m: vec![3.0, 2.0, 1.5],
-        gains: vec![0.05, 0.3, 3.0],
-        shape: PotentialShape::Quadratic,
-    };
+    let wall_layers =
+        CollisionLayers { radii_m: vec![3.0, 2.0, 1.5], gains: vec![0.05, 0.3, 3.0], shape: PotentialShape::Quadratic };
     let guid = GuidanceParams::default();
     // Wall along north at east = 6 m, bulging in to east = 4.5 m at north 130.
-    let walls = [Obstacle::Wall {
-        vertices_m: vec![
-            [-100.0, 6.0],
-            [100.0, 6.0],
-            [130.0, 4.5],
-            [160.0, 6.0],
-            [1000.0, 6.0],
-        ],
-    }];
+    let walls =
+        [Obstacle::Wall { vertices_m: vec![[-100.0, 6.0], [100.0, 6.0], [130.0, 4.5], [160.0, 6.0], [1000.0, 6.0]] }];
     let offset = Vector3::new(0.0, 5.0, 0.0);
     let mut p = Vector3::new(-10.0, 3.5, 5.0);
     let (u, dt) = (1.0, 0.05);
@@ -278,15 +219,9 @@ fn a_wall_keeps_its_distance() {
         p += reference_velocity(slot.velocity_mps, delta_epsilon(&guid, xi, rho)) * dt;
         closest = closest.min(walls[0].distance_m(p));
     }
-    assert!(
-        closest >= wall_layers.inner_radius_m(),
-        "closest approach {closest}"
-    );
+    assert!(closest >= wall_layers.inner_radius_m(), "closest approach {closest}");
     // The wall was a real constraint: the vehicle came inside the middle layer.
-    assert!(
-        closest < wall_layers.radii_m[1],
-        "closest approach {closest}"
-    );
+    assert!(closest < wall_layers.radii_m[1], "closest approach {closest}");
     let slot = path.slot_reference(u * dt * steps as f64, u, offset, SlotFrame::Rigid);
     let err = reg.region_error_m(p - slot.position_m);
     assert!(err < 0.1, "region error after the bulge {err}");

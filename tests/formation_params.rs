@@ -3,52 +3,31 @@
 //! reject unknown fields, and validate.
 
 use mauv::formation::{
-    CollisionLayers, ControllerParams, GuidanceParams, Obstacle, PathSpec, PotentialShape,
-    RegionParams, ShapeParams, ShapeSwitchParams,
+    CollisionLayers, ControllerParams, GuidanceParams, Obstacle, PathSpec, PotentialShape, RegionParams, ShapeParams,
+    ShapeSwitchParams,
 };
 use mauv::learning::{QLearnParams, RbfParams};
 use serde::de::DeserializeOwned;
 
 fn parse<T: DeserializeOwned>(text: &str) -> Result<T, ron::error::SpannedError> {
-    ron::Options::default()
-        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-        .from_str(text)
+    ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME).from_str(text)
 }
 
 #[test]
 fn empty_structs_take_the_defaults() {
-    assert_eq!(
-        parse::<RegionParams>("()").unwrap(),
-        RegionParams::default()
-    );
-    assert_eq!(
-        parse::<CollisionLayers>("()").unwrap(),
-        CollisionLayers::default()
-    );
-    assert_eq!(
-        parse::<GuidanceParams>("()").unwrap(),
-        GuidanceParams::default()
-    );
+    assert_eq!(parse::<RegionParams>("()").unwrap(), RegionParams::default());
+    assert_eq!(parse::<CollisionLayers>("()").unwrap(), CollisionLayers::default());
+    assert_eq!(parse::<GuidanceParams>("()").unwrap(), GuidanceParams::default());
     assert_eq!(parse::<ShapeParams>("()").unwrap(), ShapeParams::default());
-    assert_eq!(
-        parse::<ShapeSwitchParams>("()").unwrap(),
-        ShapeSwitchParams::default()
-    );
-    assert_eq!(
-        parse::<ControllerParams>("()").unwrap(),
-        ControllerParams::default()
-    );
-    assert_eq!(
-        parse::<QLearnParams>("()").unwrap(),
-        QLearnParams::default()
-    );
+    assert_eq!(parse::<ShapeSwitchParams>("()").unwrap(), ShapeSwitchParams::default());
+    assert_eq!(parse::<ControllerParams>("()").unwrap(), ControllerParams::default());
+    assert_eq!(parse::<QLearnParams>("()").unwrap(), QLearnParams::default());
     assert_eq!(parse::<RbfParams>("()").unwrap(), RbfParams::default());
 }
 
 #[test]
 fn typical_settings_parse_and_validate() {
-    let r: RegionParams =
-        parse("(r_inner_m: 2.0, r_outer_m: 6.0, shape: MagnitudeReduced(scale: 10.0))").unwrap();
+    let r: RegionParams = parse("(r_inner_m: 2.0, r_outer_m: 6.0, shape: MagnitudeReduced(scale: 10.0))").unwrap();
     assert_eq!(r.shape, PotentialShape::MagnitudeReduced { scale: 10.0 });
     r.validate().unwrap();
     let r: RegionParams = parse("(shape: Quadratic)").unwrap();
@@ -59,8 +38,7 @@ fn typical_settings_parse_and_validate() {
     let bad: CollisionLayers = parse("(radii_m: [3.0, 6.0], gains: [0.1, 1.0])").unwrap();
     assert_eq!(bad.validate().unwrap_err().path, "radii_m[1]");
 
-    let g: GuidanceParams =
-        parse("(max_correction_mps: 0.8, max_heading_offset_rad: None)").unwrap();
+    let g: GuidanceParams = parse("(max_correction_mps: 0.8, max_heading_offset_rad: None)").unwrap();
     assert_eq!(g.max_correction_mps, Some(0.8));
     assert_eq!(g.max_heading_offset_rad, None);
 
@@ -69,8 +47,7 @@ fn typical_settings_parse_and_validate() {
     assert!(!k.rbf);
     k.validate().unwrap();
 
-    let q: QLearnParams =
-        parse("(alpha: 0.2, packets_per_episode: 6, state: Sum(edges: [0.5, 1.0, 2.0]))").unwrap();
+    let q: QLearnParams = parse("(alpha: 0.2, packets_per_episode: 6, state: Sum(edges: [0.5, 1.0, 2.0]))").unwrap();
     q.validate().unwrap();
     assert_eq!(q.state.n_states(), 4);
 
@@ -101,8 +78,5 @@ fn unknown_fields_are_errors() {
     assert!(parse::<ControllerParams>("(surge: (k_s: 1.0, k_p: 1.0, lambda_init: [1.0, 1.0, 1.0], lambda_min: [0.0, 0.0, 0.0], lambda_max: [9.0, 9.0, 9.0], adapt_gain: [1.0, 1.0, 1.0], gain: 2.0))").is_err());
     assert!(parse::<QLearnParams>("(epsilon: 0.1)").is_err());
     assert!(parse::<RbfParams>("(features: [(feature: Age, scale: 30.0)])").is_err());
-    assert!(parse::<PathSpec>(
-        "Circle(centre_m: (0.0, 0.0), radius_m: 1.0, depth_m: 0.0, speed: 1.0)"
-    )
-    .is_err());
+    assert!(parse::<PathSpec>("Circle(centre_m: (0.0, 0.0), radius_m: 1.0, depth_m: 0.0, speed: 1.0)").is_err());
 }

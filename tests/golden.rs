@@ -50,9 +50,7 @@ fn golden_digests() {
             continue;
         }
         let stem = name.trim_end_matches(".ron");
-        let golden = common::root()
-            .join("tests/golden")
-            .join(format!("{stem}.digest"));
+        let golden = common::root().join("tests/golden").join(format!("{stem}.digest"));
         let s = common::simulate(&common::experiment(&name), &[]);
         if bless {
             fs::write(&golden, format!("{}\n", s.digest)).unwrap();
@@ -60,11 +58,7 @@ fn golden_digests() {
         }
         match fs::read_to_string(&golden) {
             Ok(want) if want.trim() == s.digest => {}
-            Ok(want) => failures.push(format!(
-                "{name}: digest {} != golden {}",
-                s.digest,
-                want.trim()
-            )),
+            Ok(want) => failures.push(format!("{name}: digest {} != golden {}", s.digest, want.trim())),
             Err(_) => failures.push(format!("{name}: no golden digest at {}", golden.display())),
         }
     }

@@ -54,11 +54,7 @@ fn run(loss: f64, seed: u64) -> (f64, f64) {
                 v_water: water_velocity(t),
             };
             if let Some(r) = &last {
-                let f = LinkFeatures {
-                    age_s: t - r.t,
-                    loss_rate: loss,
-                    ..LinkFeatures::default()
-                };
+                let f = LinkFeatures { age_s: t - r.t, loss_rate: loss, ..LinkFeatures::default() };
                 learner.learn(&f, fresh.p - predict(r), 1.0);
             }
             last = Some(fresh);
@@ -66,11 +62,7 @@ fn run(loss: f64, seed: u64) -> (f64, f64) {
         // Sample the estimate the controller would use, after a warm-up.
         if let Some(r) = &last {
             if t > 1000.0 && k % 5 == 0 {
-                let f = LinkFeatures {
-                    age_s: t - r.t,
-                    loss_rate: loss,
-                    ..LinkFeatures::default()
-                };
+                let f = LinkFeatures { age_s: t - r.t, loss_rate: loss, ..LinkFeatures::default() };
                 let raw = predict(r);
                 raw_sum += (raw - p).norm();
                 comp_sum += (raw + learner.correction_m(&f) - p).norm();
@@ -88,9 +80,6 @@ fn compensation_cuts_the_dead_reckoning_error() {
         // DESIGN.md asks for a measurable cut and issue 5 for at least 20 %;
         // with the drift this systematic the learner removes most of it,
         // down to the report noise.
-        assert!(
-            comp < 0.6 * raw,
-            "loss {loss}: raw {raw} m, compensated {comp} m"
-        );
+        assert!(comp < 0.6 * raw, "loss {loss}: raw {raw} m, compensated {comp} m");
     }
 }

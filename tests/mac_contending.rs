@@ -49,13 +49,7 @@ fn grid(x: &X, t0: u64) -> (u64, u64, u64, u64) {
 #[test]
 fn two_node_exchange_on_the_slot_grid() {
     let mut cts_times = Vec::new();
-    for (d, ta) in [
-        (750.0, 0.0),
-        (300.0, 0.0),
-        (1500.0, 0.0),
-        (10.0, 0.0),
-        (1100.0, 0.004),
-    ] {
+    for (d, ta) in [(750.0, 0.0), (300.0, 0.0), (1500.0, 0.0), (10.0, 0.0), (1100.0, 0.004)] {
         let mut net = Net::on_line(MacKind::Contending, RATE, RANGE, ta, &[0.0, d], 1);
         net.packet(1_000, 0, 1, 1024, &[]);
         net.run_until(ns(30.0));
@@ -64,22 +58,13 @@ fn two_node_exchange_on_the_slot_grid() {
         let (t1, t2, t3, end) = grid(&x, t0);
         assert_eq!(
             net.sent(None),
-            vec![
-                (t0, Rts, 1),
-                (t1, Cts, 0),
-                (t1 + x.cts, Bts, BROADCAST),
-                (t2, Data, 1),
-                (t3, Ack, 0)
-            ],
+            vec![(t0, Rts, 1), (t1, Cts, 0), (t1 + x.cts, Bts, BROADCAST), (t2, Data, 1), (t3, Ack, 0)],
             "d = {d}"
         );
         let reserve: Vec<u64> = net.txs.iter().map(|r| r.frame.reserve_until_ns).collect();
         assert_eq!(reserve, vec![0, end, end, 0, 0]);
         assert_eq!(net.delivered, vec![(t2 + x.data + x.tau, 1, 0, 0)]);
-        assert_eq!(
-            net.done,
-            vec![(t3 + x.ack + x.tau, 0, 0, PacketFate::Acked)]
-        );
+        assert_eq!(net.done, vec![(t3 + x.ack + x.tau, 0, 0, PacketFate::Acked)]);
         if ta == 0.0 {
             cts_times.push(t1);
         }
@@ -114,10 +99,7 @@ fn lost_cts_times_out_at_the_data_slot() {
     assert_eq!(net.times(1, Cts)[1], t1b);
     assert_eq!(net.times(0, Data), vec![t2b]);
     assert_eq!(net.times(1, Ack), vec![t3b]);
-    assert_eq!(
-        net.done,
-        vec![(t3b + x.ack + x.tau, 0, 0, PacketFate::Acked)]
-    );
+    assert_eq!(net.done, vec![(t3b + x.ack + x.tau, 0, 0, PacketFate::Acked)]);
 }
 
 #[test]
@@ -180,22 +162,12 @@ fn retry_exhaustion_drops_the_packet() {
             assert!((rts[k] - to[k - 1]) / slot < 1 << k);
         }
     }
-    assert_eq!(
-        net.done,
-        vec![(to[3], 0, 0, PacketFate::Dropped(DropReason::RetryLimit))]
-    );
+    assert_eq!(net.done, vec![(to[3], 0, 0, PacketFate::Dropped(DropReason::RetryLimit))]);
 }
 
 /// S (0) → D (1) at 1000 m; C (2) at 2200 m hears only D.
 fn hidden(lose: FrameKind) -> (Net, X, u64) {
-    let mut net = Net::on_line(
-        MacKind::Contending,
-        RATE,
-        RANGE,
-        0.0,
-        &[0.0, 1000.0, 2200.0],
-        1,
-    );
+    let mut net = Net::on_line(MacKind::Contending, RATE, RANGE, 0.0, &[0.0, 1000.0, 2200.0], 1);
     // C misses D's frames of kind `lose` meant for others.
     net.lose(move |f, rx, _| rx == 2 && f.kind == lose && f.dst != 2);
     net.packet(0, 0, 1, 1024, &[]);
@@ -214,10 +186,7 @@ fn bts_alone_defers_a_hidden_node_until_the_reservation_end() {
     let c_rts = net.times(2, Rts);
     assert_eq!(c_rts[0], end, "cw_min = 1: no backoff after the deferral");
     // D serves C on C's own grid afterwards.
-    let x2 = X {
-        data: ns(bits(Data, 0, 256) as f64 / RATE),
-        ..x
-    };
+    let x2 = X { data: ns(bits(Data, 0, 256) as f64 / RATE), ..x };
     assert_eq!(net.times(1, Cts)[1], grid(&x2, end).0);
     assert_eq!(net.done.len(), 2);
     assert!(net.done.iter().all(|d| d.3 == PacketFate::Acked));
@@ -232,14 +201,7 @@ fn overheard_cts_defers_until_its_reservation() {
 #[test]
 fn overheard_rts_defers_until_the_computed_reservation_end() {
     // C (2) hears S (0) only; its packet is for E (3), which hears only C.
-    let mut net = Net::on_line(
-        MacKind::Contending,
-        RATE,
-        RANGE,
-        0.0,
-        &[0.0, 1000.0, -800.0, -1600.0],
-        1,
-    );
+    let mut net = Net::on_line(MacKind::Contending, RATE, RANGE, 0.0, &[0.0, 1000.0, -800.0, -1600.0], 1);
     net.packet(0, 0, 1, 1024, &[]);
     let x = x(RATE, 1024, 1000.0, 0.0);
     let (_, _, _, end) = grid(&x, 0);
@@ -253,14 +215,7 @@ fn overheard_rts_defers_until_the_computed_reservation_end() {
 #[test]
 fn a_deferring_node_answers_no_rts() {
     // E (3) at 3000 m asks C (2), which is deferring on D's BTS/CTS.
-    let mut net = Net::on_line(
-        MacKind::Contending,
-        RATE,
-        RANGE,
-        0.0,
-        &[0.0, 1000.0, 2200.0, 3000.0],
-        1,
-    );
+    let mut net = Net::on_line(MacKind::Contending, RATE, RANGE, 0.0, &[0.0, 1000.0, 2200.0, 3000.0], 1);
     net.packet(0, 0, 1, 1024, &[]);
     let x = x(RATE, 1024, 1000.0, 0.0);
     let (t1, _, _, end) = grid(&x, 0);
@@ -269,14 +224,8 @@ fn a_deferring_node_answers_no_rts() {
     net.run_until(ns(80.0));
     let e_rts = net.times(3, Rts);
     assert_eq!(e_rts[0], heard);
-    let x_e = X {
-        data: ns(bits(Data, 0, 256) as f64 / RATE),
-        ..x
-    };
-    assert_eq!(
-        net.fired_at(3, TimerKind::CtsTimeout)[0],
-        grid(&x_e, e_rts[0]).1 + 1
-    );
+    let x_e = X { data: ns(bits(Data, 0, 256) as f64 / RATE), ..x };
+    assert_eq!(net.fired_at(3, TimerKind::CtsTimeout)[0], grid(&x_e, e_rts[0]).1 + 1);
     let c_cts = net.times(2, Cts);
     assert!(c_cts[0] >= end, "C answers only after the reservation");
     assert_eq!(net.done.len(), 2);

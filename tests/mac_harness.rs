@@ -16,8 +16,8 @@ use std::collections::BTreeMap;
 
 use mauv::kernel::{stream_rng, NodeId, Purpose, SimTime, StreamRng};
 use mauv::mac::{
-    self, Frame, FrameKind, HopInfo, Mac, MacAction, MacConfig, MacCtx, MacInput, MacKind,
-    MacTiming, Packet, PacketFate, TimerKind,
+    self, Frame, FrameKind, HopInfo, Mac, MacAction, MacConfig, MacCtx, MacInput, MacKind, MacTiming, Packet,
+    PacketFate, TimerKind,
 };
 
 /// Seconds to integer ns, rounded once (the test's own arithmetic).
@@ -30,11 +30,7 @@ pub fn bits(kind: FrameKind, hops: usize, payload: u32) -> u32 {
     let mut f = Frame::new(kind, 0, 1);
     f.data_bits = payload;
     for i in 0..hops {
-        f.hops.push(HopInfo {
-            node: i as NodeId,
-            pos: [0.0; 3],
-            vel: [0.0; 3],
-        });
+        f.hops.push(HopInfo { node: i as NodeId, pos: [0.0; 3], vel: [0.0; 3] });
     }
     f.bits()
 }
@@ -107,24 +103,14 @@ impl Net {
     /// Nodes at `pos` running `cfg.kind`, with bit rate `rate`, maximum
     /// range `range_m` (Pmax = range / c), sound speed `c`, turnaround
     /// `ta_s`.
-    pub fn new(
-        cfg: &MacConfig,
-        rate: f64,
-        range_m: f64,
-        c: f64,
-        ta_s: f64,
-        pos: &[[f64; 3]],
-        seed: u64,
-    ) -> Net {
+    pub fn new(cfg: &MacConfig, rate: f64, range_m: f64, c: f64, ta_s: f64, pos: &[[f64; 3]], seed: u64) -> Net {
         let n = pos.len();
         Net {
             timing: MacTiming::new(rate, range_m, c, ta_s),
             range_m,
             pos: pos.to_vec(),
             macs: (0..n).map(|i| mac::build(cfg, i as NodeId)).collect(),
-            rngs: (0..n)
-                .map(|i| stream_rng(seed, i as u64, Purpose::MacBackoff))
-                .collect(),
+            rngs: (0..n).map(|i| stream_rng(seed, i as u64, Purpose::MacBackoff)).collect(),
             queue: BTreeMap::new(),
             seq: 0,
             timers: BTreeMap::new(),
@@ -144,14 +130,7 @@ impl Net {
     }
 
     /// Nodes on the x axis at `xs` metres.
-    pub fn on_line(
-        kind: MacKind,
-        rate: f64,
-        range_m: f64,
-        ta_s: f64,
-        xs: &[f64],
-        seed: u64,
-    ) -> Net {
+    pub fn on_line(kind: MacKind, rate: f64, range_m: f64, ta_s: f64, xs: &[f64], seed: u64) -> Net {
         let pos: Vec<[f64; 3]> = xs.iter().map(|&x| [x, 0.0, 0.0]).collect();
         Net::new(&cfg(kind), rate, range_m, 1500.0, ta_s, &pos, seed)
     }
@@ -213,19 +192,11 @@ impl Net {
 
     fn rx_end(&mut self, rx: NodeId, tx: usize) {
         let (start, end) = {
-            let a = self.arrivals[rx as usize]
-                .iter()
-                .find(|a| a.2 == tx)
-                .expect("arrival");
+            let a = self.arrivals[rx as usize].iter().find(|a| a.2 == tx).expect("arrival");
             (a.0, a.1)
         };
-        let collided = self.arrivals[rx as usize]
-            .iter()
-            .any(|&(s, e, i)| i != tx && s < end && e > start);
-        let half_duplex = self
-            .txs
-            .iter()
-            .any(|r| r.node == rx && r.t < end && r.end > start);
+        let collided = self.arrivals[rx as usize].iter().any(|&(s, e, i)| i != tx && s < end && e > start);
+        let half_duplex = self.txs.iter().any(|r| r.node == rx && r.t < end && r.end > start);
         let frame = self.txs[tx].frame.clone();
         let lost = if half_duplex {
             Some("half_duplex")
@@ -236,12 +207,7 @@ impl Net {
         } else {
             None
         };
-        self.rxs.push(RxRec {
-            t: self.now,
-            node: rx,
-            frame: frame.clone(),
-            lost,
-        });
+        self.rxs.push(RxRec { t: self.now, node: rx, frame: frame.clone(), lost });
         if lost.is_none() {
             self.input(rx, MacInput::Received(&frame));
         }
@@ -249,13 +215,8 @@ impl Net {
 
     fn input(&mut self, n: NodeId, input: MacInput) {
         let mut out = Vec::new();
-        let ctx = MacCtx {
-            now: SimTime(self.now),
-            me: n,
-            pos: self.pos[n as usize],
-            vel: [0.0; 3],
-            timing: &self.timing,
-        };
+        let ctx =
+            MacCtx { now: SimTime(self.now), me: n, pos: self.pos[n as usize], vel: [0.0; 3], timing: &self.timing };
         self.macs[n as usize].handle(&ctx, input, &mut self.rngs[n as usize], &mut out);
         for a in out {
             self.apply(n, a);
@@ -284,12 +245,7 @@ impl Net {
                 let air = self.timing.airtime(f.bits()).as_nanos();
                 self.tx_until[n as usize] = now + air;
                 let idx = self.txs.len();
-                self.txs.push(TxRec {
-                    t: now,
-                    node: n,
-                    end: now + air,
-                    frame: f,
-                });
+                self.txs.push(TxRec { t: now, node: n, end: now + air, frame: f });
                 self.schedule(now + air, Ev::TxDone(n));
                 for r in 0..self.pos.len() as NodeId {
                     let d = self.distance(n, r);
@@ -323,29 +279,17 @@ impl Net {
 
     /// Transmissions by `node` (all nodes: `None`) as (time, kind, dst).
     pub fn sent(&self, node: Option<NodeId>) -> Vec<(u64, FrameKind, NodeId)> {
-        self.txs
-            .iter()
-            .filter(|r| node.is_none_or(|n| r.node == n))
-            .map(|r| (r.t, r.frame.kind, r.frame.dst))
-            .collect()
+        self.txs.iter().filter(|r| node.is_none_or(|n| r.node == n)).map(|r| (r.t, r.frame.kind, r.frame.dst)).collect()
     }
 
     /// Start times of `node`'s frames of `kind`.
     pub fn times(&self, node: NodeId, kind: FrameKind) -> Vec<u64> {
-        self.txs
-            .iter()
-            .filter(|r| r.node == node && r.frame.kind == kind)
-            .map(|r| r.t)
-            .collect()
+        self.txs.iter().filter(|r| r.node == node && r.frame.kind == kind).map(|r| r.t).collect()
     }
 
     /// Fire times of `node`'s timers of `kind`.
     pub fn fired_at(&self, node: NodeId, kind: TimerKind) -> Vec<u64> {
-        self.fired
-            .iter()
-            .filter(|f| f.1 == node && f.2 == kind)
-            .map(|f| f.0)
-            .collect()
+        self.fired.iter().filter(|f| f.1 == node && f.2 == kind).map(|f| f.0).collect()
     }
 
     /// (origin, dst) of packet `uid`.

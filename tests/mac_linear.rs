@@ -84,23 +84,15 @@ fn three_node_exchange_to_the_nanosecond() {
         let tau1 = ns(750.0 / C);
         let tau2 = ns((xd - 750.0) / C);
         assert_eq!(net.delivered, vec![(s[5] + x.data + tau2, D, S, 0)]);
-        assert_eq!(
-            net.done,
-            vec![(s[7] + x.ack2 + tau1, S, 0, PacketFate::Acked)]
-        );
+        assert_eq!(net.done, vec![(s[7] + x.ack2 + tau1, S, 0, PacketFate::Acked)]);
         // Every CTS carries the reservation end; hop records in path order.
         let f: Vec<_> = net.txs.iter().map(|r| r.frame.clone()).collect();
         assert_eq!((f[2].reserve_until_ns, f[3].reserve_until_ns), (s[8], s[8]));
         let ids = |i: usize| f[i].hops.iter().map(|h| h.node).collect::<Vec<_>>();
-        assert_eq!(
-            (ids(2), ids(3), ids(6), ids(7)),
-            (vec![D], vec![R, D], vec![D], vec![R, D])
-        );
+        assert_eq!((ids(2), ids(3), ids(6), ids(7)), (vec![D], vec![R, D], vec![D], vec![R, D]));
         assert_eq!(f[3].hops[0].pos, [750.0, 0.0, 0.0]);
         assert_eq!(f[7].hops[1].pos, [xd as f32, 0.0, 0.0]);
-        assert!(f
-            .iter()
-            .all(|f| (f.origin, f.final_dst, f.seq) == (S, D, 0)));
+        assert!(f.iter().all(|f| (f.origin, f.final_dst, f.seq) == (S, D, 0)));
     }
 }
 
@@ -114,14 +106,8 @@ fn without_relays_it_is_a_direct_slotted_handshake() {
     let t1 = x.rts + x.g;
     let t2 = t1 + x.cts1 + x.g;
     let t3 = t2 + x.data + x.g;
-    assert_eq!(
-        net.sent(None),
-        vec![(0, Rts, R), (t1, Cts, S), (t2, Data, R), (t3, Ack, S)]
-    );
-    assert_eq!(
-        net.done,
-        vec![(t3 + x.ack1 + ns(d / C), S, 0, PacketFate::Acked)]
-    );
+    assert_eq!(net.sent(None), vec![(0, Rts, R), (t1, Cts, S), (t2, Data, R), (t3, Ack, S)]);
+    assert_eq!(net.done, vec![(t3 + x.ack1 + ns(d / C), S, 0, PacketFate::Acked)]);
     assert_eq!(net.txs[1].frame.hops[0].node, R);
 }
 
@@ -144,16 +130,10 @@ fn lost_cts_at_the_relay_sends_an_overtime_cts_and_the_source_retries() {
     let s = grid(&x, 0);
     // R gives D until s3 (+1 ns), then reports D's silence upstream.
     assert_eq!(net.fired_at(R, TimerKind::RelayTimeout), vec![s[3] + 1]);
-    let cts_r = net
-        .txs
-        .iter()
-        .filter(|r| r.node == R && r.frame.kind == Cts);
+    let cts_r = net.txs.iter().filter(|r| r.node == R && r.frame.kind == Cts);
     let first = cts_r.clone().next().expect("overtime CTS");
     assert_eq!(first.t, s[3] + 1);
-    assert_eq!(
-        first.frame.hops.iter().map(|h| h.node).collect::<Vec<_>>(),
-        vec![R]
-    );
+    assert_eq!(first.frame.hops.iter().map(|h| h.node).collect::<Vec<_>>(), vec![R]);
     assert_eq!(first.frame.reserve_until_ns, 0);
     // S fails at its reception, without waiting for its CTS timeout,
     // and asks the same relay again after a slotted backoff.
@@ -165,21 +145,13 @@ fn lost_cts_at_the_relay_sends_an_overtime_cts_and_the_source_retries() {
     assert_eq!((rts[1].0 - heard) % slot, 0);
     assert!((rts[1].0 - heard) / slot < 2);
     let s2 = grid(&x, rts[1].0);
-    assert_eq!(
-        net.done,
-        vec![(s2[7] + x.ack2 + ns(750.0 / C), S, 0, PacketFate::Acked)]
-    );
+    assert_eq!(net.done, vec![(s2[7] + x.ack2 + ns(750.0 / C), S, 0, PacketFate::Acked)]);
 }
 
 #[test]
 fn a_silent_relay_is_replaced_by_the_next_candidate() {
     // Candidate 3 at (750, 300) also reaches D; relay 1 is dead.
-    let pos = [
-        [0.0, 0.0, 0.0],
-        [750.0, 0.0, 0.0],
-        [2150.0, 0.0, 0.0],
-        [750.0, 300.0, 0.0],
-    ];
+    let pos = [[0.0, 0.0, 0.0], [750.0, 0.0, 0.0], [2150.0, 0.0, 0.0], [750.0, 300.0, 0.0]];
     let mut net = Net::new(&cfg(MacKind::Linear), RATE, RANGE, C, 0.0, &pos, 5);
     net.lose(|_, rx, _| rx == R);
     net.packet(0, S, D, 1024, &[R, 3]);
@@ -187,21 +159,14 @@ fn a_silent_relay_is_replaced_by_the_next_candidate() {
     let x = x(RATE, 1024, 0.0);
     let s = grid(&x, 0);
     assert_eq!(net.fired_at(S, TimerKind::CtsTimeout), vec![s[4] + 1]);
-    let rts: Vec<_> = net
-        .sent(Some(S))
-        .into_iter()
-        .filter(|t| t.1 == Rts)
-        .collect();
+    let rts: Vec<_> = net.sent(Some(S)).into_iter().filter(|t| t.1 == Rts).collect();
     assert_eq!(rts.iter().map(|t| t.2).collect::<Vec<_>>(), vec![R, 3]);
     // Node 3 heard S's first RTS and deferred; S's fresh RTS ends that.
     let s2 = grid(&x, rts[1].0);
     assert_eq!(net.times(3, Rts), vec![s2[1]]);
     assert_eq!(net.times(3, Cts), vec![s2[3]]);
     let tau = ns((750.0f64 * 750.0 + 300.0 * 300.0).sqrt() / C);
-    assert_eq!(
-        net.done,
-        vec![(s2[7] + x.ack2 + tau, S, 0, PacketFate::Acked)]
-    );
+    assert_eq!(net.done, vec![(s2[7] + x.ack2 + tau, S, 0, PacketFate::Acked)]);
 }
 
 #[test]
@@ -217,13 +182,7 @@ fn lost_data_at_the_relay_times_out_silently_and_the_source_resends() {
     assert_eq!(net.fired_at(S, TimerKind::AckTimeout), vec![s[8] + 1]);
     assert!(net.fired_at(R, TimerKind::RelayTimeout).is_empty());
     let rts = net.sent(Some(S));
-    assert_eq!(
-        rts.iter()
-            .filter(|t| t.1 == Rts)
-            .map(|t| t.2)
-            .collect::<Vec<_>>(),
-        vec![R, R]
-    );
+    assert_eq!(rts.iter().filter(|t| t.1 == Rts).map(|t| t.2).collect::<Vec<_>>(), vec![R, R]);
     assert_eq!(net.delivered.len(), 1);
     assert_eq!(net.done[0].3, PacketFate::Acked);
 }
@@ -238,11 +197,7 @@ fn lost_data_at_the_destination_makes_the_relay_report_overtime() {
     let s = grid(&x, 0);
     assert_eq!(net.fired_at(D, TimerKind::DataTimeout), vec![s[6] + 1]);
     assert_eq!(net.fired_at(R, TimerKind::RelayTimeout), vec![s[7] + 1]);
-    let acks: Vec<_> = net
-        .txs
-        .iter()
-        .filter(|r| r.node == R && r.frame.kind == Ack)
-        .collect();
+    let acks: Vec<_> = net.txs.iter().filter(|r| r.node == R && r.frame.kind == Ack).collect();
     assert_eq!(acks[0].t, s[7] + 1);
     assert_eq!(acks[0].frame.hops.len(), 1, "overtime: no record of D");
     assert!(net.fired_at(S, TimerKind::AckTimeout).is_empty());
@@ -292,21 +247,13 @@ fn retry_exhaustion_through_a_dead_relay_drops() {
     for k in 0..4 {
         assert_eq!(to[k], grid(&x, rts[k])[4] + 1);
     }
-    assert_eq!(
-        net.done,
-        vec![(to[3], S, 0, PacketFate::Dropped(DropReason::RetryLimit))]
-    );
+    assert_eq!(net.done, vec![(to[3], S, 0, PacketFate::Dropped(DropReason::RetryLimit))]);
 }
 
 #[test]
 fn a_neighbour_of_the_relay_defers_on_the_forwarded_rts() {
     // W (3) hears R and D but not S; its packet for D waits for the end.
-    let pos = [
-        [0.0, 0.0, 0.0],
-        [750.0, 0.0, 0.0],
-        [2150.0, 0.0, 0.0],
-        [1500.0, 900.0, 0.0],
-    ];
+    let pos = [[0.0, 0.0, 0.0], [750.0, 0.0, 0.0], [2150.0, 0.0, 0.0], [1500.0, 900.0, 0.0]];
     let mut net = Net::new(&cfg(MacKind::Linear), RATE, RANGE, C, 0.0, &pos, 1);
     net.packet(0, S, D, 1024, &[R]);
     let x = x(RATE, 1024, 0.0);
@@ -321,17 +268,14 @@ fn a_neighbour_of_the_relay_defers_on_the_forwarded_rts() {
 
 #[test]
 fn saturated_cycle_matches_the_closed_form() {
-    for &(rate, xd, ta, payload) in &[
-        (4096.0, 2150.0, 0.0, 1024),
-        (9600.0, 1800.0, 0.0, 4096),
-        (1200.0, 2200.0, 0.005, 512),
-    ] {
+    for &(rate, xd, ta, payload) in
+        &[(4096.0, 2150.0, 0.0, 1024), (9600.0, 1800.0, 0.0, 4096), (1200.0, 2200.0, 0.005, 512)]
+    {
         let mut net = Net::on_line(MacKind::Linear, rate, RANGE, ta, &[0.0, 750.0, xd], 2);
         net.saturate(S, D, payload, &[R]);
         net.run_until(ns(300.0));
         let x = x(rate, payload, ta);
-        let by_hand =
-            2 * x.rts + x.cts1 + x.cts2 + 2 * x.data + x.ack1 + x.ack2 + 7 * x.g + ns(750.0 / C);
+        let by_hand = 2 * x.rts + x.cts1 + x.cts2 + 2 * x.data + x.ack1 + x.ack2 + 7 * x.g + ns(750.0 / C);
         let closed = linear::saturated_cycle(&net.timing, payload, true, 750.0).as_nanos();
         assert_eq!(closed, by_hand);
         let rts = net.times(S, Rts);
@@ -339,9 +283,7 @@ fn saturated_cycle_matches_the_closed_form() {
         assert!(rts.windows(2).all(|w| w[1] - w[0] == by_hand));
         let k = (rts.len() - 1) as f64;
         let u = k * x.data as f64 / (rts[rts.len() - 1] - rts[0]) as f64;
-        assert!(
-            (u - linear::saturated_utilization(&net.timing, payload, true, 750.0)).abs() < 1e-12
-        );
+        assert!((u - linear::saturated_utilization(&net.timing, payload, true, 750.0)).abs() < 1e-12);
     }
     for &(rate, d, ta) in &[(4096.0, 750.0, 0.0), (2400.0, 1500.0, 0.001)] {
         let mut net = Net::on_line(MacKind::Linear, rate, RANGE, ta, &[0.0, d], 2);
@@ -349,10 +291,7 @@ fn saturated_cycle_matches_the_closed_form() {
         net.run_until(ns(150.0));
         let x = x(rate, 1024, ta);
         let by_hand = x.rts + x.cts1 + x.data + x.ack1 + 3 * x.g + ns(d / C);
-        assert_eq!(
-            linear::saturated_cycle(&net.timing, 1024, false, d).as_nanos(),
-            by_hand
-        );
+        assert_eq!(linear::saturated_cycle(&net.timing, 1024, false, d).as_nanos(), by_hand);
         let rts = net.times(S, Rts);
         assert!(rts.len() > 10);
         assert!(rts.windows(2).all(|w| w[1] - w[0] == by_hand));
@@ -379,8 +318,5 @@ fn lost_aggregated_cts_at_the_source_times_out_and_the_relay_is_superseded() {
     assert_eq!(rts[1], s[4] + 1);
     assert!(rts[1] + x.rts + ns(750.0 / C) < s[5]);
     assert!(net.fired_at(R, TimerKind::DataTimeout).is_empty());
-    assert_eq!(
-        net.done,
-        vec![(s2[7] + x.ack2 + ns(750.0 / C), S, 0, PacketFate::Acked)]
-    );
+    assert_eq!(net.done, vec![(s2[7] + x.ack2 + ns(750.0 / C), S, 0, PacketFate::Acked)]);
 }

@@ -53,16 +53,9 @@ fn two_node_exchange_to_the_nanosecond() {
         let t1 = t0 + x.rts + x.tau + x.ta; // CTS: RTS received + turnaround
         let t2 = t1 + x.cts + x.tau + x.ta; // DATA
         let t3 = t2 + x.data + x.tau + x.ta; // ACK
-        assert_eq!(
-            net.sent(None),
-            vec![(t0, Rts, 1), (t1, Cts, 0), (t2, Data, 1), (t3, Ack, 0)],
-            "d = {d}"
-        );
+        assert_eq!(net.sent(None), vec![(t0, Rts, 1), (t1, Cts, 0), (t2, Data, 1), (t3, Ack, 0)], "d = {d}");
         assert_eq!(net.delivered, vec![(t2 + x.data + x.tau, 1, 0, 0)]);
-        assert_eq!(
-            net.done,
-            vec![(t3 + x.ack + x.tau, 0, 0, PacketFate::Acked)]
-        );
+        assert_eq!(net.done, vec![(t3 + x.ack + x.tau, 0, 0, PacketFate::Acked)]);
     }
 }
 
@@ -73,10 +66,7 @@ fn frames_say_who_and_what() {
     net.run_until(ns(30.0));
     let f: Vec<_> = net.txs.iter().map(|r| r.frame.clone()).collect();
     assert_eq!(f[0].data_bits, 800);
-    assert_eq!(
-        (f[1].src, f[1].dst, f[1].origin, f[1].final_dst),
-        (1, 0, 0, 1)
-    );
+    assert_eq!((f[1].src, f[1].dst, f[1].origin, f[1].final_dst), (1, 0, 0, 1));
     assert_eq!(f[1].data_bits, 800);
     assert_eq!((f[2].data_bits, f[2].created_ns), (800, 0));
     assert!(f.iter().all(|f| f.seq == 0 && f.hops.is_empty()));
@@ -109,10 +99,7 @@ fn lost_cts_times_out_and_retries_after_a_slotted_backoff() {
     let t2 = t1 + x.cts + x.tau + x.ta;
     let t3 = t2 + x.data + x.tau + x.ta;
     assert_eq!(net.times(0, Data), vec![t2]);
-    assert_eq!(
-        net.done,
-        vec![(t3 + x.ack + x.tau, 0, 0, PacketFate::Acked)]
-    );
+    assert_eq!(net.done, vec![(t3 + x.ack + x.tau, 0, 0, PacketFate::Acked)]);
 }
 
 #[test]
@@ -131,14 +118,8 @@ fn lost_data_times_out_at_both_ends() {
     let t1 = x.rts + x.tau;
     let t2 = t1 + x.cts + x.tau;
     // D: CTS end + 2·Pmax + T_DATA (+1 ns); S: DATA end + 2·Pmax + T_ACK.
-    assert_eq!(
-        net.fired_at(1, TimerKind::DataTimeout),
-        vec![t1 + x.cts + 2 * x.pmax + x.data + 1]
-    );
-    assert_eq!(
-        net.fired_at(0, TimerKind::AckTimeout),
-        vec![t2 + x.data + 2 * x.pmax + x.ack + 1]
-    );
+    assert_eq!(net.fired_at(1, TimerKind::DataTimeout), vec![t1 + x.cts + 2 * x.pmax + x.data + 1]);
+    assert_eq!(net.fired_at(0, TimerKind::AckTimeout), vec![t2 + x.data + 2 * x.pmax + x.ack + 1]);
     assert_eq!(net.times(1, Ack).len(), 1, "ACK only for the retry");
     assert_eq!(net.delivered.len(), 1);
     assert_eq!(net.done.len(), 1);
@@ -160,15 +141,8 @@ fn lost_ack_retries_and_the_duplicate_is_not_delivered_twice() {
     net.run_until(ns(80.0));
     let x = x(RATE, 512, d, 0.0);
     let t3 = x.rts + x.tau + x.cts + x.tau + x.data + x.tau;
-    assert_eq!(
-        net.fired_at(0, TimerKind::AckTimeout),
-        vec![t3 - x.tau + 2 * x.pmax + x.ack + 1]
-    );
-    assert_eq!(
-        net.times(0, Data).len(),
-        3,
-        "retry of packet 0, then packet 1"
-    );
+    assert_eq!(net.fired_at(0, TimerKind::AckTimeout), vec![t3 - x.tau + 2 * x.pmax + x.ack + 1]);
+    assert_eq!(net.times(0, Data).len(), 3, "retry of packet 0, then packet 1");
     assert_eq!(net.times(1, Ack).len(), 3, "every copy is acknowledged");
     let seqs: Vec<u16> = net.delivered.iter().map(|d| d.3).collect();
     assert_eq!(seqs, vec![0, 1], "delivered once per (origin, seq)");
@@ -196,15 +170,7 @@ fn retry_exhaustion_drops_with_doubling_windows() {
         assert_eq!((rts[k] - timeouts[k - 1]) % slot(&x), 0);
         assert!(b < 1 << k, "after {k} timeouts the window is 2^{k}");
     }
-    assert_eq!(
-        net.done,
-        vec![(
-            timeouts[3],
-            0,
-            0,
-            PacketFate::Dropped(DropReason::RetryLimit)
-        )]
-    );
+    assert_eq!(net.done, vec![(timeouts[3], 0, 0, PacketFate::Dropped(DropReason::RetryLimit))]);
 }
 
 #[test]
@@ -242,14 +208,7 @@ fn backoff_stays_within_and_fills_its_window() {
 #[test]
 fn overheard_rts_defers_until_the_cts_is_back() {
     // C (2) hears S (0) but not D (1); E (3) hears only C.
-    let mut net = Net::on_line(
-        MacKind::RtsCts,
-        RATE,
-        RANGE,
-        0.0,
-        &[0.0, 1000.0, -800.0, -1600.0],
-        1,
-    );
+    let mut net = Net::on_line(MacKind::RtsCts, RATE, RANGE, 0.0, &[0.0, 1000.0, -800.0, -1600.0], 1);
     net.packet(0, 0, 1, 1024, &[]);
     let x = x(RATE, 1024, 0.0, 0.0);
     let heard = x.rts + ns(800.0 / C); // RTS reception ends at C
@@ -262,14 +221,7 @@ fn overheard_rts_defers_until_the_cts_is_back() {
 #[test]
 fn overheard_cts_defers_until_data_and_ack_and_blocks_answers() {
     // Hidden terminal: C (2) hears D (1) only; E (3) hears only C.
-    let mut net = Net::on_line(
-        MacKind::RtsCts,
-        RATE,
-        RANGE,
-        0.0,
-        &[0.0, 1000.0, 2200.0, 3000.0],
-        1,
-    );
+    let mut net = Net::on_line(MacKind::RtsCts, RATE, RANGE, 0.0, &[0.0, 1000.0, 2200.0, 3000.0], 1);
     net.packet(0, 0, 1, 1024, &[]);
     let x = x(RATE, 1024, 1000.0, 0.0);
     let t1 = x.rts + x.tau; // D's CTS
@@ -283,10 +235,7 @@ fn overheard_cts_defers_until_data_and_ack_and_blocks_answers() {
     assert!(e_rts[0] + x.rts + ns(800.0 / C) < until);
     let c_cts = net.times(2, Cts);
     assert!(!c_cts.is_empty() && c_cts[0] >= until);
-    assert_eq!(
-        net.fired_at(3, TimerKind::CtsTimeout)[0],
-        e_rts[0] + x.rts + 2 * x.pmax + x.cts + 1
-    );
+    assert_eq!(net.fired_at(3, TimerKind::CtsTimeout)[0], e_rts[0] + x.rts + 2 * x.pmax + x.cts + 1);
     // S's exchange is unharmed.
     assert_eq!(net.done[0].1, 0);
     assert_eq!(net.done[0].3, PacketFate::Acked);
@@ -329,10 +278,7 @@ fn broadcast_goes_out_once_unacknowledged() {
     assert_eq!(net.sent(None), vec![(10, Data, BROADCAST)]);
     assert_eq!(net.done, vec![(10 + air, 0, 0, PacketFate::Sent)]);
     let at: Vec<_> = net.delivered.iter().map(|d| (d.0, d.1)).collect();
-    assert_eq!(
-        at,
-        vec![(10 + ns(500.0 / C) + air, 1), (10 + ns(700.0 / C) + air, 2)]
-    );
+    assert_eq!(at, vec![(10 + ns(500.0 / C) + air, 1), (10 + ns(700.0 / C) + air, 2)]);
 }
 
 #[test]
@@ -342,8 +288,5 @@ fn full_queue_drops_new_packets() {
         net.packet(0, 0, 1, 256, &[]);
     }
     net.run_until(1);
-    assert_eq!(
-        net.done,
-        vec![(0, 0, 8, PacketFate::Dropped(DropReason::QueueFull))]
-    );
+    assert_eq!(net.done, vec![(0, 0, 8, PacketFate::Dropped(DropReason::QueueFull))]);
 }

@@ -22,11 +22,7 @@ fn relays(pos: &[[f64; 3]], s: usize, d: usize, range: f64) -> Vec<NodeId> {
     if dist(pos[s], pos[d]) <= range {
         return Vec::new();
     }
-    let mid = [
-        (pos[s][0] + pos[d][0]) / 2.0,
-        (pos[s][1] + pos[d][1]) / 2.0,
-        0.0,
-    ];
+    let mid = [(pos[s][0] + pos[d][0]) / 2.0, (pos[s][1] + pos[d][1]) / 2.0, 0.0];
     let mut c: Vec<(u64, NodeId)> = (0..pos.len())
         .filter(|&r| r != s && r != d)
         .filter(|&r| dist(pos[r], pos[s]) <= range && dist(pos[r], pos[d]) <= range)
@@ -40,15 +36,8 @@ fn run(kind: MacKind, seed: u64) {
     let mut rng: StreamRng = stream_rng(seed, 999, Purpose::Placement);
     let n = 6;
     let range = 1500.0;
-    let pos: Vec<[f64; 3]> = (0..n)
-        .map(|_| {
-            [
-                rng.random_range(0..2400) as f64,
-                rng.random_range(0..1200) as f64,
-                0.0,
-            ]
-        })
-        .collect();
+    let pos: Vec<[f64; 3]> =
+        (0..n).map(|_| [rng.random_range(0..2400) as f64, rng.random_range(0..1200) as f64, 0.0]).collect();
     let mut cfg = cfg(kind);
     cfg.cw_min_slots = 2;
     let ta = if seed % 2 == 0 { 0.0 } else { 0.002 };
@@ -100,10 +89,7 @@ fn run(kind: MacKind, seed: u64) {
         *got.entry((origin, node)).or_insert(0) += 1;
     }
     for (k, a) in acked {
-        assert!(
-            got.get(&k).copied().unwrap_or(0) >= a,
-            "{kind:?} seed {seed} {k:?}"
-        );
+        assert!(got.get(&k).copied().unwrap_or(0) >= a, "{kind:?} seed {seed} {k:?}");
     }
 }
 

@@ -47,25 +47,12 @@ fn splits_agree_byte_for_byte() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     for i in 0..3 {
-        let o = sweep(&[
-            spec,
-            "--out",
-            &d(&format!("s{i}")),
-            "--shard",
-            &format!("{i}/3"),
-            "--jobs",
-            "1",
-        ]);
+        let o = sweep(&[spec, "--out", &d(&format!("s{i}")), "--shard", &format!("{i}/3"), "--jobs", "1"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     // A lone shard is incomplete: merge refuses with exit 2.
     let o = common::mauv(&["merge", &d("s0"), &d("s1"), "--out", &d("bad")]);
-    assert_eq!(
-        o.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
     let o = common::mauv(&["merge", &d("s0"), &d("s1"), &d("s2"), "--out", &d("merged")]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -88,17 +75,12 @@ fn splits_agree_byte_for_byte() {
     assert_ne!(lines[1].rsplit(',').nth(1), lines[2].rsplit(',').nth(1));
     // Wall times live apart.
     assert!(!text.contains("wall"));
-    assert!(fs::read_to_string(t.join("j1/timing.csv"))
-        .unwrap()
-        .starts_with("id,hash,wall_time_s"));
+    assert!(fs::read_to_string(t.join("j1/timing.csv")).unwrap().starts_with("id,hash,wall_time_s"));
     // Running again resumes: nothing is recomputed, the table is the same.
     let before = fs::metadata(t.join("j1/runs")).unwrap().modified().unwrap();
     let o = sweep(&[spec, "--out", &d("j1"), "--jobs", "2"]);
     assert!(o.status.success());
-    assert_eq!(
-        fs::metadata(t.join("j1/runs")).unwrap().modified().unwrap(),
-        before
-    );
+    assert_eq!(fs::metadata(t.join("j1/runs")).unwrap().modified().unwrap(), before);
     assert_eq!(fs::read_to_string(t.join("j1/results.csv")).unwrap(), text);
     fs::remove_dir_all(&t).ok();
 }
@@ -109,23 +91,14 @@ fn a_failing_run_is_recorded_and_the_others_finish() {
     // A negative rate fails validation for those grid points only.
     let spec = write_sweep(&t, ", \"-1.0\"");
     let out = t.join("o");
-    let o = sweep(&[
-        spec.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--jobs",
-        "2",
-    ]);
+    let o = sweep(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = fs::read_to_string(out.join("results.csv")).unwrap();
     let rows: Vec<&str> = text.lines().skip(1).collect();
     assert_eq!(rows.len(), 18);
     let failed: Vec<&&str> = rows.iter().filter(|r| r.contains(",failed,")).collect();
     assert_eq!(failed.len(), 6);
-    assert!(
-        failed.iter().all(|r| r.contains("traffic.rate_hz")),
-        "{failed:?}"
-    );
+    assert!(failed.iter().all(|r| r.contains("traffic.rate_hz")), "{failed:?}");
     fs::remove_dir_all(&t).ok();
 }
 
@@ -140,11 +113,7 @@ fn bad_sweep_files_exit_2() {
     fs::write(&p, "Sweep(name: \"x\", base: \"b.ron\", seeds: [])").unwrap();
     let o = sweep(&[p.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("seeds"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(String::from_utf8_lossy(&o.stderr).contains("seeds"), "{}", String::from_utf8_lossy(&o.stderr));
     let spec = write_sweep(&t, "");
     let o = sweep(&[spec.to_str().unwrap(), "--shard", "3/3"]);
     assert_eq!(o.status.code(), Some(2));

@@ -3,9 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::{
-    db, francois_garrison_db_per_km, mackenzie_sound_speed, thorp_db_per_km, total_noise_psd_db,
-};
+use super::{db, francois_garrison_db_per_km, mackenzie_sound_speed, thorp_db_per_km, total_noise_psd_db};
 use crate::error::{check, FieldError};
 
 /// How the speed of sound is obtained.
@@ -108,23 +106,13 @@ impl ChannelModel {
     pub fn validate(&self) -> Result<(), FieldError> {
         match &self.sound_speed {
             SoundSpeedModel::Constant(c) => check::in_range("sound_speed", *c, 1.0, 1.0e5)?,
-            SoundSpeedModel::Mackenzie {
-                temp_c,
-                salinity_ppt,
-                depth_m,
-            } => {
+            SoundSpeedModel::Mackenzie { temp_c, salinity_ppt, depth_m } => {
                 check::in_range("sound_speed.temp_c", *temp_c, -2.0, 40.0)?;
                 check::in_range("sound_speed.salinity_ppt", *salinity_ppt, 0.0, 45.0)?;
                 check::in_range("sound_speed.depth_m", *depth_m, 0.0, 11_000.0)?;
             }
         }
-        if let AbsorptionModel::FrancoisGarrison {
-            temp_c,
-            salinity_ppt,
-            depth_m,
-            ph,
-        } = &self.absorption
-        {
+        if let AbsorptionModel::FrancoisGarrison { temp_c, salinity_ppt, depth_m, ph } = &self.absorption {
             check::in_range("absorption.temp_c", *temp_c, -2.0, 40.0)?;
             check::in_range("absorption.salinity_ppt", *salinity_ppt, 0.0, 45.0)?;
             check::in_range("absorption.depth_m", *depth_m, 0.0, 11_000.0)?;
@@ -144,11 +132,9 @@ impl ChannelModel {
     pub fn sound_speed_mps(&self) -> f64 {
         match &self.sound_speed {
             SoundSpeedModel::Constant(c) => *c,
-            SoundSpeedModel::Mackenzie {
-                temp_c,
-                salinity_ppt,
-                depth_m,
-            } => mackenzie_sound_speed(*temp_c, *salinity_ppt, *depth_m),
+            SoundSpeedModel::Mackenzie { temp_c, salinity_ppt, depth_m } => {
+                mackenzie_sound_speed(*temp_c, *salinity_ppt, *depth_m)
+            }
         }
     }
 
@@ -156,12 +142,9 @@ impl ChannelModel {
     pub fn absorption_db_per_km(&self, f_khz: f64) -> f64 {
         match &self.absorption {
             AbsorptionModel::Thorp => thorp_db_per_km(f_khz),
-            AbsorptionModel::FrancoisGarrison {
-                temp_c,
-                salinity_ppt,
-                depth_m,
-                ph,
-            } => francois_garrison_db_per_km(f_khz, *temp_c, *salinity_ppt, *depth_m, *ph),
+            AbsorptionModel::FrancoisGarrison { temp_c, salinity_ppt, depth_m, ph } => {
+                francois_garrison_db_per_km(f_khz, *temp_c, *salinity_ppt, *depth_m, *ph)
+            }
         }
     }
 
@@ -169,8 +152,7 @@ impl ChannelModel {
     /// reference distance are clamped to it (no gain in the near field).
     pub fn path_loss_db(&self, distance_m: f64, f_khz: f64) -> f64 {
         let l = distance_m.max(self.ref_distance_m);
-        self.spreading_k * 10.0 * libm::log10(l / self.ref_distance_m)
-            + l / 1000.0 * self.absorption_db_per_km(f_khz)
+        self.spreading_k * 10.0 * libm::log10(l / self.ref_distance_m) + l / 1000.0 * self.absorption_db_per_km(f_khz)
     }
 
     /// Noise PSD at `f_khz` including vehicle noise, dB re 1 µPa²/Hz.
@@ -195,14 +177,8 @@ mod tests {
         ch.validate().unwrap();
         assert_eq!(ch.sound_speed_mps(), 1500.0);
         let d = 2000.0;
-        assert!(
-            (ch.path_loss_db(d, 24.0) - crate::acoustic::path_loss_db(d, 24.0, 1.5, 1.0)).abs()
-                < 1e-12
-        );
-        let bad = ChannelModel {
-            sound_speed: SoundSpeedModel::Constant(0.0),
-            ..ChannelModel::default()
-        };
+        assert!((ch.path_loss_db(d, 24.0) - crate::acoustic::path_loss_db(d, 24.0, 1.5, 1.0)).abs() < 1e-12);
+        let bad = ChannelModel { sound_speed: SoundSpeedModel::Constant(0.0), ..ChannelModel::default() };
         assert_eq!(bad.validate().unwrap_err().path, "sound_speed");
     }
 }

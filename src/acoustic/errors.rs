@@ -64,12 +64,7 @@ mod tests {
         // Coherent BFSK needs 3 dB more than BPSK for the same BER.
         assert!((ber(Modulation::BfskCoherent, 2.0 * g) - b).abs() < 1e-18);
         // At zero SNR every scheme guesses.
-        for m in [
-            Modulation::Bpsk,
-            Modulation::BfskCoherent,
-            Modulation::BfskNoncoherent,
-            Modulation::Dpsk,
-        ] {
+        for m in [Modulation::Bpsk, Modulation::BfskCoherent, Modulation::BfskNoncoherent, Modulation::Dpsk] {
             assert!((ber(m, 0.0) - 0.5).abs() < 1e-15);
         }
     }

@@ -13,12 +13,11 @@ mod propagation;
 pub use channel::{AbsorptionModel, ChannelModel, SoundSpeedModel};
 pub use errors::{ber, packet_error, q_function, Modulation};
 pub use noise::{
-    noise_psd_db, shipping_noise_db, thermal_noise_db, total_noise_psd_db, turbulence_noise_db,
-    wind_noise_db,
+    noise_psd_db, shipping_noise_db, thermal_noise_db, total_noise_psd_db, turbulence_noise_db, wind_noise_db,
 };
 pub use propagation::{
-    capacity_bps, francois_garrison_db_per_km, mackenzie_sound_speed, path_loss_db,
-    propagation_delay_s, simpson, snr_density_linear, source_level_db, thorp_db_per_km,
+    capacity_bps, francois_garrison_db_per_km, mackenzie_sound_speed, path_loss_db, propagation_delay_s, simpson,
+    snr_density_linear, source_level_db, thorp_db_per_km,
 };
 
 /// `10 log10(x)`.

@@ -35,12 +35,7 @@ pub fn noise_psd_db(f_khz: f64, shipping: f64, wind_mps: f64) -> f64 {
 
 /// Ambient noise plus the paper's vehicle self-noise `N_v` (a flat level,
 /// dB re 1 µPa²/Hz), summed in linear power. `None` means no vehicle noise.
-pub fn total_noise_psd_db(
-    f_khz: f64,
-    shipping: f64,
-    wind_mps: f64,
-    vehicle_db: Option<f64>,
-) -> f64 {
+pub fn total_noise_psd_db(f_khz: f64, shipping: f64, wind_mps: f64, vehicle_db: Option<f64>) -> f64 {
     let ambient = noise_psd_db(f_khz, shipping, wind_mps);
     match vehicle_db {
         Some(v) => super::db(from_db(ambient) + from_db(v)),
@@ -72,12 +67,7 @@ mod tests {
             50.0 + 7.5 * 5f64.sqrt() + 20.0 * f.log10() - 40.0 * (f + 0.4f64).log10(),
             -15.0 + 20.0 * f.log10(),
         ];
-        let expect = 10.0
-            * parts
-                .iter()
-                .map(|p| 10f64.powf(p / 10.0))
-                .sum::<f64>()
-                .log10();
+        let expect = 10.0 * parts.iter().map(|p| 10f64.powf(p / 10.0)).sum::<f64>().log10();
         assert!((noise_psd_db(f, 0.5, 5.0) - expect).abs() < 1e-9);
         // The total exceeds its largest part by at most 10 log10(4).
         let max = parts.iter().cloned().fold(f64::MIN, f64::max);

@@ -45,8 +45,7 @@ pub fn francois_garrison_db_per_km(f_khz: f64, t_c: f64, s_ppt: f64, d_m: f64, p
 /// practical, 2 spherical) and reference distance `l_ref` (1 m in the ns-3
 /// convention, 1000 m in Stojanovic's).
 pub fn path_loss_db(distance_m: f64, f_khz: f64, spreading_k: f64, ref_distance_m: f64) -> f64 {
-    spreading_k * 10.0 * libm::log10(distance_m / ref_distance_m)
-        + distance_m / 1000.0 * thorp_db_per_km(f_khz)
+    spreading_k * 10.0 * libm::log10(distance_m / ref_distance_m) + distance_m / 1000.0 * thorp_db_per_km(f_khz)
 }
 
 /// Mackenzie (1981) nine-term sound speed in m/s; temperature in °C,
@@ -55,11 +54,7 @@ pub fn mackenzie_sound_speed(temp_c: f64, salinity_ppt: f64, depth_m: f64) -> f6
     let t = temp_c;
     let s = salinity_ppt - 35.0;
     let d = depth_m;
-    1448.96 + 4.591 * t - 5.304e-2 * t * t
-        + 2.374e-4 * t * t * t
-        + 1.340 * s
-        + 1.630e-2 * d
-        + 1.675e-7 * d * d
+    1448.96 + 4.591 * t - 5.304e-2 * t * t + 2.374e-4 * t * t * t + 1.340 * s + 1.630e-2 * d + 1.675e-7 * d * d
         - 1.025e-2 * t * s
         - 7.139e-13 * t * d * d * d
 }
@@ -103,12 +98,7 @@ pub fn snr_density_linear(
     ref_distance_m: f64,
     noise_db: f64,
 ) -> f64 {
-    from_db(
-        sl_db
-            - db(bandwidth_hz)
-            - path_loss_db(distance_m, f_khz, spreading_k, ref_distance_m)
-            - noise_db,
-    )
+    from_db(sl_db - db(bandwidth_hz) - path_loss_db(distance_m, f_khz, spreading_k, ref_distance_m) - noise_db)
 }
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -171,9 +161,7 @@ mod tests {
         assert!((mackenzie_sound_speed(25.0, 35.0, 20.0) - 1534.62).abs() < 0.01);
         // Monotone in temperature and depth in the usual ocean range.
         assert!(mackenzie_sound_speed(10.0, 35.0, 100.0) > mackenzie_sound_speed(5.0, 35.0, 100.0));
-        assert!(
-            mackenzie_sound_speed(10.0, 35.0, 1000.0) > mackenzie_sound_speed(10.0, 35.0, 100.0)
-        );
+        assert!(mackenzie_sound_speed(10.0, 35.0, 1000.0) > mackenzie_sound_speed(10.0, 35.0, 100.0));
     }
 
     #[test]

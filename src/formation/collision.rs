@@ -62,11 +62,7 @@ pub struct CollisionLayers {
 
 impl Default for CollisionLayers {
     fn default() -> Self {
-        CollisionLayers {
-            radii_m: d_radii(),
-            gains: d_gains(),
-            shape: PotentialShape::default(),
-        }
+        CollisionLayers { radii_m: d_radii(), gains: d_gains(), shape: PotentialShape::default() }
     }
 }
 
@@ -80,11 +76,7 @@ impl CollisionLayers {
         if self.gains.len() != self.radii_m.len() {
             return Err(FieldError::new(
                 "gains",
-                format!(
-                    "expected one gain per layer ({}), got {}",
-                    self.radii_m.len(),
-                    self.gains.len()
-                ),
+                format!("expected one gain per layer ({}), got {}", self.radii_m.len(), self.gains.len()),
             ));
         }
         for (h, r) in self.radii_m.iter().enumerate() {
@@ -92,11 +84,7 @@ impl CollisionLayers {
             if h > 0 && *r >= self.radii_m[h - 1] {
                 return Err(FieldError::new(
                     format!("radii_m[{h}]"),
-                    format!(
-                        "radii must decrease inward (R1 > R2 > …), got {} after {}",
-                        r,
-                        self.radii_m[h - 1]
-                    ),
+                    format!("radii must decrease inward (R1 > R2 > …), got {} after {}", r, self.radii_m[h - 1]),
                 ));
             }
         }
@@ -105,11 +93,7 @@ impl CollisionLayers {
             if h > 0 && *k <= self.gains[h - 1] {
                 return Err(FieldError::new(
                     format!("gains[{h}]"),
-                    format!(
-                        "gains must increase inward (k1 < k2 < …), got {} after {}",
-                        k,
-                        self.gains[h - 1]
-                    ),
+                    format!("gains must increase inward (k1 < k2 < …), got {} after {}", k, self.gains[h - 1]),
                 ));
             }
         }
@@ -134,42 +118,24 @@ impl CollisionLayers {
 
     /// `Q(δp) = Σ_h Q_h(g_h)`.
     pub fn potential(&self, dp_m: Vector3<f64>) -> f64 {
-        self.layer_values(dp_m)
-            .zip(&self.gains)
-            .map(|(g, k)| self.shape.value(*k, g))
-            .sum()
+        self.layer_values(dp_m).zip(&self.gains).map(|(g, k)| self.shape.value(*k, g)).sum()
     }
 
     /// `∂Q/∂δp = Σ_h Q_h'(g_h) (−2 δp)` (eq. 25).
     pub fn gradient(&self, dp_m: Vector3<f64>) -> Vector3<f64> {
-        let slope: f64 = self
-            .layer_values(dp_m)
-            .zip(&self.gains)
-            .map(|(g, k)| self.shape.slope(*k, g))
-            .sum();
+        let slope: f64 = self.layer_values(dp_m).zip(&self.gains).map(|(g, k)| self.shape.slope(*k, g)).sum();
         dp_m * (-2.0 * slope)
     }
 }
 
 /// `Δρ_ij` for vehicle i at `p_i_m` and vehicle j at `p_j_m` (estimates).
-pub fn vehicle_repulsion(
-    layers: &CollisionLayers,
-    p_i_m: Vector3<f64>,
-    p_j_m: Vector3<f64>,
-) -> Vector3<f64> {
+pub fn vehicle_repulsion(layers: &CollisionLayers, p_i_m: Vector3<f64>, p_j_m: Vector3<f64>) -> Vector3<f64> {
     layers.gradient(p_i_m - p_j_m)
 }
 
 /// `Σ_j Δρ_ij` over the other vehicles `others_m` (do not include i).
-pub fn sum_vehicle_repulsion(
-    layers: &CollisionLayers,
-    p_i_m: Vector3<f64>,
-    others_m: &[Vector3<f64>],
-) -> Vector3<f64> {
-    others_m
-        .iter()
-        .map(|p| vehicle_repulsion(layers, p_i_m, *p))
-        .sum()
+pub fn sum_vehicle_repulsion(layers: &CollisionLayers, p_i_m: Vector3<f64>, others_m: &[Vector3<f64>]) -> Vector3<f64> {
+    others_m.iter().map(|p| vehicle_repulsion(layers, p_i_m, *p)).sum()
 }
 
 /// An obstacle.
@@ -255,24 +221,13 @@ impl Obstacle {
 
 /// The repulsion term of an obstacle on a vehicle at `p_m`:
 /// `∂Q/∂p` with δp the separation from the nearest point.
-pub fn obstacle_repulsion(
-    layers: &CollisionLayers,
-    p_m: Vector3<f64>,
-    obstacle: &Obstacle,
-) -> Vector3<f64> {
+pub fn obstacle_repulsion(layers: &CollisionLayers, p_m: Vector3<f64>, obstacle: &Obstacle) -> Vector3<f64> {
     layers.gradient(obstacle.separation_m(p_m))
 }
 
 /// `Σ Δρ` of all obstacles on a vehicle at `p_m`.
-pub fn sum_obstacle_repulsion(
-    layers: &CollisionLayers,
-    p_m: Vector3<f64>,
-    obstacles: &[Obstacle],
-) -> Vector3<f64> {
-    obstacles
-        .iter()
-        .map(|o| obstacle_repulsion(layers, p_m, o))
-        .sum()
+pub fn sum_obstacle_repulsion(layers: &CollisionLayers, p_m: Vector3<f64>, obstacles: &[Obstacle]) -> Vector3<f64> {
+    obstacles.iter().map(|o| obstacle_repulsion(layers, p_m, o)).sum()
 }
 
 #[cfg(test)]
@@ -309,9 +264,7 @@ mod tests {
 
     fn wall() -> Obstacle {
         // A channel side with a 90° fold and a shallow bend.
-        Obstacle::Wall {
-            vertices_m: vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [20.0, 13.0]],
-        }
+        Obstacle::Wall { vertices_m: vec![[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [20.0, 13.0]] }
     }
 
     proptest! {
@@ -391,19 +344,13 @@ mod tests {
     #[test]
     fn nearest_point_on_a_segment_and_a_wall() {
         let (a, b) = (Vector2::new(0.0, 0.0), Vector2::new(10.0, 0.0));
-        assert_eq!(
-            nearest_point_on_segment(Vector2::new(3.0, 4.0), a, b),
-            Vector2::new(3.0, 0.0)
-        );
+        assert_eq!(nearest_point_on_segment(Vector2::new(3.0, 4.0), a, b), Vector2::new(3.0, 0.0));
         assert_eq!(nearest_point_on_segment(Vector2::new(-3.0, 4.0), a, b), a);
         assert_eq!(nearest_point_on_segment(Vector2::new(13.0, -4.0), a, b), b);
         assert_eq!(nearest_point_on_segment(Vector2::new(1.0, 1.0), a, a), a);
         let w = wall();
         // Beside the first segment, 3 m off: separation (0, −3, 0).
-        assert_eq!(
-            w.separation_m(Vector3::new(5.0, -3.0, 7.0)),
-            Vector3::new(0.0, -3.0, 0.0)
-        );
+        assert_eq!(w.separation_m(Vector3::new(5.0, -3.0, 7.0)), Vector3::new(0.0, -3.0, 0.0));
         // Outside the convex side of the fold: nearest is the vertex (10, 0).
         let s = w.separation_m(Vector3::new(13.0, -4.0, 0.0));
         assert!((s - Vector3::new(3.0, -4.0, 0.0)).norm() < 1e-12);
@@ -439,14 +386,7 @@ mod tests {
     fn validate_enforces_layer_order() {
         assert!(CollisionLayers::default().validate().is_ok());
         let bad = |radii: Vec<f64>, gains: Vec<f64>| {
-            CollisionLayers {
-                radii_m: radii,
-                gains,
-                shape: PotentialShape::Quadratic,
-            }
-            .validate()
-            .unwrap_err()
-            .path
+            CollisionLayers { radii_m: radii, gains, shape: PotentialShape::Quadratic }.validate().unwrap_err().path
         };
         assert_eq!(bad(vec![], vec![]), "radii_m");
         assert_eq!(bad(vec![5.0, 3.0], vec![1.0]), "gains");
@@ -454,11 +394,7 @@ mod tests {
         assert_eq!(bad(vec![5.0, 3.0], vec![2.0, 2.0]), "gains[1]");
         assert_eq!(bad(vec![5.0, 0.0], vec![1.0, 2.0]), "radii_m[1]");
         assert_eq!(bad(vec![5.0, 3.0], vec![-1.0, 2.0]), "gains[0]");
-        assert!(Obstacle::Wall {
-            vertices_m: vec![[0.0, 0.0]]
-        }
-        .validate()
-        .is_err());
+        assert!(Obstacle::Wall { vertices_m: vec![[0.0, 0.0]] }.validate().is_err());
         assert!(wall().validate().is_ok());
     }
 }

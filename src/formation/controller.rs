@@ -138,10 +138,7 @@ impl ChannelParams {
             ("adapt_gain", &self.adapt_gain),
         ] {
             if v.len() != n {
-                return Err(FieldError::new(
-                    name,
-                    format!("expected {n} entries, got {}", v.len()),
-                ));
+                return Err(FieldError::new(name, format!("expected {n} entries, got {}", v.len())));
             }
             for (k, x) in v.iter().enumerate() {
                 check::finite(&format!("{name}[{k}]"), *x)?;
@@ -153,9 +150,7 @@ impl ChannelParams {
             if !(lo <= x && x <= hi) {
                 return Err(FieldError::new(
                     format!("lambda_init[{k}]"),
-                    format!(
-                        "expected lambda_min ≤ lambda_init ≤ lambda_max, got {lo} ≤ {x} ≤ {hi}"
-                    ),
+                    format!("expected lambda_min ≤ lambda_init ≤ lambda_max, got {lo} ≤ {x} ≤ {hi}"),
                 ));
             }
         }
@@ -354,10 +349,7 @@ impl ControllerRbfParams {
             check::finite(&format!("input_lo[{k}]"), self.input_lo[k])?;
             check::finite(&format!("input_hi[{k}]"), self.input_hi[k])?;
             if self.input_hi[k] <= self.input_lo[k] {
-                return Err(FieldError::new(
-                    format!("input_hi[{k}]"),
-                    "expected input_hi > input_lo",
-                ));
+                return Err(FieldError::new(format!("input_hi[{k}]"), "expected input_hi > input_lo"));
             }
             check::non_negative(&format!("gain[{k}]"), self.gain[k])?;
         }
@@ -431,9 +423,7 @@ impl ControllerParams {
         self.yaw.validate(3).map_err(|e| e.prefixed("yaw"))?;
         check::positive("yaw_lambda_1ps", self.yaw_lambda_1ps)?;
         check::positive("pitch_lambda_1ps", self.pitch_lambda_1ps)?;
-        self.rbf_network
-            .validate()
-            .map_err(|e| e.prefixed("rbf_network"))
+        self.rbf_network.validate().map_err(|e| e.prefixed("rbf_network"))
     }
 }
 
@@ -582,11 +572,7 @@ mod tests {
 
     impl Plant {
         fn accel(&self, x: f64, angle: f64, tau: f64) -> f64 {
-            (tau - self.d1 * x
-                - self.d2 * x * x.abs()
-                - self.k_r * libm::sin(angle)
-                - (self.extra)(x))
-                / self.m
+            (tau - self.d1 * x - self.d2 * x * x.abs() - self.k_r * libm::sin(angle) - (self.extra)(x)) / self.m
         }
         /// RK4 over dt with τ held (zero-order hold, as a sampled controller).
         fn step(&self, x: &mut f64, angle: &mut f64, tau: f64, dt: f64) {
@@ -626,12 +612,7 @@ mod tests {
 
     /// Run the surge channel on the plant; returns (RMS error over the first
     /// 20 s, over the last 100 s, final λ̂, max V ratio V(t)/V(0)).
-    fn run_surge(
-        ch: &mut AdaptiveChannel<3>,
-        plant: &Plant,
-        t_end: f64,
-        dt: f64,
-    ) -> (f64, f64, [f64; 3], f64) {
+    fn run_surge(ch: &mut AdaptiveChannel<3>, plant: &Plant, t_end: f64, dt: f64) -> (f64, f64, [f64; 3], f64) {
         let truth = SVector::<f64, 3>::new(plant.m, plant.d1, plant.d2);
         let lyap = |s: f64, lam: &SVector<f64, 3>, gain: &SVector<f64, 3>| {
             let d = lam - truth;
@@ -652,12 +633,7 @@ mod tests {
         for k in 0..n {
             let t = k as f64 * dt;
             let (ud, udd) = surge_ref(t);
-            let inp = SurgeInputs {
-                u_mps: u,
-                u_d_mps: ud,
-                u_d_dot_mps2: udd,
-                delta_epsilon_mps: 0.0,
-            };
+            let inp = SurgeInputs { u_mps: u, u_d_mps: ud, u_d_dot_mps2: udd, delta_epsilon_mps: 0.0 };
             let (s, e, y) = surge_terms(&inp);
             let v = lyap(s, ch.lambda(), &ch.gain);
             if k == 0 {
@@ -676,21 +652,10 @@ mod tests {
                 nl += 1;
             }
         }
-        (
-            (early / ne as f64).sqrt(),
-            (late / nl as f64).sqrt(),
-            (*ch.lambda()).into(),
-            vmax,
-        )
+        ((early / ne as f64).sqrt(), (late / nl as f64).sqrt(), (*ch.lambda()).into(), vmax)
     }
 
-    const SURGE_PLANT: Plant = Plant {
-        m: 40.0,
-        d1: 2.0,
-        d2: 6.0,
-        k_r: 0.0,
-        extra: none,
-    };
+    const SURGE_PLANT: Plant = Plant { m: 40.0, d1: 2.0, d2: 6.0, k_r: 0.0, extra: none };
 
     /// m u̇ + d₁u + d₂u|u| = τ with wrong nominal parameters: the adaptive law
     /// shrinks the tracking error, the estimates converge to the plant's
@@ -706,21 +671,14 @@ mod tests {
         assert!(late < 0.05 * early, "early {early} late {late}");
         assert!(late < 2e-3, "late {late}");
         for (k, want) in [40.0, 2.0, 6.0].iter().enumerate() {
-            assert!(
-                (lam[k] - want).abs() < 0.05 * want.max(1.0),
-                "λ̂[{k}] = {} vs {want}",
-                lam[k]
-            );
+            assert!((lam[k] - want).abs() < 0.05 * want.max(1.0), "λ̂[{k}] = {} vs {want}", lam[k]);
         }
         assert!(vmax <= 1.0 + 1e-3, "V rose to {vmax} × V(0)");
         // Without adaptation the same wrong model leaves a larger error.
         let mut frozen = AdaptiveChannel::<3>::new(&wrong_surge(0.0)).unwrap();
         let (_, late_frozen, lam_frozen, _) = run_surge(&mut frozen, &SURGE_PLANT, 600.0, 0.002);
         assert_eq!(lam_frozen, [15.0, 0.0, 1.0]);
-        assert!(
-            late_frozen > 10.0 * late,
-            "frozen {late_frozen} adaptive {late}"
-        );
+        assert!(late_frozen > 10.0 * late, "frozen {late_frozen} adaptive {late}");
     }
 
     fn attitude_ref(t: f64) -> (f64, f64, f64) {
@@ -778,13 +736,7 @@ mod tests {
     /// converges.
     #[test]
     fn yaw_adaptation_converges_on_a_first_order_plant() {
-        let plant = Plant {
-            m: 12.0,
-            d1: 8.0,
-            d2: 3.0,
-            k_r: 0.0,
-            extra: none,
-        };
+        let plant = Plant { m: 12.0, d1: 8.0, d2: 3.0, k_r: 0.0, extra: none };
         let params = ChannelParams {
             lambda_init: vec![4.0, 2.0, 0.0],
             adapt_gain: vec![50.0, 50.0, 50.0],
@@ -795,11 +747,7 @@ mod tests {
         assert!(late < 0.01 * early, "early {early} late {late}");
         let lam = ch.lambda();
         for (k, want) in [12.0, 8.0, 3.0].iter().enumerate() {
-            assert!(
-                (lam[k] - want).abs() < 0.1 * want,
-                "λ̂[{k}] = {} vs {want}",
-                lam[k]
-            );
+            assert!((lam[k] - want).abs() < 0.1 * want, "λ̂[{k}] = {} vs {want}", lam[k]);
         }
     }
 
@@ -807,13 +755,7 @@ mod tests {
     /// underestimates: the estimate of it converges and the error shrinks.
     #[test]
     fn pitch_adaptation_learns_the_restoring_moment() {
-        let plant = Plant {
-            m: 9.0,
-            d1: 6.0,
-            d2: 2.0,
-            k_r: 15.0,
-            extra: none,
-        };
+        let plant = Plant { m: 9.0, d1: 6.0, d2: 2.0, k_r: 15.0, extra: none };
         let params = ChannelParams {
             lambda_init: vec![5.0, 3.0, 0.0, 2.0],
             adapt_gain: vec![50.0, 50.0, 50.0, 50.0],
@@ -822,11 +764,7 @@ mod tests {
         let mut ch = AdaptiveChannel::<4>::new(&params).unwrap();
         let (early, late) = run_attitude(&mut ch, &plant, 0.5, -0.3, 800.0);
         assert!(late < 0.01 * early, "early {early} late {late}");
-        assert!(
-            (ch.lambda()[3] - 15.0).abs() < 1.5,
-            "W·BG_z estimate {}",
-            ch.lambda()[3]
-        );
+        assert!((ch.lambda()[3] - 15.0).abs() < 1.5, "W·BG_z estimate {}", ch.lambda()[3]);
     }
 
     /// The projection keeps λ̂ inside its box even when the data push it out
@@ -834,13 +772,7 @@ mod tests {
     /// drag).
     #[test]
     fn projection_bounds_the_estimates() {
-        let plant = Plant {
-            m: 40.0,
-            d1: 0.0,
-            d2: 0.0,
-            k_r: 0.0,
-            extra: |_| -30.0,
-        };
+        let plant = Plant { m: 40.0, d1: 0.0, d2: 0.0, k_r: 0.0, extra: |_| -30.0 };
         let mut ch = AdaptiveChannel::<3>::new(&ChannelParams {
             lambda_min: vec![20.0, 0.0, 0.0],
             lambda_max: vec![60.0, 5.0, 5.0],
@@ -853,32 +785,19 @@ mod tests {
         let mut a = 0.0;
         for k in 0..30_000 {
             let (ud, udd) = surge_ref(k as f64 * 0.01);
-            let inp = SurgeInputs {
-                u_mps: u,
-                u_d_mps: ud,
-                u_d_dot_mps2: udd,
-                delta_epsilon_mps: 0.0,
-            };
+            let inp = SurgeInputs { u_mps: u, u_d_mps: ud, u_d_dot_mps2: udd, delta_epsilon_mps: 0.0 };
             let (s, e, y) = surge_terms(&inp);
             let tau = ch.control(s, e, &y, 0.0);
             ch.adapt(s, &y, 0.01);
             plant.step(&mut u, &mut a, tau, 0.01);
             let l = ch.lambda();
-            assert!(
-                (20.0..=60.0).contains(&l[0])
-                    && (0.0..=5.0).contains(&l[1])
-                    && (0.0..=5.0).contains(&l[2])
-            );
+            assert!((20.0..=60.0).contains(&l[0]) && (0.0..=5.0).contains(&l[1]) && (0.0..=5.0).contains(&l[2]));
         }
         assert!(u.is_finite());
     }
 
     fn full_params(rbf: bool) -> ControllerParams {
-        ControllerParams {
-            surge: wrong_surge(1.0),
-            rbf,
-            ..ControllerParams::default()
-        }
+        ControllerParams { surge: wrong_surge(1.0), rbf, ..ControllerParams::default() }
     }
 
     /// An unmodelled, nonlinear surge force: the RBF term of the full
@@ -889,13 +808,7 @@ mod tests {
         fn bump(u: f64) -> f64 {
             8.0 * libm::sin(3.0 * u) + 4.0
         }
-        let plant = Plant {
-            m: 40.0,
-            d1: 2.0,
-            d2: 6.0,
-            k_r: 0.0,
-            extra: bump,
-        };
+        let plant = Plant { m: 40.0, d1: 2.0, d2: 6.0, k_r: 0.0, extra: bump };
         let run = |rbf: bool| {
             let mut c = FormationController::new(full_params(rbf)).unwrap();
             let mut u = 0.5;
@@ -906,12 +819,7 @@ mod tests {
                 let t = k as f64 * dt;
                 let (ud, udd) = surge_ref(t);
                 let inp = ControllerInputs {
-                    surge: SurgeInputs {
-                        u_mps: u,
-                        u_d_mps: ud,
-                        u_d_dot_mps2: udd,
-                        delta_epsilon_mps: 0.0,
-                    },
+                    surge: SurgeInputs { u_mps: u, u_d_mps: ud, u_d_dot_mps2: udd, delta_epsilon_mps: 0.0 },
                     ..ControllerInputs::default()
                 };
                 let out = c.step(&inp, dt);
@@ -937,10 +845,7 @@ mod tests {
     /// equal those of separately built channels fed the same inputs.
     #[test]
     fn full_controller_composes_the_channels() {
-        let p = ControllerParams {
-            rbf: false,
-            ..ControllerParams::default()
-        };
+        let p = ControllerParams { rbf: false, ..ControllerParams::default() };
         let mut c = FormationController::new(p.clone()).unwrap();
         let mut su = AdaptiveChannel::<3>::new(&p.surge).unwrap();
         let mut pq = AdaptiveChannel::<4>::new(&p.pitch).unwrap();
@@ -1007,11 +912,8 @@ mod tests {
 
     #[test]
     fn saturation_limits_the_output() {
-        let ch = AdaptiveChannel::<3>::new(&ChannelParams {
-            tau_max: Some(5.0),
-            ..ChannelParams::surge_default()
-        })
-        .unwrap();
+        let ch =
+            AdaptiveChannel::<3>::new(&ChannelParams { tau_max: Some(5.0), ..ChannelParams::surge_default() }).unwrap();
         let y = SVector::<f64, 3>::zeros();
         assert_eq!(ch.control(10.0, 0.0, &y, 0.0), -5.0);
         assert_eq!(ch.control(-10.0, 0.0, &y, 0.0), 5.0);

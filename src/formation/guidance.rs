@@ -116,18 +116,10 @@ impl GuidanceParams {
         if self.u_min_mps > self.u_max_mps {
             return Err(FieldError::new(
                 "u_min_mps",
-                format!(
-                    "expected u_min_mps ≤ u_max_mps = {}, got {}",
-                    self.u_max_mps, self.u_min_mps
-                ),
+                format!("expected u_min_mps ≤ u_max_mps = {}, got {}", self.u_max_mps, self.u_min_mps),
             ));
         }
-        check::in_range(
-            "max_pitch_rad",
-            self.max_pitch_rad,
-            0.0,
-            std::f64::consts::FRAC_PI_2,
-        )?;
+        check::in_range("max_pitch_rad", self.max_pitch_rad, 0.0, std::f64::consts::FRAC_PI_2)?;
         if let Some(h) = self.max_heading_offset_rad {
             check::in_range("max_heading_offset_rad", h, 0.0, std::f64::consts::PI)?;
         }
@@ -136,11 +128,7 @@ impl GuidanceParams {
 }
 
 /// `Δε_i = α Δξ_i + γ Σ_j Δρ_ij`, capped at `max_correction_mps` (m/s).
-pub fn delta_epsilon(
-    params: &GuidanceParams,
-    delta_xi: Vector3<f64>,
-    sum_delta_rho: Vector3<f64>,
-) -> Vector3<f64> {
+pub fn delta_epsilon(params: &GuidanceParams, delta_xi: Vector3<f64>, sum_delta_rho: Vector3<f64>) -> Vector3<f64> {
     let d = delta_xi * params.alpha + sum_delta_rho * params.gamma;
     match params.max_correction_mps {
         Some(m) if d.norm() > m => d * (m / d.norm()),
@@ -149,10 +137,7 @@ pub fn delta_epsilon(
 }
 
 /// `ṗ_ci = ṗ_cd − Δε_i` (eq. 27), m/s.
-pub fn reference_velocity(
-    p_cd_dot_mps: Vector3<f64>,
-    delta_epsilon_mps: Vector3<f64>,
-) -> Vector3<f64> {
+pub fn reference_velocity(p_cd_dot_mps: Vector3<f64>, delta_epsilon_mps: Vector3<f64>) -> Vector3<f64> {
     p_cd_dot_mps - delta_epsilon_mps
 }
 
@@ -193,11 +178,7 @@ pub fn attitude_references(
 ) -> AttitudeRefs {
     let v = v_ref_mps - current_mps;
     let vh = libm::hypot(v.x, v.y);
-    let mut psi_d = if vh > 1e-9 {
-        libm::atan2(v.y, v.x)
-    } else {
-        path_heading_rad.unwrap_or(psi_rad)
-    };
+    let mut psi_d = if vh > 1e-9 { libm::atan2(v.y, v.x) } else { path_heading_rad.unwrap_or(psi_rad) };
     if let (Some(max), Some(psi_p)) = (params.max_heading_offset_rad, path_heading_rad) {
         let off = wrap_angle_rad(psi_d - psi_p);
         if off.abs() > max {
@@ -206,14 +187,8 @@ pub fn attitude_references(
     }
     let psi_d = wrap_angle_rad(psi_d);
     let theta_d = libm::atan2(-v.z, vh).clamp(-params.max_pitch_rad, params.max_pitch_rad);
-    let u_d = v
-        .dot(&body_x_axis(psi_d, theta_d))
-        .clamp(params.u_min_mps, params.u_max_mps);
-    AttitudeRefs {
-        u_d_mps: u_d,
-        psi_d_rad: psi_d,
-        theta_d_rad: theta_d,
-    }
+    let u_d = v.dot(&body_x_axis(psi_d, theta_d)).clamp(params.u_min_mps, params.u_max_mps);
+    AttitudeRefs { u_d_mps: u_d, psi_d_rad: psi_d, theta_d_rad: theta_d }
 }
 
 /// LOS output.
@@ -230,17 +205,10 @@ pub struct LosOutput {
 /// Line-of-sight heading onto `path` from `p_m` with look-ahead
 /// `lookahead_m`: `ψ_d = ψ_path(s*) − atan(e/Δ)`; `hint` as in
 /// [`Path::nearest`].
-pub fn los_heading(
-    path: &Path,
-    p_m: Vector3<f64>,
-    lookahead_m: f64,
-    hint: Option<(f64, f64)>,
-) -> LosOutput {
+pub fn los_heading(path: &Path, p_m: Vector3<f64>, lookahead_m: f64, hint: Option<(f64, f64)>) -> LosOutput {
     let proj = path.nearest(p_m, hint);
     LosOutput {
-        psi_d_rad: wrap_angle_rad(
-            proj.point.heading_rad - libm::atan(proj.cross_track_m / lookahead_m),
-        ),
+        psi_d_rad: wrap_angle_rad(proj.point.heading_rad - libm::atan(proj.cross_track_m / lookahead_m)),
         cross_track_m: proj.cross_track_m,
         s_m: proj.s_m,
     }
@@ -291,11 +259,7 @@ impl ReferenceModel {
 
     /// Advance by `dt_s` toward `target`; returns (x, ẋ, ẍ).
     pub fn step(&mut self, target: f64, dt_s: f64) -> (f64, f64, f64) {
-        let err = if self.angle {
-            wrap_angle_rad(target - self.x)
-        } else {
-            target - self.x
-        };
+        let err = if self.angle { wrap_angle_rad(target - self.x) } else { target - self.x };
         let w = self.omega_rad_s;
         self.a = w * w * err - 2.0 * self.zeta * w * self.v;
         self.v += dt_s * self.a;
@@ -324,23 +288,11 @@ mod tests {
 
     #[test]
     fn delta_epsilon_weights_and_caps() {
-        let p = GuidanceParams {
-            alpha: 2.0,
-            gamma: 0.5,
-            max_correction_mps: None,
-            ..GuidanceParams::default()
-        };
+        let p = GuidanceParams { alpha: 2.0, gamma: 0.5, max_correction_mps: None, ..GuidanceParams::default() };
         let d = delta_epsilon(&p, Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 2.0, 0.0));
         assert_eq!(d, Vector3::new(2.0, 1.0, 0.0));
-        let capped = GuidanceParams {
-            max_correction_mps: Some(1.0),
-            ..p
-        };
-        let d2 = delta_epsilon(
-            &capped,
-            Vector3::new(1.0, 0.0, 0.0),
-            Vector3::new(0.0, 2.0, 0.0),
-        );
+        let capped = GuidanceParams { max_correction_mps: Some(1.0), ..p };
+        let d2 = delta_epsilon(&capped, Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 2.0, 0.0));
         assert!((d2.norm() - 1.0).abs() < 1e-12);
         assert!((d2.normalize() - d.normalize()).norm() < 1e-12);
         // The sliding vector vanishes on the reference velocity.
@@ -363,23 +315,13 @@ mod tests {
         let current = Vector3::new(0.0, -0.1, 0.0);
         for k in 0..200 {
             let a = 0.1 * k as f64;
-            let v = Vector3::new(
-                1.5 * libm::cos(a),
-                1.5 * libm::sin(a),
-                0.3 * libm::sin(3.0 * a),
-            );
+            let v = Vector3::new(1.5 * libm::cos(a), 1.5 * libm::sin(a), 0.3 * libm::sin(3.0 * a));
             let r = attitude_references(&p, v, current, 0.0, None);
             let ground = body_x_axis(r.psi_d_rad, r.theta_d_rad) * r.u_d_mps + current;
             assert!((ground - v).norm() < 1e-12, "k {k}");
         }
         // Climbing (v_D < 0) means nose up.
-        let r = attitude_references(
-            &p,
-            Vector3::new(1.0, 0.0, -0.2),
-            Vector3::zeros(),
-            0.0,
-            None,
-        );
+        let r = attitude_references(&p, Vector3::new(1.0, 0.0, -0.2), Vector3::zeros(), 0.0, None);
         assert!((r.theta_d_rad - libm::atan(0.2)).abs() < 1e-12);
     }
 
@@ -387,25 +329,13 @@ mod tests {
     fn clamps_speed_pitch_and_heading_offset() {
         let p = GuidanceParams::default();
         // Too fast and too steep.
-        let r = attitude_references(
-            &p,
-            Vector3::new(5.0, 0.0, -5.0),
-            Vector3::zeros(),
-            0.0,
-            None,
-        );
+        let r = attitude_references(&p, Vector3::new(5.0, 0.0, -5.0), Vector3::zeros(), 0.0, None);
         assert_eq!(r.u_d_mps, p.u_max_mps);
         assert_eq!(r.theta_d_rad, p.max_pitch_rad);
         // Ahead of the slot: the reference points backward; with the
         // heading limit the vehicle keeps within 90° of the path heading and
         // slows to the minimum instead of turning round.
-        let r = attitude_references(
-            &p,
-            Vector3::new(-0.5, 0.1, 0.0),
-            Vector3::zeros(),
-            0.0,
-            Some(0.0),
-        );
+        let r = attitude_references(&p, Vector3::new(-0.5, 0.1, 0.0), Vector3::zeros(), 0.0, Some(0.0));
         assert!((r.psi_d_rad - FRAC_PI_2).abs() < 1e-12);
         assert_eq!(r.u_d_mps, p.u_min_mps);
         // No horizontal velocity: keep the path heading, else the own one.
@@ -424,11 +354,7 @@ mod tests {
     /// ė = −U e/√(e² + Δ²) predicts.
     #[test]
     fn los_converges_onto_a_straight_path() {
-        let path = Path::new(&PathSpec::Line {
-            start_m: [0.0, 0.0, 0.0],
-            heading_rad: 0.4,
-        })
-        .unwrap();
+        let path = Path::new(&PathSpec::Line { start_m: [0.0, 0.0, 0.0], heading_rad: 0.4 }).unwrap();
         let (u, look, dt) = (1.5, 10.0, 0.01);
         let mut p = Vector3::new(0.0, 60.0, 0.0);
         let mut last = f64::INFINITY;
@@ -457,11 +383,7 @@ mod tests {
     fn los_with_heading_lag_on_line_and_circle() {
         let (u, look, lag, dt, radius) = (1.5, 15.0, 2.0, 0.01, 100.0);
         let paths = [
-            Path::new(&PathSpec::Line {
-                start_m: [0.0, 0.0, 0.0],
-                heading_rad: -1.0,
-            })
-            .unwrap(),
+            Path::new(&PathSpec::Line { start_m: [0.0, 0.0, 0.0], heading_rad: -1.0 }).unwrap(),
             Path::new(&PathSpec::Circle {
                 centre_m: [0.0, 0.0],
                 radius_m: radius,
@@ -483,11 +405,7 @@ mod tests {
                 psi = wrap_angle_rad(psi + dt * wrap_angle_rad(los.psi_d_rad - psi) / lag);
                 p += heading_unit(psi) * (u * dt);
             }
-            let want = if which == 0 {
-                0.0
-            } else {
-                -look * libm::tan(lag * u / radius)
-            };
+            let want = if which == 0 { 0.0 } else { -look * libm::tan(lag * u / radius) };
             assert!((e - want).abs() < 0.02, "path {which}: e {e} want {want}");
         }
     }
@@ -506,10 +424,7 @@ mod tests {
             prev = now;
         }
         assert!((m.state().0 - 1.0).abs() < 1e-6);
-        assert!(
-            peak <= 1.0 + 1e-9,
-            "critically damped: no overshoot ({peak})"
-        );
+        assert!(peak <= 1.0 + 1e-9, "critically damped: no overshoot ({peak})");
         // Angles: from 170° to −170° through 180°, not through 0.
         let mut a = ReferenceModel::new(1.0, 1.0, 170f64.to_radians(), true, Some(0.2));
         let mut min_abs = PI;
@@ -526,15 +441,9 @@ mod tests {
     #[test]
     fn validate_guidance() {
         assert!(GuidanceParams::default().validate().is_ok());
-        let p = GuidanceParams {
-            u_min_mps: 3.0,
-            ..GuidanceParams::default()
-        };
+        let p = GuidanceParams { u_min_mps: 3.0, ..GuidanceParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "u_min_mps");
-        let p = GuidanceParams {
-            max_correction_mps: Some(0.0),
-            ..GuidanceParams::default()
-        };
+        let p = GuidanceParams { max_correction_mps: Some(0.0), ..GuidanceParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "max_correction_mps");
     }
 }

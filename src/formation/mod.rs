@@ -110,11 +110,7 @@ mod tests {
 
     #[test]
     fn centre_and_separation() {
-        let p = [
-            Vector3::new(0.0, 0.0, 0.0),
-            Vector3::new(3.0, 4.0, 0.0),
-            Vector3::new(6.0, 8.0, 3.0),
-        ];
+        let p = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(3.0, 4.0, 0.0), Vector3::new(6.0, 8.0, 3.0)];
         assert_eq!(formation_centre(&p), Some(Vector3::new(3.0, 4.0, 1.0)));
         assert_eq!(min_separation_m(&p), Some(5.0));
         assert_eq!(min_separation_m(&p[..1]), None);

@@ -109,33 +109,20 @@ impl PathSpec {
     /// Finite numbers, positive sizes, at least two distinct waypoints.
     pub fn validate(&self) -> Result<(), FieldError> {
         match self {
-            PathSpec::Circle {
-                centre_m,
-                radius_m,
-                depth_m,
-                start_angle_rad,
-                ..
-            } => {
+            PathSpec::Circle { centre_m, radius_m, depth_m, start_angle_rad, .. } => {
                 check::finite("Circle.centre_m[0]", centre_m[0])?;
                 check::finite("Circle.centre_m[1]", centre_m[1])?;
                 check::positive("Circle.radius_m", *radius_m)?;
                 check::finite("Circle.depth_m", *depth_m)?;
                 check::finite("Circle.start_angle_rad", *start_angle_rad)
             }
-            PathSpec::Line {
-                start_m,
-                heading_rad,
-            } => {
+            PathSpec::Line { start_m, heading_rad } => {
                 for (k, v) in start_m.iter().enumerate() {
                     check::finite(&format!("Line.start_m[{k}]"), *v)?;
                 }
                 check::finite("Line.heading_rad", *heading_rad)
             }
-            PathSpec::Polyline {
-                waypoints_m,
-                depth_m,
-                corner_radius_m,
-            } => {
+            PathSpec::Polyline { waypoints_m, depth_m, corner_radius_m } => {
                 if waypoints_m.len() < 2 {
                     return Err(FieldError::new(
                         "Polyline.waypoints_m",
@@ -156,14 +143,7 @@ impl PathSpec {
                 check::non_negative("Polyline.corner_radius_m", *corner_radius_m)
             }
             PathSpec::FoldingLines {
-                start_m,
-                heading_rad,
-                leg_m,
-                spacing_m,
-                legs,
-                depth_m,
-                corner_radius_m,
-                ..
+                start_m, heading_rad, leg_m, spacing_m, legs, depth_m, corner_radius_m, ..
             } => {
                 check::finite("FoldingLines.start_m[0]", start_m[0])?;
                 check::finite("FoldingLines.start_m[1]", start_m[1])?;
@@ -171,10 +151,7 @@ impl PathSpec {
                 check::positive("FoldingLines.leg_m", *leg_m)?;
                 check::positive("FoldingLines.spacing_m", *spacing_m)?;
                 if *legs == 0 {
-                    return Err(FieldError::new(
-                        "FoldingLines.legs",
-                        "expected at least one leg",
-                    ));
+                    return Err(FieldError::new("FoldingLines.legs", "expected at least one leg"));
                 }
                 check::finite("FoldingLines.depth_m", *depth_m)?;
                 check::non_negative("FoldingLines.corner_radius_m", *corner_radius_m)
@@ -211,18 +188,8 @@ pub fn folding_waypoints(
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Piece {
-    Straight {
-        start: Vector2<f64>,
-        heading: f64,
-        length: f64,
-    },
-    Arc {
-        centre: Vector2<f64>,
-        radius: f64,
-        psi0: f64,
-        sign: f64,
-        length: f64,
-    },
+    Straight { start: Vector2<f64>, heading: f64, length: f64 },
+    Arc { centre: Vector2<f64>, radius: f64, psi0: f64, sign: f64, length: f64 },
 }
 
 impl Piece {
@@ -239,13 +206,7 @@ impl Piece {
                 let t = Vector2::new(libm::cos(heading), libm::sin(heading));
                 (start + t * sigma, heading, 0.0)
             }
-            Piece::Arc {
-                centre,
-                radius,
-                psi0,
-                sign,
-                ..
-            } => {
+            Piece::Arc { centre, radius, psi0, sign, .. } => {
                 let psi = psi0 + sign * sigma / radius;
                 let p = centre + Vector2::new(libm::sin(psi), -libm::cos(psi)) * (sign * radius);
                 (p, wrap_angle_rad(psi), sign / radius)
@@ -261,23 +222,13 @@ impl Piece {
                 let t = Vector2::new(libm::cos(heading), libm::sin(heading));
                 (q - start).dot(&t)
             }
-            Piece::Arc {
-                centre,
-                radius,
-                psi0,
-                sign,
-                length,
-            } => {
+            Piece::Arc { centre, radius, psi0, sign, length } => {
                 let v = q - centre;
                 if v.norm_squared() == 0.0 {
                     return 0.0;
                 }
                 // The radial direction at heading ψ is sign·(sin ψ, −cos ψ).
-                let psi = if sign > 0.0 {
-                    libm::atan2(v.x, -v.y)
-                } else {
-                    libm::atan2(-v.x, v.y)
-                };
+                let psi = if sign > 0.0 { libm::atan2(v.x, -v.y) } else { libm::atan2(-v.x, v.y) };
                 let two_pi = 2.0 * PI;
                 let delta = sign * (psi - psi0);
                 let delta = delta - two_pi * libm::floor(delta / two_pi);
@@ -365,13 +316,7 @@ impl Path {
     pub fn new(spec: &PathSpec) -> Result<Path, FieldError> {
         spec.validate()?;
         Ok(match spec {
-            PathSpec::Circle {
-                centre_m,
-                radius_m,
-                depth_m,
-                clockwise,
-                start_angle_rad,
-            } => {
+            PathSpec::Circle { centre_m, radius_m, depth_m, clockwise, start_angle_rad } => {
                 let sign = if *clockwise { 1.0 } else { -1.0 };
                 let piece = Piece::Arc {
                     centre: Vector2::from(*centre_m),
@@ -382,10 +327,7 @@ impl Path {
                 };
                 Path::from_pieces(vec![piece], true, *depth_m)
             }
-            PathSpec::Line {
-                start_m,
-                heading_rad,
-            } => Path::from_pieces(
+            PathSpec::Line { start_m, heading_rad } => Path::from_pieces(
                 vec![Piece::Straight {
                     start: Vector2::new(start_m[0], start_m[1]),
                     heading: *heading_rad,
@@ -394,11 +336,9 @@ impl Path {
                 false,
                 start_m[2],
             ),
-            PathSpec::Polyline {
-                waypoints_m,
-                depth_m,
-                corner_radius_m,
-            } => Path::polyline(waypoints_m, *depth_m, *corner_radius_m),
+            PathSpec::Polyline { waypoints_m, depth_m, corner_radius_m } => {
+                Path::polyline(waypoints_m, *depth_m, *corner_radius_m)
+            }
             PathSpec::FoldingLines {
                 start_m,
                 heading_rad,
@@ -409,14 +349,7 @@ impl Path {
                 corner_radius_m,
                 starboard_first,
             } => {
-                let w = folding_waypoints(
-                    *start_m,
-                    *heading_rad,
-                    *leg_m,
-                    *spacing_m,
-                    *legs,
-                    *starboard_first,
-                );
+                let w = folding_waypoints(*start_m, *heading_rad, *leg_m, *spacing_m, *legs, *starboard_first);
                 Path::polyline(&w, *depth_m, *corner_radius_m)
             }
         })
@@ -429,13 +362,7 @@ impl Path {
             starts.push(s);
             s += p.length();
         }
-        Path {
-            pieces,
-            starts,
-            length: s,
-            periodic,
-            depth_m,
-        }
+        Path { pieces, starts, length: s, periodic, depth_m }
     }
 
     fn polyline(w: &[[f64; 2]], depth_m: f64, corner_radius_m: f64) -> Path {
@@ -463,29 +390,15 @@ impl Path {
         for i in 0..n - 1 {
             let dir = seg[i] / len[i];
             let end = pts[i + 1] - dir * tangent[i + 1];
-            pieces.push(Piece::Straight {
-                start: cursor,
-                heading: hdg[i],
-                length: (end - cursor).norm(),
-            });
+            pieces.push(Piece::Straight { start: cursor, heading: hdg[i], length: (end - cursor).norm() });
             if radius[i + 1] > 0.0 {
                 let sign = turn[i + 1].signum();
                 let r = radius[i + 1];
                 let centre = end + Vector2::new(-libm::sin(hdg[i]), libm::cos(hdg[i])) * (sign * r);
-                pieces.push(Piece::Arc {
-                    centre,
-                    radius: r,
-                    psi0: hdg[i],
-                    sign,
-                    length: r * turn[i + 1].abs(),
-                });
+                pieces.push(Piece::Arc { centre, radius: r, psi0: hdg[i], sign, length: r * turn[i + 1].abs() });
             }
-            cursor = pts[i + 1]
-                + if i + 1 < n - 1 {
-                    (seg[i + 1] / len[i + 1]) * tangent[i + 1]
-                } else {
-                    Vector2::zeros()
-                };
+            cursor =
+                pts[i + 1] + if i + 1 < n - 1 { (seg[i + 1] / len[i + 1]) * tangent[i + 1] } else { Vector2::zeros() };
         }
         Path::from_pieces(pieces, false, depth_m)
     }
@@ -506,11 +419,7 @@ impl Path {
     }
 
     fn locate(&self, s: f64) -> (usize, f64) {
-        let s = if self.periodic {
-            s - self.length * libm::floor(s / self.length)
-        } else {
-            s
-        };
+        let s = if self.periodic { s - self.length * libm::floor(s / self.length) } else { s };
         // Last piece whose start is ≤ s (piece 0 for s < 0).
         let i = match self.starts.partition_point(|&a| a <= s) {
             0 => 0,
@@ -523,11 +432,7 @@ impl Path {
     pub fn point(&self, s_m: f64) -> PathPoint {
         let (i, sigma) = self.locate(s_m);
         let (p, psi, kappa) = self.pieces[i].eval(sigma);
-        PathPoint {
-            position_m: Vector3::new(p.x, p.y, self.depth_m),
-            heading_rad: psi,
-            curvature_1pm: kappa,
-        }
+        PathPoint { position_m: Vector3::new(p.x, p.y, self.depth_m), heading_rad: psi, curvature_1pm: kappa }
     }
 
     /// The virtual leader's reference at arc length `s_m` moving at
@@ -554,13 +459,7 @@ impl Path {
     /// The reference state of the slot with offset `offset_m` (leader
     /// frame: forward, starboard, down) when the leader is at arc length
     /// `s_m` moving at `speed_mps` (module docs).
-    pub fn slot_reference(
-        &self,
-        s_m: f64,
-        speed_mps: f64,
-        offset_m: Vector3<f64>,
-        frame: SlotFrame,
-    ) -> ReferenceState {
+    pub fn slot_reference(&self, s_m: f64, speed_mps: f64, offset_m: Vector3<f64>, frame: SlotFrame) -> ReferenceState {
         match frame {
             SlotFrame::Rigid => {
                 let lead = self.reference(s_m, speed_mps);
@@ -653,12 +552,7 @@ impl Path {
         let point = self.point(best_s);
         let d = Vector2::new(p_m.x - point.position_m.x, p_m.y - point.position_m.y);
         let n = Vector2::new(-libm::sin(point.heading_rad), libm::cos(point.heading_rad));
-        PathProjection {
-            s_m: best_s,
-            point,
-            cross_track_m: d.dot(&n),
-            distance_m: d.norm(),
-        }
+        PathProjection { s_m: best_s, point, cross_track_m: d.dot(&n), distance_m: d.norm() }
     }
 }
 
@@ -680,13 +574,7 @@ mod tests {
 
     fn filleted() -> Path {
         Path::new(&PathSpec::Polyline {
-            waypoints_m: vec![
-                [0.0, 0.0],
-                [100.0, 0.0],
-                [100.0, 100.0],
-                [40.0, 160.0],
-                [40.0, 165.0],
-            ],
+            waypoints_m: vec![[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [40.0, 160.0], [40.0, 165.0]],
             depth_m: 5.0,
             corner_radius_m: 20.0,
         })
@@ -713,11 +601,7 @@ mod tests {
         assert!((c.length_m() - 2.0 * PI * 80.0).abs() < 1e-9);
         let p0 = c.point(0.0);
         // Start at polar angle 0.3 from north toward east.
-        let want = Vector3::new(
-            100.0 + 80.0 * 0.3f64.cos(),
-            -50.0 + 80.0 * 0.3f64.sin(),
-            10.0,
-        );
+        let want = Vector3::new(100.0 + 80.0 * 0.3f64.cos(), -50.0 + 80.0 * 0.3f64.sin(), 10.0);
         assert!((p0.position_m - want).norm() < 1e-9);
         // Clockwise from above: heading = polar angle + 90°, κ = +1/R.
         assert!((p0.heading_rad - (0.3 + FRAC_PI_2)).abs() < 1e-12);
@@ -791,14 +675,7 @@ mod tests {
     #[test]
     fn folding_lines_turn_by_ninety_degrees() {
         let w = folding_waypoints([0.0, 0.0], 0.0, 200.0, 40.0, 3, true);
-        let want = [
-            [0.0, 0.0],
-            [200.0, 0.0],
-            [200.0, 40.0],
-            [0.0, 40.0],
-            [0.0, 80.0],
-            [200.0, 80.0],
-        ];
+        let want = [[0.0, 0.0], [200.0, 0.0], [200.0, 40.0], [0.0, 40.0], [0.0, 80.0], [200.0, 80.0]];
         assert_eq!(w.len(), want.len());
         for (a, b) in w.iter().zip(want.iter()) {
             assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
@@ -809,22 +686,13 @@ mod tests {
             .pieces
             .iter()
             .filter_map(|p| match p {
-                Piece::Arc {
-                    sign,
-                    length,
-                    radius,
-                    ..
-                } => Some(sign * length / radius),
+                Piece::Arc { sign, length, radius, .. } => Some(sign * length / radius),
                 _ => None,
             })
             .collect();
         assert_eq!(turns.len(), 6);
         for (k, t) in turns.iter().enumerate() {
-            let want = if (k / 2) % 2 == 0 {
-                FRAC_PI_2
-            } else {
-                -FRAC_PI_2
-            };
+            let want = if (k / 2) % 2 == 0 { FRAC_PI_2 } else { -FRAC_PI_2 };
             assert!((t - want).abs() < 1e-12, "turn {k}: {t}");
         }
         // Length: 4 legs of 200 and 3 steps of 40, each of 6 corners
@@ -859,10 +727,7 @@ mod tests {
         assert!((a.position_m - Vector3::new(-10.0, 0.0, 5.0)).norm() < 1e-9);
         let end = p.point(p.length_m());
         let beyond = p.point(p.length_m() + 7.0);
-        assert!(
-            (beyond.position_m - end.position_m - heading_unit(end.heading_rad) * 7.0).norm()
-                < 1e-9
-        );
+        assert!((beyond.position_m - end.position_m - heading_unit(end.heading_rad) * 7.0).norm() < 1e-9);
     }
 
     proptest! {
@@ -900,12 +765,7 @@ mod tests {
         let global = f.nearest(q, None);
         let leg2_s = f.nearest(Vector3::new(100.0, 40.0, 0.0), None).s_m;
         let hinted = f.nearest(q, Some((leg2_s, 50.0)));
-        assert!(
-            (hinted.s_m - leg2_s).abs() < 1e-6,
-            "{} vs {}",
-            hinted.s_m,
-            leg2_s
-        );
+        assert!((hinted.s_m - leg2_s).abs() < 1e-6, "{} vs {}", hinted.s_m, leg2_s);
         assert!(global.s_m < leg2_s - 100.0);
         // Circle: the hint picks the lap.
         let c = circle();
@@ -938,11 +798,7 @@ mod tests {
                         Some(SlotFrame::AlongPath) => s0 + offset.x,
                         _ => s0,
                     };
-                    let s_rel = if path.is_periodic() {
-                        s_rel.rem_euclid(path.length_m())
-                    } else {
-                        s_rel
-                    };
+                    let s_rel = if path.is_periodic() { s_rel.rem_euclid(path.length_m()) } else { s_rel };
                     if path.starts.iter().any(|a| (s_rel - a).abs() < 0.01) {
                         continue;
                     }
@@ -950,10 +806,7 @@ mod tests {
                     let v = (b.position_m - a.position_m) / (2.0 * dt);
                     let acc = (b.velocity_mps - a.velocity_mps) / (2.0 * dt);
                     assert!((v - m.velocity_mps).norm() < 1e-5, "{frame:?} s {s0}");
-                    assert!(
-                        (acc - m.acceleration_mps2).norm() < 1e-5,
-                        "{frame:?} s {s0}"
-                    );
+                    assert!((acc - m.acceleration_mps2).norm() < 1e-5, "{frame:?} s {s0}");
                     let r = wrap_angle_rad(b.heading_rad - a.heading_rad) / (2.0 * dt);
                     assert!((r - m.yaw_rate_rad_s).abs() < 1e-5);
                 }
@@ -964,12 +817,7 @@ mod tests {
     #[test]
     fn slots_follow_the_path_in_the_along_path_frame() {
         let c = circle();
-        let st = c.slot_reference(
-            200.0,
-            1.5,
-            Vector3::new(-15.0, 0.0, 0.0),
-            SlotFrame::AlongPath,
-        );
+        let st = c.slot_reference(200.0, 1.5, Vector3::new(-15.0, 0.0, 0.0), SlotFrame::AlongPath);
         let on = c.point(185.0);
         assert!((st.position_m - on.position_m).norm() < 1e-9);
         // Rigid: the follower sits on the leader's tangent, off the circle.
@@ -986,11 +834,7 @@ mod tests {
 
     #[test]
     fn validate_paths() {
-        let bad = PathSpec::Polyline {
-            waypoints_m: vec![[0.0, 0.0], [0.0, 0.0]],
-            depth_m: 0.0,
-            corner_radius_m: 0.0,
-        };
+        let bad = PathSpec::Polyline { waypoints_m: vec![[0.0, 0.0], [0.0, 0.0]], depth_m: 0.0, corner_radius_m: 0.0 };
         assert_eq!(bad.validate().unwrap_err().path, "Polyline.waypoints_m[1]");
         let bad = PathSpec::Circle {
             centre_m: [0.0, 0.0],

@@ -52,9 +52,7 @@ pub enum PotentialShape {
 
 impl Default for PotentialShape {
     fn default() -> Self {
-        PotentialShape::MagnitudeReduced {
-            scale: default_scale(),
-        }
+        PotentialShape::MagnitudeReduced { scale: default_scale() }
     }
 }
 
@@ -91,9 +89,7 @@ impl PotentialShape {
     pub fn validate(&self) -> Result<(), FieldError> {
         match self {
             PotentialShape::Quadratic => Ok(()),
-            PotentialShape::MagnitudeReduced { scale } => {
-                check::positive("MagnitudeReduced.scale", *scale)
-            }
+            PotentialShape::MagnitudeReduced { scale } => check::positive("MagnitudeReduced.scale", *scale),
         }
     }
 }
@@ -123,10 +119,7 @@ mod tests {
                 let h = 1e-6 * (1.0 + f);
                 let fd = (shape.value(k, f + h) - shape.value(k, f - h)) / (2.0 * h);
                 let an = shape.slope(k, f);
-                assert!(
-                    (fd - an).abs() <= 1e-6 * (1.0 + an.abs()),
-                    "{shape:?} f {f}"
-                );
+                assert!((fd - an).abs() <= 1e-6 * (1.0 + an.abs()), "{shape:?} f {f}");
             }
         }
     }
@@ -141,18 +134,14 @@ mod tests {
         let (a, b) = (s.value(2.0, 1e5), s.value(2.0, 2e5));
         assert!(((b - a) - 2.0 * 100.0 * std::f64::consts::LN_2).abs() < 1e-3);
         // The slope never exceeds k f₀ / 2 (attained at f = f₀).
-        let peak = (0..100_000)
-            .map(|i| s.slope(2.0, i as f64 * 0.01))
-            .fold(0.0, f64::max);
+        let peak = (0..100_000).map(|i| s.slope(2.0, i as f64 * 0.01)).fold(0.0, f64::max);
         assert!(peak <= 2.0 * 10.0 / 2.0 + 1e-12);
         assert!((s.slope(2.0, 10.0) - 10.0).abs() < 1e-12);
     }
 
     #[test]
     fn validate_scale() {
-        assert!(PotentialShape::MagnitudeReduced { scale: 0.0 }
-            .validate()
-            .is_err());
+        assert!(PotentialShape::MagnitudeReduced { scale: 0.0 }.validate().is_err());
         assert!(PotentialShape::default().validate().is_ok());
     }
 }

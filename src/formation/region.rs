@@ -129,19 +129,11 @@ impl RegionParams {
         if self.r_outer_m <= self.r_inner_m {
             return Err(FieldError::new(
                 "r_outer_m",
-                format!(
-                    "expected r_outer_m > r_inner_m = {}, got {}",
-                    self.r_inner_m, self.r_outer_m
-                ),
+                format!("expected r_outer_m > r_inner_m = {}, got {}", self.r_inner_m, self.r_outer_m),
             ));
         }
         check::positive("half_height_m", self.half_height_m)?;
-        check::in_range(
-            "heading_tol_rad",
-            self.heading_tol_rad,
-            0.0,
-            std::f64::consts::PI,
-        )?;
+        check::in_range("heading_tol_rad", self.heading_tol_rad, 0.0, std::f64::consts::PI)?;
         if self.heading_tol_rad == 0.0 {
             return Err(FieldError::new("heading_tol_rad", "expected a value > 0"));
         }
@@ -159,11 +151,7 @@ impl RegionParams {
         radii_m
             .iter()
             .map(|&r| {
-                let layer = RegionParams {
-                    r_inner_m: inner,
-                    r_outer_m: r,
-                    ..template.clone()
-                };
+                let layer = RegionParams { r_inner_m: inner, r_outer_m: r, ..template.clone() };
                 inner = r;
                 layer
             })
@@ -243,15 +231,8 @@ mod tests {
         };
         vec![
             base.clone(),
-            RegionParams {
-                shape: PotentialShape::MagnitudeReduced { scale: 4.0 },
-                ..base.clone()
-            },
-            RegionParams {
-                r_inner_m: 0.0,
-                shape: PotentialShape::MagnitudeReduced { scale: 25.0 },
-                ..base
-            },
+            RegionParams { shape: PotentialShape::MagnitudeReduced { scale: 4.0 }, ..base.clone() },
+            RegionParams { r_inner_m: 0.0, shape: PotentialShape::MagnitudeReduced { scale: 25.0 }, ..base },
         ]
     }
 
@@ -356,10 +337,7 @@ mod tests {
         assert_eq!(reg.heading_error_rad(0.8), 0.8 - 0.3);
         assert_eq!(reg.heading_error_rad(-0.2), 0.0);
         // Heading wraps: ψ − ψ_ref = 2π − 0.1 is 0.1 to port, inside.
-        assert!(reg.contains(
-            Vector3::new(3.0, 0.0, 0.0),
-            2.0 * std::f64::consts::PI - 0.1
-        ));
+        assert!(reg.contains(Vector3::new(3.0, 0.0, 0.0), 2.0 * std::f64::consts::PI - 0.1));
     }
 
     #[test]
@@ -373,29 +351,13 @@ mod tests {
     #[test]
     fn validate_rejects_disordered_radii_and_bad_gains() {
         assert!(RegionParams::default().validate().is_ok());
-        let p = RegionParams {
-            r_inner_m: 3.0,
-            r_outer_m: 3.0,
-            ..RegionParams::default()
-        };
+        let p = RegionParams { r_inner_m: 3.0, r_outer_m: 3.0, ..RegionParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "r_outer_m");
-        let p = RegionParams {
-            k_ring: -1.0,
-            ..RegionParams::default()
-        };
+        let p = RegionParams { k_ring: -1.0, ..RegionParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "k_ring");
-        let p = RegionParams {
-            heading_tol_rad: 0.0,
-            ..RegionParams::default()
-        };
+        let p = RegionParams { heading_tol_rad: 0.0, ..RegionParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "heading_tol_rad");
-        let p = RegionParams {
-            shape: PotentialShape::MagnitudeReduced { scale: -1.0 },
-            ..RegionParams::default()
-        };
-        assert_eq!(
-            p.validate().unwrap_err().path,
-            "shape.MagnitudeReduced.scale"
-        );
+        let p = RegionParams { shape: PotentialShape::MagnitudeReduced { scale: -1.0 }, ..RegionParams::default() };
+        assert_eq!(p.validate().unwrap_err().path, "shape.MagnitudeReduced.scale");
     }
 }

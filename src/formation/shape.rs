@@ -91,10 +91,7 @@ pub struct ShapeParams {
 
 impl Default for ShapeParams {
     fn default() -> Self {
-        ShapeParams {
-            spacing_m: d_spacing(),
-            anchor: Anchor::Leader,
-        }
+        ShapeParams { spacing_m: d_spacing(), anchor: Anchor::Leader }
     }
 }
 
@@ -109,9 +106,7 @@ impl ShapeParams {
 pub fn offsets(kind: ShapeKind, n: usize, params: &ShapeParams) -> Vec<Vector3<f64>> {
     let d = params.spacing_m;
     let mut o: Vec<Vector3<f64>> = match kind {
-        ShapeKind::Line => (0..n)
-            .map(|k| Vector3::new(-(k as f64) * d, 0.0, 0.0))
-            .collect(),
+        ShapeKind::Line => (0..n).map(|k| Vector3::new(-(k as f64) * d, 0.0, 0.0)).collect(),
         ShapeKind::Triangle => {
             let mut out = Vec::with_capacity(n);
             let row_gap = d * libm::sqrt(3.0) / 2.0;
@@ -140,11 +135,7 @@ pub fn offsets(kind: ShapeKind, n: usize, params: &ShapeParams) -> Vec<Vector3<f
 
 /// Lateral extent (max y − min y) of a set of offsets, m.
 pub fn lateral_extent_m(offsets_m: &[Vector3<f64>]) -> f64 {
-    let (lo, hi) = offsets_m
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), o| {
-            (lo.min(o.y), hi.max(o.y))
-        });
+    let (lo, hi) = offsets_m.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), o| (lo.min(o.y), hi.max(o.y)));
     if lo.is_finite() {
         hi - lo
     } else {
@@ -162,11 +153,7 @@ pub fn required_width_m(kind: ShapeKind, n: usize, params: &ShapeParams, clearan
 /// distances along the horizontal rays to port and to starboard to the
 /// first wall segment they cross, m (`None` on a side with no wall).
 /// Their sum is the available channel width across the track.
-pub fn lateral_clearance_m(
-    p_m: Vector3<f64>,
-    psi_rad: f64,
-    walls: &[Obstacle],
-) -> (Option<f64>, Option<f64>) {
+pub fn lateral_clearance_m(p_m: Vector3<f64>, psi_rad: f64, walls: &[Obstacle]) -> (Option<f64>, Option<f64>) {
     let o = Vector2::new(p_m.x, p_m.y);
     let stbd = Vector2::new(-libm::sin(psi_rad), libm::cos(psi_rad));
     let ray = |dir: Vector2<f64>| -> Option<f64> {
@@ -221,11 +208,7 @@ pub struct ShapeSwitchParams {
 
 impl Default for ShapeSwitchParams {
     fn default() -> Self {
-        ShapeSwitchParams {
-            to_triangle_width_m: d_to_tri(),
-            to_line_width_m: d_to_line(),
-            min_dwell_s: 0.0,
-        }
+        ShapeSwitchParams { to_triangle_width_m: d_to_tri(), to_line_width_m: d_to_line(), min_dwell_s: 0.0 }
     }
 }
 
@@ -257,17 +240,9 @@ pub struct ShapeSwitcher {
 
 impl ShapeSwitcher {
     /// Start in `initial` at time `t0_s`.
-    pub fn new(
-        params: ShapeSwitchParams,
-        initial: ShapeKind,
-        t0_s: f64,
-    ) -> Result<Self, FieldError> {
+    pub fn new(params: ShapeSwitchParams, initial: ShapeKind, t0_s: f64) -> Result<Self, FieldError> {
         params.validate()?;
-        Ok(ShapeSwitcher {
-            params,
-            current: initial,
-            since_s: t0_s,
-        })
+        Ok(ShapeSwitcher { params, current: initial, since_s: t0_s })
     }
 
     /// The current shape.
@@ -286,9 +261,7 @@ impl ShapeSwitcher {
         let p = &self.params;
         let next = match self.current {
             ShapeKind::Triangle if width_m <= p.to_line_width_m => ShapeKind::Line,
-            ShapeKind::Line
-                if width_m >= p.to_triangle_width_m && t_s - self.since_s >= p.min_dwell_s =>
-            {
+            ShapeKind::Line if width_m >= p.to_triangle_width_m && t_s - self.since_s >= p.min_dwell_s => {
                 ShapeKind::Triangle
             }
             c => c,
@@ -317,10 +290,7 @@ mod tests {
 
     #[test]
     fn line_followers_at_fixed_spacing_behind_each_other() {
-        let p = ShapeParams {
-            spacing_m: 12.0,
-            ..ShapeParams::default()
-        };
+        let p = ShapeParams { spacing_m: 12.0, ..ShapeParams::default() };
         let o = offsets(ShapeKind::Line, 5, &p);
         assert_eq!(o[0], Vector3::zeros());
         for k in 1..5 {
@@ -332,10 +302,7 @@ mod tests {
 
     #[test]
     fn triangle_has_the_stated_spacing() {
-        let p = ShapeParams {
-            spacing_m: 8.0,
-            ..ShapeParams::default()
-        };
+        let p = ShapeParams { spacing_m: 8.0, ..ShapeParams::default() };
         // Three vehicles: equilateral, side d, leader at the apex in front.
         let o = offsets(ShapeKind::Triangle, 3, &p);
         for d in pairwise(&o) {
@@ -351,10 +318,7 @@ mod tests {
             let min = d.iter().cloned().fold(f64::INFINITY, f64::min);
             assert!((min - 8.0).abs() < 1e-9, "n {n} min {min}");
             for i in 0..n {
-                let nearest = (0..n)
-                    .filter(|&j| j != i)
-                    .map(|j| (o[i] - o[j]).norm())
-                    .fold(f64::INFINITY, f64::min);
+                let nearest = (0..n).filter(|&j| j != i).map(|j| (o[i] - o[j]).norm()).fold(f64::INFINITY, f64::min);
                 assert!((nearest - 8.0).abs() < 1e-9, "n {n} slot {i}");
             }
         }
@@ -364,23 +328,13 @@ mod tests {
 
     #[test]
     fn centroid_anchor_centres_the_offsets() {
-        let p = ShapeParams {
-            spacing_m: 5.0,
-            anchor: Anchor::Centroid,
-        };
+        let p = ShapeParams { spacing_m: 5.0, anchor: Anchor::Centroid };
         for kind in [ShapeKind::Line, ShapeKind::Triangle] {
             let o = offsets(kind, 4, &p);
             let sum: Vector3<f64> = o.iter().sum();
             assert!(sum.norm() < 1e-12);
             // Spacing is unchanged by the shift.
-            let lead = offsets(
-                kind,
-                4,
-                &ShapeParams {
-                    spacing_m: 5.0,
-                    anchor: Anchor::Leader,
-                },
-            );
+            let lead = offsets(kind, 4, &ShapeParams { spacing_m: 5.0, anchor: Anchor::Leader });
             assert_eq!(pairwise(&o).len(), pairwise(&lead).len());
             for (a, b) in pairwise(&o).iter().zip(pairwise(&lead)) {
                 assert!((a - b).abs() < 1e-12);
@@ -391,10 +345,7 @@ mod tests {
     #[test]
     fn topology_follows_the_shape() {
         assert_eq!(ShapeKind::Line.topology(), Topology::LinearRelay);
-        assert_eq!(
-            ShapeKind::Triangle.topology(),
-            Topology::OneToManyContending
-        );
+        assert_eq!(ShapeKind::Triangle.topology(), Topology::OneToManyContending);
     }
 
     #[test]
@@ -420,10 +371,7 @@ mod tests {
 
     #[test]
     fn dwell_delays_widening_but_never_narrowing() {
-        let p = ShapeSwitchParams {
-            min_dwell_s: 10.0,
-            ..ShapeSwitchParams::default()
-        };
+        let p = ShapeSwitchParams { min_dwell_s: 10.0, ..ShapeSwitchParams::default() };
         let mut s = ShapeSwitcher::new(p, ShapeKind::Triangle, 0.0).unwrap();
         assert_eq!(s.update(10.0, 1.0), ShapeKind::Line); // immediately
         assert_eq!(s.update(50.0, 5.0), ShapeKind::Line); // dwell not over
@@ -433,18 +381,10 @@ mod tests {
 
     #[test]
     fn switch_thresholds_validate() {
-        let p = ShapeSwitchParams {
-            to_line_width_m: 40.0,
-            ..ShapeSwitchParams::default()
-        };
+        let p = ShapeSwitchParams { to_line_width_m: 40.0, ..ShapeSwitchParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "to_line_width_m");
         assert!(ShapeSwitcher::new(p, ShapeKind::Line, 0.0).is_err());
-        assert!(ShapeParams {
-            spacing_m: 0.0,
-            ..ShapeParams::default()
-        }
-        .validate()
-        .is_err());
+        assert!(ShapeParams { spacing_m: 0.0, ..ShapeParams::default() }.validate().is_err());
     }
 
     #[test]
@@ -454,27 +394,19 @@ mod tests {
         assert!((required_width_m(ShapeKind::Line, 3, &p, 5.0) - 10.0).abs() < 1e-12);
         // A straight channel along north, walls at east = −12 and +18.
         let walls = [
-            Obstacle::Wall {
-                vertices_m: vec![[-100.0, -12.0], [100.0, -12.0]],
-            },
-            Obstacle::Wall {
-                vertices_m: vec![[-100.0, 18.0], [0.0, 18.0], [100.0, 28.0]],
-            },
+            Obstacle::Wall { vertices_m: vec![[-100.0, -12.0], [100.0, -12.0]] },
+            Obstacle::Wall { vertices_m: vec![[-100.0, 18.0], [0.0, 18.0], [100.0, 28.0]] },
         ];
         let (port, stbd) = lateral_clearance_m(Vector3::new(0.0, 0.0, 5.0), 0.0, &walls);
         assert!((port.unwrap() - 12.0).abs() < 1e-12);
         assert!((stbd.unwrap() - 18.0).abs() < 1e-12);
         // Heading south swaps the sides.
-        let (port, stbd) =
-            lateral_clearance_m(Vector3::new(-50.0, 0.0, 5.0), std::f64::consts::PI, &walls);
+        let (port, stbd) = lateral_clearance_m(Vector3::new(-50.0, 0.0, 5.0), std::f64::consts::PI, &walls);
         assert!((port.unwrap() - 18.0).abs() < 1e-9);
         assert!((stbd.unwrap() - 12.0).abs() < 1e-9);
         // Where the starboard wall slants away: 18 + 10·(50/100) at north 50.
         let (_, stbd) = lateral_clearance_m(Vector3::new(50.0, 0.0, 0.0), 0.0, &walls);
         assert!((stbd.unwrap() - 23.0).abs() < 1e-9);
-        assert_eq!(
-            lateral_clearance_m(Vector3::zeros(), 0.0, &[]),
-            (None, None)
-        );
+        assert_eq!(lateral_clearance_m(Vector3::zeros(), 0.0, &[]), (None, None));
     }
 }

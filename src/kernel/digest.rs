@@ -107,9 +107,7 @@ mod tests {
         b.record(1, SimTime(5)).u32(7).f64(0.1);
         assert_eq!(a.hex(), b.hex());
         let mut c = TraceDigest::new();
-        c.record(1, SimTime(5))
-            .u32(7)
-            .f64(f64::from_bits(0.1f64.to_bits() + 1));
+        c.record(1, SimTime(5)).u32(7).f64(f64::from_bits(0.1f64.to_bits() + 1));
         assert_ne!(a.hex(), c.hex());
         assert_eq!(a.records(), 1);
         // Chunking does not matter: the digest equals BLAKE3 of the bytes.
@@ -123,9 +121,6 @@ mod tests {
         }
         assert_eq!(big.hex(), blake3::hash(&flat).to_hex().to_string());
         // Known BLAKE3 value of the empty input.
-        assert_eq!(
-            TraceDigest::new().hex(),
-            "af1349b9f5f9a1a6a0404dea36dcc9499bcb25c9adc112b7cc9a93cae41f3262"
-        );
+        assert_eq!(TraceDigest::new().hex(), "af1349b9f5f9a1a6a0404dea36dcc9499bcb25c9adc112b7cc9a93cae41f3262");
     }
 }

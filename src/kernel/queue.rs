@@ -134,25 +134,14 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
     /// Schedule a one-shot event at `time`. Panics if `time` is in the
     /// past: causality violations are bugs, never silently reordered.
     pub fn schedule(&mut self, time: SimTime, event: E) {
-        assert!(
-            time >= self.now,
-            "event scheduled in the past: {time:?} < {:?}",
-            self.now
-        );
+        assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
         let seq = self.next_seq();
-        self.heap.push(Entry {
-            key: pack(time, seq),
-            event,
-        });
+        self.heap.push(Entry { key: pack(time, seq), event });
     }
 
     /// Arm (or re-arm) timer `key` to fire at `time`.
     pub fn set_timer(&mut self, key: K, time: SimTime) {
-        assert!(
-            time >= self.now,
-            "timer set in the past: {time:?} < {:?}",
-            self.now
-        );
+        assert!(time >= self.now, "timer set in the past: {time:?} < {:?}", self.now);
         let seq = self.next_seq();
         self.timers.push(key, Reverse(pack(time, seq)));
     }
@@ -164,9 +153,7 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
 
     /// When timer `key` fires, if armed.
     pub fn timer_deadline(&self, key: &K) -> Option<SimTime> {
-        self.timers
-            .get_priority(key)
-            .map(|Reverse(k)| unpack_time(*k))
+        self.timers.get_priority(key).map(|Reverse(k)| unpack_time(*k))
     }
 
     /// Time of the earliest pending item.
@@ -308,16 +295,10 @@ mod tests {
             if step % 3 == 0 {
                 // Reference head: smallest (time, seq) among events and timers.
                 let ev = reference.iter().enumerate().min_by_key(|(_, e)| (e.0, e.1));
-                let tm = armed
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(k, a)| a.map(|a| (k, a)))
-                    .min_by_key(|(_, a)| *a);
+                let tm = armed.iter().enumerate().filter_map(|(k, a)| a.map(|a| (k, a))).min_by_key(|(_, a)| *a);
                 let expect = match (ev, tm) {
                     (None, None) => None,
-                    (Some((i, e)), Some((_, a))) if (e.0, e.1) < a => {
-                        Some((e.0, Popped::Event(e.2), Some(i), None))
-                    }
+                    (Some((i, e)), Some((_, a))) if (e.0, e.1) < a => Some((e.0, Popped::Event(e.2), Some(i), None)),
                     (Some((i, e)), None) => Some((e.0, Popped::Event(e.2), Some(i), None)),
                     (_, Some((k, a))) => Some((a.0, Popped::Timer(k as u8), None, Some(k))),
                 };

@@ -156,12 +156,7 @@ impl fmt::Debug for SimTime {
 impl fmt::Display for SimTime {
     /// Seconds with nine decimals, exact (integer formatting, no float).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}.{:09}",
-            self.0 / 1_000_000_000,
-            self.0 % 1_000_000_000
-        )
+        write!(f, "{}.{:09}", self.0 / 1_000_000_000, self.0 % 1_000_000_000)
     }
 }
 
@@ -180,10 +175,7 @@ mod tests {
         assert_eq!(SimTime::from_secs_f64(1.5).as_nanos(), 1_500_000_000);
         assert_eq!(SimTime::from_secs_f64(0.4e-9).as_nanos(), 0);
         assert_eq!(SimTime::from_secs_f64(0.6e-9).as_nanos(), 1);
-        assert_eq!(
-            SimDuration::from_secs_f64(2.0 / 3.0).as_nanos(),
-            666_666_667
-        );
+        assert_eq!(SimDuration::from_secs_f64(2.0 / 3.0).as_nanos(), 666_666_667);
         assert!(SimTime::try_from_secs_f64(-1.0).is_none());
         assert!(SimTime::try_from_secs_f64(f64::NAN).is_none());
     }

@@ -9,6 +9,5 @@ pub mod rbf;
 
 pub use qlearn::{PowerLearner, PowerPolicy, QLearnParams, StateQuantiser, TxOutcome};
 pub use rbf::{
-    CentreLayout, ErrorSignal, Feature, FeatureAxis, LinkFeatures, LocalizationRbf, RbfBasis,
-    RbfNetwork, RbfParams,
+    CentreLayout, ErrorSignal, Feature, FeatureAxis, LinkFeatures, LocalizationRbf, RbfBasis, RbfNetwork, RbfParams,
 };

@@ -105,11 +105,7 @@ fn check_edges(path: &str, edges: &[f64]) -> Result<(), FieldError> {
         if i > 0 && *e <= edges[i - 1] {
             return Err(FieldError::new(
                 format!("{path}[{i}]"),
-                format!(
-                    "edges must increase strictly, got {} after {}",
-                    e,
-                    edges[i - 1]
-                ),
+                format!("edges must increase strictly, got {} after {}", e, edges[i - 1]),
             ));
         }
     }
@@ -120,10 +116,9 @@ impl StateQuantiser {
     /// Number of states.
     pub fn n_states(&self) -> usize {
         match self {
-            StateQuantiser::Grid {
-                capacity_ratio_edges,
-                packet_error_edges,
-            } => (capacity_ratio_edges.len() + 1) * (packet_error_edges.len() + 1),
+            StateQuantiser::Grid { capacity_ratio_edges, packet_error_edges } => {
+                (capacity_ratio_edges.len() + 1) * (packet_error_edges.len() + 1)
+            }
             StateQuantiser::Sum { edges } => edges.len() + 1,
         }
     }
@@ -134,12 +129,8 @@ impl StateQuantiser {
     pub fn state(&self, capacity_bps: f64, bit_rate_bps: f64, packet_error: f64) -> usize {
         let c = capacity_bps / bit_rate_bps;
         match self {
-            StateQuantiser::Grid {
-                capacity_ratio_edges,
-                packet_error_edges,
-            } => {
-                bin(capacity_ratio_edges, c) * (packet_error_edges.len() + 1)
-                    + bin(packet_error_edges, packet_error)
+            StateQuantiser::Grid { capacity_ratio_edges, packet_error_edges } => {
+                bin(capacity_ratio_edges, c) * (packet_error_edges.len() + 1) + bin(packet_error_edges, packet_error)
             }
             StateQuantiser::Sum { edges } => bin(edges, c + packet_error),
         }
@@ -148,10 +139,7 @@ impl StateQuantiser {
     /// Edges must be finite and strictly increasing.
     pub fn validate(&self) -> Result<(), FieldError> {
         match self {
-            StateQuantiser::Grid {
-                capacity_ratio_edges,
-                packet_error_edges,
-            } => {
+            StateQuantiser::Grid { capacity_ratio_edges, packet_error_edges } => {
                 check_edges("Grid.capacity_ratio_edges", capacity_ratio_edges)?;
                 check_edges("Grid.packet_error_edges", packet_error_edges)
             }
@@ -242,24 +230,17 @@ impl Default for QLearnParams {
 impl QLearnParams {
     /// m_pr after defaulting.
     pub fn m_pr(&self) -> u32 {
-        self.reception_levels
-            .unwrap_or(self.packets_per_episode.saturating_add(1))
+        self.reception_levels.unwrap_or(self.packets_per_episode.saturating_add(1))
     }
 
     /// Reject meaningless values, including a reward in which an energy
     /// saving could outweigh a delivered packet (`n_pts² ≤ m_pr`).
     pub fn validate(&self) -> Result<(), FieldError> {
         if !(self.alpha > 0.0 && self.alpha <= 1.0) {
-            return Err(FieldError::new(
-                "alpha",
-                format!("expected a value in (0, 1], got {}", self.alpha),
-            ));
+            return Err(FieldError::new("alpha", format!("expected a value in (0, 1], got {}", self.alpha)));
         }
         if !(self.gamma >= 0.0 && self.gamma < 1.0) {
-            return Err(FieldError::new(
-                "gamma",
-                format!("expected a value in [0, 1), got {}", self.gamma),
-            ));
+            return Err(FieldError::new("gamma", format!("expected a value in [0, 1), got {}", self.gamma)));
         }
         check::in_range("epsilon_start", self.epsilon_start, 0.0, 1.0)?;
         check::in_range("epsilon_end", self.epsilon_end, 0.0, self.epsilon_start)?;
@@ -270,17 +251,11 @@ impl QLearnParams {
         }
         let n = self.packets_per_episode;
         if n == 0 {
-            return Err(FieldError::new(
-                "packets_per_episode",
-                "expected at least one packet per episode",
-            ));
+            return Err(FieldError::new("packets_per_episode", "expected at least one packet per episode"));
         }
         let m = self.m_pr();
         if m < 2 {
-            return Err(FieldError::new(
-                "reception_levels",
-                format!("expected at least 2 reception levels, got {m}"),
-            ));
+            return Err(FieldError::new("reception_levels", format!("expected at least 2 reception levels, got {m}")));
         }
         if (n as u64) * (n as u64) <= m as u64 {
             return Err(FieldError::new(
@@ -304,8 +279,7 @@ impl QLearnParams {
 
     /// The initial w(s, a) after defaulting (see [`Self::initial_q`]).
     pub fn initial_value(&self) -> f64 {
-        self.initial_q
-            .unwrap_or(self.max_reward() / (1.0 - self.gamma))
+        self.initial_q.unwrap_or(self.max_reward() / (1.0 - self.gamma))
     }
 
     /// The reward of one episode (eq. 17, module docs): `delivered` of
@@ -318,11 +292,7 @@ impl QLearnParams {
         let n = sent as f64;
         let m = self.m_pr();
         let p_r = 1 + ((m - 1) as u64 * delivered.min(sent) as u64 / sent as u64) as u32;
-        let p_ediss = if energy_at_max_j > 0.0 {
-            n * energy_j / energy_at_max_j
-        } else {
-            0.0
-        };
+        let p_ediss = if energy_at_max_j > 0.0 { n * energy_j / energy_at_max_j } else { 0.0 };
         self.reward_scale * ((p_r - 1) as f64 * n + (n - p_ediss) * m as f64 / (n * n))
     }
 }
@@ -365,10 +335,7 @@ impl PowerLearner {
     pub fn new(params: QLearnParams, n_levels: usize) -> Result<Self, FieldError> {
         params.validate()?;
         if n_levels == 0 {
-            return Err(FieldError::new(
-                "power_levels",
-                "expected at least one level",
-            ));
+            return Err(FieldError::new("power_levels", "expected at least one level"));
         }
         let n_states = params.state.n_states();
         Ok(PowerLearner {
@@ -398,9 +365,7 @@ impl PowerLearner {
 
     /// The state index of a channel observation (see [`StateQuantiser`]).
     pub fn state(&self, capacity_bps: f64, bit_rate_bps: f64, packet_error: f64) -> usize {
-        self.params
-            .state
-            .state(capacity_bps, bit_rate_bps, packet_error)
+        self.params.state.state(capacity_bps, bit_rate_bps, packet_error)
     }
 
     /// Completed episodes.
@@ -412,8 +377,7 @@ impl PowerLearner {
     pub fn epsilon(&self) -> f64 {
         let p = &self.params;
         p.epsilon_end
-            + (p.epsilon_start - p.epsilon_end)
-                * libm::exp(-(self.episodes as f64) / p.epsilon_decay_episodes)
+            + (p.epsilon_start - p.epsilon_end) * libm::exp(-(self.episodes as f64) / p.epsilon_decay_episodes)
     }
 
     /// w(s, a).
@@ -453,19 +417,8 @@ impl PowerLearner {
             return ep.action;
         }
         let x: f64 = rng.random::<f64>();
-        let action = if x <= self.epsilon() {
-            rng.random_range(0..self.n_levels)
-        } else {
-            self.greedy(state)
-        };
-        self.current = Some(Episode {
-            state,
-            action,
-            sent: 0,
-            delivered: 0,
-            energy_j: 0.0,
-            energy_at_max_j: 0.0,
-        });
+        let action = if x <= self.epsilon() { rng.random_range(0..self.n_levels) } else { self.greedy(state) };
+        self.current = Some(Episode { state, action, sent: 0, delivered: 0, energy_j: 0.0, energy_at_max_j: 0.0 });
         action
     }
 
@@ -476,24 +429,11 @@ impl PowerLearner {
     /// action)` and any partial one is discarded (Q-learning is off-policy,
     /// so packets sent by another policy teach it too). When the episode has
     /// `n_pts` packets, w is updated and the episode's reward returned.
-    pub fn observe(
-        &mut self,
-        state: usize,
-        action: usize,
-        outcome: TxOutcome,
-        next_state: usize,
-    ) -> Option<f64> {
+    pub fn observe(&mut self, state: usize, action: usize, outcome: TxOutcome, next_state: usize) -> Option<f64> {
         let action = action.min(self.n_levels - 1);
         let mut ep = match self.current {
             Some(ep) if ep.action == action => ep,
-            _ => Episode {
-                state,
-                action,
-                sent: 0,
-                delivered: 0,
-                energy_j: 0.0,
-                energy_at_max_j: 0.0,
-            },
+            _ => Episode { state, action, sent: 0, delivered: 0, energy_j: 0.0, energy_at_max_j: 0.0 },
         };
         ep.sent += 1;
         ep.delivered += u32::from(outcome.delivered);
@@ -504,13 +444,8 @@ impl PowerLearner {
             return None;
         }
         self.current = None;
-        let r = self
-            .params
-            .reward(ep.delivered, ep.sent, ep.energy_j, ep.energy_at_max_j);
-        let next_best = self
-            .q_row(next_state)
-            .iter()
-            .fold(f64::NEG_INFINITY, |m, v| m.max(*v));
+        let r = self.params.reward(ep.delivered, ep.sent, ep.energy_j, ep.energy_at_max_j);
+        let next_best = self.q_row(next_state).iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
         let i = self.idx(ep.state, ep.action);
         let target = r + self.params.gamma * next_best;
         self.q[i] += self.params.alpha * (target - self.q[i]);
@@ -552,13 +487,7 @@ impl PowerPolicy {
 
     /// Record an outcome (no-op for the baseline); see
     /// [`PowerLearner::observe`].
-    pub fn observe(
-        &mut self,
-        state: usize,
-        action: usize,
-        outcome: TxOutcome,
-        next_state: usize,
-    ) -> Option<f64> {
+    pub fn observe(&mut self, state: usize, action: usize, outcome: TxOutcome, next_state: usize) -> Option<f64> {
         match self {
             PowerPolicy::FixedMax { .. } => None,
             PowerPolicy::Learned(l) => l.observe(state, action, outcome, next_state),
@@ -617,27 +546,16 @@ mod tests {
         assert_eq!(bad(|p| p.gamma = 1.0), "gamma");
         assert_eq!(bad(|p| p.epsilon_end = 0.5), "epsilon_end");
         assert_eq!(bad(|p| p.packets_per_episode = 1), "packets_per_episode");
-        assert_eq!(
-            bad(|p| p.reception_levels = Some(16)),
-            "packets_per_episode"
-        );
+        assert_eq!(bad(|p| p.reception_levels = Some(16)), "packets_per_episode");
         assert_eq!(bad(|p| p.reception_levels = Some(1)), "reception_levels");
-        assert_eq!(
-            bad(|p| p.state = StateQuantiser::Sum {
-                edges: vec![1.0, 1.0]
-            }),
-            "state.Sum.edges[1]"
-        );
+        assert_eq!(bad(|p| p.state = StateQuantiser::Sum { edges: vec![1.0, 1.0] }), "state.Sum.edges[1]");
         assert!(PowerLearner::new(QLearnParams::default(), 0).is_err());
     }
 
     #[test]
     fn reward_rises_with_delivery_and_falls_with_energy() {
         for n in 2..=8u32 {
-            let p = QLearnParams {
-                packets_per_episode: n,
-                ..QLearnParams::default()
-            };
+            let p = QLearnParams { packets_per_episode: n, ..QLearnParams::default() };
             let emax = n as f64 * 10.0;
             for d in 0..=n {
                 // Falls with energy at fixed delivery.
@@ -672,24 +590,16 @@ mod tests {
         // Edges belong to the upper bin.
         assert_eq!(q.state(1000.0, 1000.0, 0.5), 2 * 4 + 3);
         assert_eq!(q.state(f64::NAN, 1000.0, f64::NAN), 0);
-        let s = StateQuantiser::Sum {
-            edges: vec![1.0, 2.0],
-        };
+        let s = StateQuantiser::Sum { edges: vec![1.0, 2.0] };
         assert_eq!(s.n_states(), 3);
         assert_eq!(s.state(900.0, 1000.0, 0.2), 1);
     }
 
     #[test]
     fn commits_to_one_level_per_episode() {
-        let mut l = PowerLearner::new(
-            QLearnParams {
-                epsilon_start: 1.0,
-                epsilon_end: 1.0,
-                ..QLearnParams::default()
-            },
-            8,
-        )
-        .unwrap();
+        let mut l =
+            PowerLearner::new(QLearnParams { epsilon_start: 1.0, epsilon_end: 1.0, ..QLearnParams::default() }, 8)
+                .unwrap();
         let ch = Channel::threshold(8, 3);
         let mut rng = stream_rng(1, 0, Purpose::PowerLearner);
         let mut chan = stream_rng(1, 1, Purpose::Decode);
@@ -723,28 +633,17 @@ mod tests {
     /// three points.
     #[test]
     fn learns_the_argmax_of_the_expected_reward_and_beats_fixed_max() {
-        let ch = Channel {
-            p: vec![0.05, 0.4, 0.7, 0.9, 1.0, 1.0],
-            e: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
-        };
-        let params = QLearnParams {
-            alpha: 0.05,
-            epsilon_decay_episodes: 400.0,
-            ..QLearnParams::default()
-        };
+        let ch = Channel { p: vec![0.05, 0.4, 0.7, 0.9, 1.0, 1.0], e: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0] };
+        let params = QLearnParams { alpha: 0.05, epsilon_decay_episodes: 400.0, ..QLearnParams::default() };
         // Closed form: E[r | a] = Σ_d C(n,d) p^d (1−p)^(n−d) r(d, e_a).
         let n = params.packets_per_episode;
         let m = params.m_pr() as f64;
-        let choose = |n: u32, d: u32| -> f64 {
-            (0..d).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
-        };
+        let choose = |n: u32, d: u32| -> f64 { (0..d).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64) };
         let expected: Vec<f64> = (0..6)
             .map(|a| {
                 (0..=n)
                     .map(|d| {
-                        let pd = choose(n, d)
-                            * ch.p[a].powi(d as i32)
-                            * (1.0 - ch.p[a]).powi((n - d) as i32);
+                        let pd = choose(n, d) * ch.p[a].powi(d as i32) * (1.0 - ch.p[a]).powi((n - d) as i32);
                         let level = ((m - 1.0) * d as f64 / n as f64).floor();
                         let nf = n as f64;
                         let e_norm = nf * ch.e[a] / ch.e[5];
@@ -753,9 +652,7 @@ mod tests {
                     .sum()
             })
             .collect();
-        let best = (0..6)
-            .max_by(|&a, &b| expected[a].partial_cmp(&expected[b]).unwrap())
-            .unwrap();
+        let best = (0..6).max_by(|&a, &b| expected[a].partial_cmp(&expected[b]).unwrap()).unwrap();
         assert_eq!(best, 4);
         for seed in 0..4 {
             let mut l = PowerLearner::new(params.clone(), 6).unwrap();
@@ -799,11 +696,7 @@ mod tests {
             let ch = if s == 0 { &good } else { &bad };
             let o = ch.send(a, &mut chan);
             // The state changes only between episodes (every 4 packets).
-            let next = if l.observe(s, a, o, s).is_some() && weather.random::<f64>() < 0.3 {
-                1 - s
-            } else {
-                s
-            };
+            let next = if l.observe(s, a, o, s).is_some() && weather.random::<f64>() < 0.3 { 1 - s } else { s };
             s = next;
         }
         assert_eq!(l.greedy(0), 1, "{:?}", l.q_row(0));
@@ -812,10 +705,7 @@ mod tests {
 
     #[test]
     fn deterministic_given_the_stream() {
-        let ch = Channel {
-            p: vec![0.2, 0.6, 0.95, 1.0],
-            e: vec![1.0, 2.0, 3.0, 4.0],
-        };
+        let ch = Channel { p: vec![0.2, 0.6, 0.95, 1.0], e: vec![1.0, 2.0, 3.0, 4.0] };
         let run = |seed: u64| {
             let mut l = PowerLearner::new(QLearnParams::default(), 4).unwrap();
             train(&mut l, &ch, 2000, seed);
@@ -834,11 +724,7 @@ mod tests {
             assert_eq!(p.choose(3, &mut rng), 4);
         }
         assert_eq!(rng, before);
-        let o = TxOutcome {
-            delivered: true,
-            energy_j: 1.0,
-            energy_at_max_j: 1.0,
-        };
+        let o = TxOutcome { delivered: true, energy_j: 1.0, energy_at_max_j: 1.0 };
         assert_eq!(p.observe(0, 4, o, 0), None);
     }
 }

@@ -85,14 +85,8 @@ pub enum Feature {
 
 impl Feature {
     /// Every feature, in declaration order.
-    pub const ALL: [Feature; 6] = [
-        Feature::LossRate,
-        Feature::Delay,
-        Feature::Age,
-        Feature::Distance,
-        Feature::Throughput,
-        Feature::OwnSpeed,
-    ];
+    pub const ALL: [Feature; 6] =
+        [Feature::LossRate, Feature::Delay, Feature::Age, Feature::Distance, Feature::Throughput, Feature::OwnSpeed];
 
     /// A sensible saturation value in the feature's unit: 1 (loss rate),
     /// 2 s (delay), 30 s (age), 1000 m (distance), 1000 bit/s (throughput),
@@ -182,11 +176,7 @@ pub enum ErrorSignal {
 }
 
 fn default_features() -> Vec<FeatureAxis> {
-    vec![FeatureAxis {
-        feature: Feature::Age,
-        max: Feature::Age.default_max(),
-        centres: 9,
-    }]
+    vec![FeatureAxis { feature: Feature::Age, max: Feature::Age.default_max(), centres: 9 }]
 }
 fn default_true() -> bool {
     true
@@ -253,10 +243,7 @@ impl RbfParams {
     pub fn validate(&self) -> Result<(), FieldError> {
         let d = self.features.len();
         if d == 0 || d > MAX_FEATURES {
-            return Err(FieldError::new(
-                "features",
-                format!("expected 1 to {MAX_FEATURES} features, got {d}"),
-            ));
+            return Err(FieldError::new("features", format!("expected 1 to {MAX_FEATURES} features, got {d}")));
         }
         let mut units: usize = 1;
         for (i, axis) in self.features.iter().enumerate() {
@@ -269,10 +256,7 @@ impl RbfParams {
             }
             check::positive(&format!("{p}.max"), axis.max)?;
             if axis.centres == 0 {
-                return Err(FieldError::new(
-                    format!("{p}.centres"),
-                    "expected at least one centre",
-                ));
+                return Err(FieldError::new(format!("{p}.centres"), "expected at least one centre"));
             }
             units = units.saturating_mul(axis.centres);
         }
@@ -352,10 +336,7 @@ impl RbfBasis {
     pub fn grid(centres_per_axis: &[usize], width: Option<f64>, bias: bool) -> Self {
         let dim = centres_per_axis.len();
         assert!((1..=MAX_FEATURES).contains(&dim), "1..=6 axes");
-        assert!(
-            centres_per_axis.iter().all(|&n| n >= 1),
-            "≥ 1 centre per axis"
-        );
+        assert!(centres_per_axis.iter().all(|&n| n >= 1), "≥ 1 centre per axis");
         let total: usize = centres_per_axis.iter().product();
         let mut centres = Vec::with_capacity(total);
         for flat in 0..total {
@@ -365,19 +346,12 @@ impl RbfBasis {
                 let n = centres_per_axis[k];
                 let j = rest % n;
                 rest /= n;
-                c[k] = if n == 1 {
-                    0.5
-                } else {
-                    j as f64 / (n - 1) as f64
-                };
+                c[k] = if n == 1 { 0.5 } else { j as f64 / (n - 1) as f64 };
             }
             centres.push(c);
         }
-        let spacing = centres_per_axis
-            .iter()
-            .filter(|&&n| n >= 2)
-            .map(|&n| 1.0 / (n - 1) as f64)
-            .fold(f64::INFINITY, f64::min);
+        let spacing =
+            centres_per_axis.iter().filter(|&&n| n >= 2).map(|&n| 1.0 / (n - 1) as f64).fold(f64::INFINITY, f64::min);
         let width = width.unwrap_or(if spacing.is_finite() { spacing } else { 0.5 });
         Self::from_parts(dim, centres, width, bias)
     }
@@ -403,13 +377,7 @@ impl RbfBasis {
 
     fn from_parts(dim: usize, centres: Vec<[f64; MAX_FEATURES]>, width: f64, bias: bool) -> Self {
         assert!(width.is_finite() && width > 0.0, "width must be > 0");
-        RbfBasis {
-            dim,
-            centres,
-            inv_width_sq: 1.0 / (width * width),
-            width,
-            bias,
-        }
+        RbfBasis { dim, centres, inv_width_sq: 1.0 / (width * width), width, bias }
     }
 
     /// Input dimension d.
@@ -486,14 +454,7 @@ impl RbfNetwork {
     /// leakage τ ≥ 0.
     pub fn new(basis: RbfBasis, gain: Vector3<f64>, leakage: f64, signal: ErrorSignal) -> Self {
         let n = basis.len();
-        RbfNetwork {
-            basis,
-            weights: vec![Vector3::zeros(); n],
-            gain,
-            leakage,
-            signal,
-            scratch: vec![0.0; n],
-        }
+        RbfNetwork { basis, weights: vec![Vector3::zeros(); n], gain, leakage, signal, scratch: vec![0.0; n] }
     }
 
     /// The basis.
@@ -525,9 +486,7 @@ impl RbfNetwork {
 
     /// Largest column norm max_k ‖ŵ_k‖ (ŵ_k: the weights of output k).
     pub fn max_column_norm(&self) -> f64 {
-        (0..3)
-            .map(|k| libm::sqrt(self.weights.iter().map(|w| w[k] * w[k]).sum()))
-            .fold(0.0, f64::max)
+        (0..3).map(|k| libm::sqrt(self.weights.iter().map(|w| w[k] * w[k]).sum())).fold(0.0, f64::max)
     }
 
     /// Output `Ŵᵀσ(z)` at the normalised point `z`.
@@ -535,11 +494,7 @@ impl RbfNetwork {
         let b = &self.basis;
         assert_eq!(z.len(), b.dim, "input dimension");
         let off = usize::from(b.bias);
-        let mut y = if b.bias {
-            self.weights[0]
-        } else {
-            Vector3::zeros()
-        };
+        let mut y = if b.bias { self.weights[0] } else { Vector3::zeros() };
         for (m, c) in b.centres.iter().enumerate() {
             let mut d2 = 0.0;
             for k in 0..b.dim {
@@ -620,12 +575,7 @@ impl LocalizationRbf {
         };
         Ok(LocalizationRbf {
             axes: params.features.clone(),
-            net: RbfNetwork::new(
-                basis,
-                Vector3::repeat(params.gain),
-                params.leakage,
-                params.signal,
-            ),
+            net: RbfNetwork::new(basis, Vector3::repeat(params.gain), params.leakage, params.signal),
         })
     }
 
@@ -637,10 +587,7 @@ impl LocalizationRbf {
             // NaN maps to 0 so a missing feature cannot poison the weights.
             z[k] = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
         }
-        FeaturePoint {
-            z,
-            len: self.axes.len(),
-        }
+        FeaturePoint { z, len: self.axes.len() }
     }
 
     /// The predicted error of the dead-reckoned estimate, `Ŵᵀσ(s)`, m (NED).
@@ -655,12 +602,7 @@ impl LocalizationRbf {
     /// the features as they were for that prediction; `dt_s` the step of the
     /// continuous law (module documentation). Returns η (the a-priori
     /// residual in the default residual form), m.
-    pub fn learn(
-        &mut self,
-        features: &LinkFeatures,
-        observed_error_m: Vector3<f64>,
-        dt_s: f64,
-    ) -> Vector3<f64> {
+    pub fn learn(&mut self, features: &LinkFeatures, observed_error_m: Vector3<f64>, dt_s: f64) -> Vector3<f64> {
         let z = self.normalise(features);
         self.net.update(z.as_slice(), observed_error_m, dt_s)
     }
@@ -699,11 +641,7 @@ mod tests {
     }
 
     fn age_params() -> RbfParams {
-        RbfParams {
-            gain: 0.02,
-            leakage: 0.0,
-            ..RbfParams::default()
-        }
+        RbfParams { gain: 0.02, leakage: 0.0, ..RbfParams::default() }
     }
 
     #[test]
@@ -721,25 +659,12 @@ mod tests {
         let mut p = RbfParams::default();
         p.features[0].centres = 0;
         assert_eq!(p.validate().unwrap_err().path, "features[0].centres");
-        let p = RbfParams {
-            leakage: -1.0,
-            ..RbfParams::default()
-        };
+        let p = RbfParams { leakage: -1.0, ..RbfParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "leakage");
-        let p = RbfParams {
-            centres: CentreLayout::Given(vec![vec![0.1, 0.2]]),
-            ..RbfParams::default()
-        };
+        let p = RbfParams { centres: CentreLayout::Given(vec![vec![0.1, 0.2]]), ..RbfParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "centres[0]");
         let p = RbfParams {
-            features: Feature::ALL
-                .iter()
-                .map(|&f| FeatureAxis {
-                    feature: f,
-                    max: 1.0,
-                    centres: 5,
-                })
-                .collect(),
+            features: Feature::ALL.iter().map(|&f| FeatureAxis { feature: f, max: 1.0, centres: 5 }).collect(),
             ..RbfParams::default()
         };
         // 5^6 = 15625 units is beyond the limit.
@@ -771,32 +696,16 @@ mod tests {
     fn normalisation_clamps_and_scales() {
         let p = RbfParams {
             features: vec![
-                FeatureAxis {
-                    feature: Feature::Age,
-                    max: 20.0,
-                    centres: 3,
-                },
-                FeatureAxis {
-                    feature: Feature::Distance,
-                    max: 500.0,
-                    centres: 3,
-                },
+                FeatureAxis { feature: Feature::Age, max: 20.0, centres: 3 },
+                FeatureAxis { feature: Feature::Distance, max: 500.0, centres: 3 },
             ],
             ..RbfParams::default()
         };
         let net = LocalizationRbf::new(&p).unwrap();
-        let f = LinkFeatures {
-            age_s: 5.0,
-            distance_m: 900.0,
-            ..LinkFeatures::default()
-        };
+        let f = LinkFeatures { age_s: 5.0, distance_m: 900.0, ..LinkFeatures::default() };
         let z = net.normalise(&f);
         assert_eq!(z.as_slice(), &[0.25, 1.0]);
-        let f = LinkFeatures {
-            age_s: -1.0,
-            distance_m: f64::NAN,
-            ..LinkFeatures::default()
-        };
+        let f = LinkFeatures { age_s: -1.0, distance_m: f64::NAN, ..LinkFeatures::default() };
         assert_eq!(net.normalise(&f).as_slice(), &[0.0, 0.0]);
     }
 
@@ -808,10 +717,7 @@ mod tests {
         let mut rng = stream_rng(7, 0, Purpose::Noise);
         for _ in 0..6000 {
             let age = rng.random_range(0.0..30.0);
-            let f = LinkFeatures {
-                age_s: age,
-                ..LinkFeatures::default()
-            };
+            let f = LinkFeatures { age_s: age, ..LinkFeatures::default() };
             let e = v_c * age + noise3(&mut rng, 0.3);
             net.learn(&f, e, 1.0);
         }
@@ -821,10 +727,7 @@ mod tests {
         let n = 301;
         for j in 0..n {
             let age = 30.0 * j as f64 / (n - 1) as f64;
-            let f = LinkFeatures {
-                age_s: age,
-                ..LinkFeatures::default()
-            };
+            let f = LinkFeatures { age_s: age, ..LinkFeatures::default() };
             let err = (net.correction_m(&f) - v_c * age).norm();
             sq += err * err;
             max_err = max_err.max(err);
@@ -849,16 +752,8 @@ mod tests {
         };
         let p = RbfParams {
             features: vec![
-                FeatureAxis {
-                    feature: Feature::LossRate,
-                    max: 1.0,
-                    centres: 7,
-                },
-                FeatureAxis {
-                    feature: Feature::Age,
-                    max: 30.0,
-                    centres: 7,
-                },
+                FeatureAxis { feature: Feature::LossRate, max: 1.0, centres: 7 },
+                FeatureAxis { feature: Feature::Age, max: 30.0, centres: 7 },
             ],
             gain: 0.02,
             leakage: 0.0,
@@ -869,11 +764,7 @@ mod tests {
         for _ in 0..40000 {
             let loss = rng.random::<f64>();
             let age = rng.random_range(0.0..30.0);
-            let f = LinkFeatures {
-                loss_rate: loss,
-                age_s: age,
-                ..LinkFeatures::default()
-            };
+            let f = LinkFeatures { loss_rate: loss, age_s: age, ..LinkFeatures::default() };
             net.learn(&f, truth(loss, age) + noise3(&mut rng, 0.2), 1.0);
         }
         let mut sq = 0.0;
@@ -881,11 +772,7 @@ mod tests {
         for i in 0..=20 {
             for j in 0..=20 {
                 let (loss, age) = (i as f64 / 20.0, 30.0 * j as f64 / 20.0);
-                let f = LinkFeatures {
-                    loss_rate: loss,
-                    age_s: age,
-                    ..LinkFeatures::default()
-                };
+                let f = LinkFeatures { loss_rate: loss, age_s: age, ..LinkFeatures::default() };
                 sq += (net.correction_m(&f) - truth(loss, age)).norm_squared();
                 count += 1;
             }
@@ -905,8 +792,7 @@ mod tests {
         let sigma = (-(0.3f64 * 0.3)).exp();
         let c = Vector3::new(2.0, -1.0, 0.5);
         for &tau in &[0.0, 0.1, 1.0] {
-            let mut net =
-                RbfNetwork::new(basis(), Vector3::repeat(0.5), tau, ErrorSignal::Residual);
+            let mut net = RbfNetwork::new(basis(), Vector3::repeat(0.5), tau, ErrorSignal::Residual);
             for _ in 0..2000 {
                 net.update(&z, c, 1.0);
             }
@@ -976,10 +862,7 @@ mod tests {
             }
             net.weight_norm()
         };
-        assert!(
-            end_free > 3.0 * peak_raw.min(bound),
-            "free {end_free} vs leaky peak {peak_raw}"
-        );
+        assert!(end_free > 3.0 * peak_raw.min(bound), "free {end_free} vs leaky peak {peak_raw}");
         // And it keeps growing, like √n: from 25k to 100k samples the
         // Frobenius norm (18 weights) roughly doubles.
         let ratio = frob(100_000) / frob(25_000);
@@ -1011,9 +894,7 @@ mod tests {
     fn backward_euler_matches_forward_euler_to_first_order() {
         let b = RbfBasis::grid(&[4, 3], None, true);
         let gain = Vector3::new(1.0, 2.0, 0.5);
-        let w0: Vec<Vector3<f64>> = (0..b.len())
-            .map(|m| Vector3::new(m as f64 * 0.1, -0.2, 0.05 * m as f64))
-            .collect();
+        let w0: Vec<Vector3<f64>> = (0..b.len()).map(|m| Vector3::new(m as f64 * 0.1, -0.2, 0.05 * m as f64)).collect();
         let z = [0.3, 0.6];
         let e = Vector3::new(1.0, -2.0, 0.7);
         let sigma = b.eval(&z);
@@ -1047,10 +928,7 @@ mod tests {
             let mut net = LocalizationRbf::new(&RbfParams::default()).unwrap();
             let mut rng = stream_rng(99, 5, Purpose::Noise);
             for _ in 0..500 {
-                let f = LinkFeatures {
-                    age_s: rng.random_range(0.0..40.0),
-                    ..LinkFeatures::default()
-                };
+                let f = LinkFeatures { age_s: rng.random_range(0.0..40.0), ..LinkFeatures::default() };
                 net.learn(&f, noise3(&mut rng, 1.0), 2.0);
             }
             net.network()

@@ -16,8 +16,7 @@ use std::collections::VecDeque;
 use rand::RngExt;
 
 use super::{
-    DropReason, Frame, FrameKind, Mac, MacAction, MacConfig, MacCtx, MacInput, Packet, PacketFate,
-    TimerKind, BROADCAST,
+    DropReason, Frame, FrameKind, Mac, MacAction, MacConfig, MacCtx, MacInput, Packet, PacketFate, TimerKind, BROADCAST,
 };
 use crate::kernel::{NodeId, SimDuration, StreamRng};
 
@@ -161,20 +160,11 @@ impl Aloha {
 }
 
 impl Mac for Aloha {
-    fn handle(
-        &mut self,
-        ctx: &MacCtx,
-        input: MacInput,
-        rng: &mut StreamRng,
-        out: &mut Vec<MacAction>,
-    ) {
+    fn handle(&mut self, ctx: &MacCtx, input: MacInput, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
         match input {
             MacInput::Packet(p) => {
                 if self.queue.len() >= self.queue_limit {
-                    out.push(MacAction::Done {
-                        uid: p.uid,
-                        fate: PacketFate::Dropped(DropReason::QueueFull),
-                    });
+                    out.push(MacAction::Done { uid: p.uid, fate: PacketFate::Dropped(DropReason::QueueFull) });
                     return;
                 }
                 self.queue.push_back(p);
@@ -240,24 +230,11 @@ mod tests {
     }
 
     fn packet(uid: u64, dst: NodeId) -> Packet {
-        Packet {
-            uid,
-            origin: 0,
-            dst,
-            created: SimTime(5),
-            payload_bits: 800,
-            relays: vec![],
-        }
+        Packet { uid, origin: 0, dst, created: SimTime(5), payload_bits: 800, relays: vec![] }
     }
 
     fn ctx(t: &MacTiming, now: u64) -> MacCtx<'_> {
-        MacCtx {
-            now: SimTime(now),
-            me: 0,
-            pos: [0.0; 3],
-            vel: [0.0; 3],
-            timing: t,
-        }
+        MacCtx { now: SimTime(now), me: 0, pos: [0.0; 3], vel: [0.0; 3], timing: t }
     }
 
     #[test]
@@ -266,38 +243,15 @@ mod tests {
         let mut m = Aloha::new(0, &cfg(false));
         let mut rng = stream_rng(1, 0, Purpose::MacBackoff);
         let mut out = Vec::new();
-        m.handle(
-            &ctx(&t, 0),
-            MacInput::Packet(packet(1, 1)),
-            &mut rng,
-            &mut out,
-        );
-        m.handle(
-            &ctx(&t, 1),
-            MacInput::Packet(packet(2, 1)),
-            &mut rng,
-            &mut out,
-        );
+        m.handle(&ctx(&t, 0), MacInput::Packet(packet(1, 1)), &mut rng, &mut out);
+        m.handle(&ctx(&t, 1), MacInput::Packet(packet(2, 1)), &mut rng, &mut out);
         assert_eq!(out.len(), 1);
-        let MacAction::Transmit(f) = &out[0] else {
-            panic!()
-        };
-        assert_eq!(
-            (f.kind, f.seq, f.dst, f.data_bits, f.created_ns),
-            (FrameKind::Data, 0, 1, 800, 5)
-        );
+        let MacAction::Transmit(f) = &out[0] else { panic!() };
+        assert_eq!((f.kind, f.seq, f.dst, f.data_bits, f.created_ns), (FrameKind::Data, 0, 1, 800, 5));
         out.clear();
         m.handle(&ctx(&t, 10), MacInput::TxDone, &mut rng, &mut out);
-        assert_eq!(
-            out[0],
-            MacAction::Done {
-                uid: 1,
-                fate: PacketFate::Sent
-            }
-        );
-        let MacAction::Transmit(f) = &out[1] else {
-            panic!()
-        };
+        assert_eq!(out[0], MacAction::Done { uid: 1, fate: PacketFate::Sent });
+        let MacAction::Transmit(f) = &out[1] else { panic!() };
         assert_eq!(f.seq, 1);
         assert_eq!(m.queued(), 1);
     }
@@ -308,23 +262,12 @@ mod tests {
         let mut m = Aloha::new(0, &cfg(true));
         let mut rng = stream_rng(1, 0, Purpose::MacBackoff);
         let mut out = Vec::new();
-        m.handle(
-            &ctx(&t, 0),
-            MacInput::Packet(packet(1, 1)),
-            &mut rng,
-            &mut out,
-        );
+        m.handle(&ctx(&t, 0), MacInput::Packet(packet(1, 1)), &mut rng, &mut out);
         out.clear();
         m.handle(&ctx(&t, 1_000), MacInput::TxDone, &mut rng, &mut out);
         // 2 · 1 s + ACK airtime (368 bits at 1 kbit/s = 0.368 s).
         assert_eq!(ack_bits(), 368);
-        assert_eq!(
-            out,
-            vec![MacAction::SetTimer(
-                TimerKind::AckTimeout,
-                SimTime(1_000 + 2_368_000_000)
-            )]
-        );
+        assert_eq!(out, vec![MacAction::SetTimer(TimerKind::AckTimeout, SimTime(1_000 + 2_368_000_000))]);
     }
 
     #[test]
@@ -333,12 +276,7 @@ mod tests {
         let mut m = Aloha::new(0, &cfg(true));
         let mut rng = stream_rng(1, 0, Purpose::MacBackoff);
         let mut out = Vec::new();
-        m.handle(
-            &ctx(&t, 0),
-            MacInput::Packet(packet(1, 1)),
-            &mut rng,
-            &mut out,
-        );
+        m.handle(&ctx(&t, 0), MacInput::Packet(packet(1, 1)), &mut rng, &mut out);
         let mut transmissions = 1;
         let mut now = 0;
         for _ in 0..3 {
@@ -347,32 +285,19 @@ mod tests {
             m.handle(&ctx(&t, now), MacInput::TxDone, &mut rng, &mut out);
             now += 100;
             out.clear();
-            m.handle(
-                &ctx(&t, now),
-                MacInput::Timer(TimerKind::AckTimeout),
-                &mut rng,
-                &mut out,
-            );
+            m.handle(&ctx(&t, now), MacInput::Timer(TimerKind::AckTimeout), &mut rng, &mut out);
             if let Some(&MacAction::SetTimer(TimerKind::Backoff, at)) = out.first() {
                 // Backoff within [0, 1 s · 2^attempt].
                 assert!(at.as_nanos() - now <= 4_000_000_000);
                 out.clear();
-                m.handle(
-                    &ctx(&t, at.as_nanos()),
-                    MacInput::Timer(TimerKind::Backoff),
-                    &mut rng,
-                    &mut out,
-                );
+                m.handle(&ctx(&t, at.as_nanos()), MacInput::Timer(TimerKind::Backoff), &mut rng, &mut out);
                 now = at.as_nanos();
                 assert!(matches!(out[0], MacAction::Transmit(_)));
                 transmissions += 1;
             }
         }
         assert_eq!(transmissions, 3); // first try + retry_limit = 2 retransmissions
-        assert!(out.contains(&MacAction::Done {
-            uid: 1,
-            fate: PacketFate::Dropped(DropReason::RetryLimit)
-        }));
+        assert!(out.contains(&MacAction::Done { uid: 1, fate: PacketFate::Dropped(DropReason::RetryLimit) }));
     }
 
     #[test]
@@ -384,25 +309,10 @@ mod tests {
         d.seq = 7;
         d.data_bits = 800;
         let mut out = Vec::new();
-        let c = MacCtx {
-            now: SimTime(50),
-            me: 1,
-            pos: [0.0; 3],
-            vel: [0.0; 3],
-            timing: &t,
-        };
+        let c = MacCtx { now: SimTime(50), me: 1, pos: [0.0; 3], vel: [0.0; 3], timing: &t };
         m.handle(&c, MacInput::Received(&d), &mut rng, &mut out);
-        assert!(matches!(
-            out[0],
-            MacAction::Deliver {
-                origin: 0,
-                seq: 7,
-                ..
-            }
-        ));
-        let MacAction::Transmit(a) = &out[1] else {
-            panic!("{out:?}")
-        };
+        assert!(matches!(out[0], MacAction::Deliver { origin: 0, seq: 7, .. }));
+        let MacAction::Transmit(a) = &out[1] else { panic!("{out:?}") };
         assert_eq!((a.kind, a.dst, a.seq), (FrameKind::Ack, 0, 7));
         out.clear();
         m.handle(&c, MacInput::TxDone, &mut rng, &mut out);
@@ -418,19 +328,8 @@ mod tests {
         let mut rng = stream_rng(1, 0, Purpose::MacBackoff);
         let mut out = Vec::new();
         for uid in 0..5 {
-            m.handle(
-                &ctx(&t, 0),
-                MacInput::Packet(packet(uid, 1)),
-                &mut rng,
-                &mut out,
-            );
+            m.handle(&ctx(&t, 0), MacInput::Packet(packet(uid, 1)), &mut rng, &mut out);
         }
-        assert_eq!(
-            out.last(),
-            Some(&MacAction::Done {
-                uid: 4,
-                fate: PacketFate::Dropped(DropReason::QueueFull)
-            })
-        );
+        assert_eq!(out.last(), Some(&MacAction::Done { uid: 4, fate: PacketFate::Dropped(DropReason::QueueFull) }));
     }
 }

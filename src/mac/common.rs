@@ -29,10 +29,7 @@ use std::collections::VecDeque;
 
 use rand::RngExt;
 
-use super::{
-    DropReason, Frame, FrameKind, HopInfo, MacAction, MacConfig, MacCtx, Packet, PacketFate,
-    TimerKind,
-};
+use super::{DropReason, Frame, FrameKind, HopInfo, MacAction, MacConfig, MacCtx, Packet, PacketFate, TimerKind};
 use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
 
 /// Deadlines are inclusive: a timer armed for the latest instant a valid
@@ -55,14 +52,7 @@ pub fn contention_window(cfg: &MacConfig, failures: u32) -> u32 {
 pub(crate) fn frame_bits(kind: FrameKind, hops: usize, data_bits: u32) -> u32 {
     let mut f = Frame::new(kind, 0, 1);
     f.data_bits = data_bits;
-    f.hops = vec![
-        HopInfo {
-            node: 0,
-            pos: [0.0; 3],
-            vel: [0.0; 3],
-        };
-        hops
-    ];
+    f.hops = vec![HopInfo { node: 0, pos: [0.0; 3], vel: [0.0; 3] }; hops];
     f.bits()
 }
 
@@ -163,10 +153,7 @@ impl Core {
     /// Queue a packet from above, or drop it when the queue is full.
     pub fn accept(&mut self, p: Packet, out: &mut Vec<MacAction>) {
         if self.queue.len() >= self.cfg.queue_limit {
-            out.push(MacAction::Done {
-                uid: p.uid,
-                fate: PacketFate::Dropped(DropReason::QueueFull),
-            });
+            out.push(MacAction::Done { uid: p.uid, fate: PacketFate::Dropped(DropReason::QueueFull) });
         } else {
             self.queue.push_back(p);
         }
@@ -186,13 +173,7 @@ impl Core {
     /// A timeout of the head packet: drop it after `retry_limit`
     /// retransmissions, else arm a backoff from the doubled window.
     /// Returns `true` when the packet was dropped.
-    pub fn fail(
-        &mut self,
-        ctx: &MacCtx,
-        rng: &mut StreamRng,
-        slot: SimDuration,
-        out: &mut Vec<MacAction>,
-    ) -> bool {
+    pub fn fail(&mut self, ctx: &MacCtx, rng: &mut StreamRng, slot: SimDuration, out: &mut Vec<MacAction>) -> bool {
         self.failures += 1;
         if self.failures > self.cfg.retry_limit {
             self.finish(PacketFate::Dropped(DropReason::RetryLimit), out);
@@ -203,13 +184,7 @@ impl Core {
         false
     }
 
-    fn draw_backoff(
-        &mut self,
-        ctx: &MacCtx,
-        rng: &mut StreamRng,
-        slot: SimDuration,
-        out: &mut Vec<MacAction>,
-    ) {
+    fn draw_backoff(&mut self, ctx: &MacCtx, rng: &mut StreamRng, slot: SimDuration, out: &mut Vec<MacAction>) {
         let w = contention_window(&self.cfg, self.failures);
         let b = rng.random_range(0..w) as u64;
         if b > 0 {
@@ -264,17 +239,12 @@ impl Core {
     /// Forget the reservations of `origin`'s exchanges (it has started a
     /// new one) and the expired ones.
     pub fn release(&mut self, ctx: &MacCtx, origin: NodeId) {
-        self.reservations
-            .retain(|&(o, until)| o != origin && until > ctx.now);
+        self.reservations.retain(|&(o, until)| o != origin && until > ctx.now);
     }
 
     /// End of the latest reservation heard.
     fn defer_until(&self) -> SimTime {
-        self.reservations
-            .iter()
-            .map(|r| r.1)
-            .max()
-            .unwrap_or(SimTime::ZERO)
+        self.reservations.iter().map(|r| r.1).max().unwrap_or(SimTime::ZERO)
     }
 
     /// Cancel a pending backoff (it is redrawn when the node next
@@ -316,14 +286,7 @@ impl Core {
 
     /// Transmit `f` at `at` (now if `at` has passed; after the node's own
     /// frame if it is still on the air).
-    pub fn send_at(
-        &mut self,
-        ctx: &MacCtx,
-        at: SimTime,
-        f: Frame,
-        tag: Tx,
-        out: &mut Vec<MacAction>,
-    ) {
+    pub fn send_at(&mut self, ctx: &MacCtx, at: SimTime, f: Frame, tag: Tx, out: &mut Vec<MacAction>) {
         if at <= ctx.now {
             if self.on_air.is_none() {
                 self.transmit(ctx, f, tag, out);

@@ -144,11 +144,7 @@ pub fn crc16(bytes: &[u8]) -> u16 {
     for &b in bytes {
         crc ^= (b as u16) << 8;
         for _ in 0..8 {
-            crc = if crc & 0x8000 != 0 {
-                (crc << 1) ^ 0x1021
-            } else {
-                crc << 1
-            };
+            crc = if crc & 0x8000 != 0 { (crc << 1) ^ 0x1021 } else { crc << 1 };
         }
     }
     crc
@@ -208,9 +204,7 @@ impl Frame {
     /// Encode the header (without a DATA payload).
     pub fn encode(&self) -> Result<Vec<u8>, DecodeError> {
         let id = |n: NodeId| -> Result<[u8; 2], DecodeError> {
-            u16::try_from(n)
-                .map(|v| v.to_le_bytes())
-                .map_err(|_| DecodeError::IdRange(n))
+            u16::try_from(n).map(|v| v.to_le_bytes()).map_err(|_| DecodeError::IdRange(n))
         };
         let mut b = Vec::with_capacity(self.header_bytes());
         b.push(self.kind as u8);
@@ -309,10 +303,7 @@ struct Reader<'a> {
 impl Reader<'_> {
     fn take(&mut self, n: usize) -> Result<&[u8], DecodeError> {
         if self.pos + n > self.b.len() {
-            return Err(DecodeError::Truncated {
-                needed: self.pos + n,
-                have: self.b.len(),
-            });
+            return Err(DecodeError::Truncated { needed: self.pos + n, have: self.b.len() });
         }
         let s = &self.b[self.pos..self.pos + n];
         self.pos += n;
@@ -322,24 +313,16 @@ impl Reader<'_> {
         Ok(self.take(1)?[0])
     }
     fn u16(&mut self) -> Result<u16, DecodeError> {
-        Ok(u16::from_le_bytes(
-            self.take(2)?.try_into().expect("2 bytes"),
-        ))
+        Ok(u16::from_le_bytes(self.take(2)?.try_into().expect("2 bytes")))
     }
     fn u32(&mut self) -> Result<u32, DecodeError> {
-        Ok(u32::from_le_bytes(
-            self.take(4)?.try_into().expect("4 bytes"),
-        ))
+        Ok(u32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
     }
     fn u64(&mut self) -> Result<u64, DecodeError> {
-        Ok(u64::from_le_bytes(
-            self.take(8)?.try_into().expect("8 bytes"),
-        ))
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().expect("8 bytes")))
     }
     fn f32(&mut self) -> Result<f32, DecodeError> {
-        Ok(f32::from_le_bytes(
-            self.take(4)?.try_into().expect("4 bytes"),
-        ))
+        Ok(f32::from_le_bytes(self.take(4)?.try_into().expect("4 bytes")))
     }
     fn vec3(&mut self) -> Result<[f32; 3], DecodeError> {
         Ok([self.f32()?, self.f32()?, self.f32()?])
@@ -379,11 +362,7 @@ mod tests {
             f.created_ns = 42;
         }
         if matches!(kind, FrameKind::Cts | FrameKind::Ack) {
-            f.hops = vec![HopInfo {
-                node: 5,
-                pos: [1.0, 2.0, 3.0],
-                vel: [0.1, 0.2, 0.3],
-            }];
+            f.hops = vec![HopInfo { node: 5, pos: [1.0, 2.0, 3.0], vel: [0.1, 0.2, 0.3] }];
         }
         if kind == FrameKind::Bts {
             f.origin = f.src;
@@ -394,13 +373,7 @@ mod tests {
 
     #[test]
     fn every_kind_round_trips() {
-        for k in [
-            FrameKind::Rts,
-            FrameKind::Cts,
-            FrameKind::Data,
-            FrameKind::Ack,
-            FrameKind::Bts,
-        ] {
+        for k in [FrameKind::Rts, FrameKind::Cts, FrameKind::Data, FrameKind::Ack, FrameKind::Bts] {
             let f = sample(k);
             let b = f.encode().unwrap();
             assert_eq!(b.len(), f.header_bytes(), "{k:?}");
@@ -412,23 +385,12 @@ mod tests {
     fn sizes_follow_from_fields() {
         // Common 39 bytes + kind-specific + 2 bytes CRC.
         assert_eq!(Frame::new(FrameKind::Rts, 0, 1).header_bytes(), 39 + 8 + 2);
-        assert_eq!(
-            Frame::new(FrameKind::Bts, 0, BROADCAST).header_bytes(),
-            39 + 8 + 2
-        );
+        assert_eq!(Frame::new(FrameKind::Bts, 0, BROADCAST).header_bytes(), 39 + 8 + 2);
         assert_eq!(Frame::new(FrameKind::Ack, 0, 1).header_bytes(), 39 + 5 + 2);
         let mut cts = Frame::new(FrameKind::Cts, 0, 1);
         assert_eq!(cts.header_bytes(), 39 + 17 + 2);
-        cts.hops.push(HopInfo {
-            node: 1,
-            pos: [0.0; 3],
-            vel: [0.0; 3],
-        });
-        cts.hops.push(HopInfo {
-            node: 2,
-            pos: [0.0; 3],
-            vel: [0.0; 3],
-        });
+        cts.hops.push(HopInfo { node: 1, pos: [0.0; 3], vel: [0.0; 3] });
+        cts.hops.push(HopInfo { node: 2, pos: [0.0; 3], vel: [0.0; 3] });
         assert_eq!(cts.header_bytes(), 39 + 17 + 52 + 2);
         let mut d = Frame::new(FrameKind::Data, 0, 1);
         d.data_bits = 1000;
@@ -471,9 +433,6 @@ mod tests {
         let mut bad = b;
         bad[0] = 9;
         assert_eq!(Frame::decode(&bad), Err(DecodeError::BadKind(9)));
-        assert_eq!(
-            Frame::new(FrameKind::Rts, 70_000, 1).encode(),
-            Err(DecodeError::IdRange(70_000))
-        );
+        assert_eq!(Frame::new(FrameKind::Rts, 70_000, 1).encode(), Err(DecodeError::IdRange(70_000)));
     }
 }

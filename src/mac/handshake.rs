@@ -21,8 +21,7 @@
 
 use super::common::{before, frame_bits, guard, sent_at, Core, Tx, EPS};
 use super::{
-    Frame, FrameKind, HopInfo, Mac, MacAction, MacConfig, MacCtx, MacInput, MacTiming, PacketFate,
-    TimerKind, BROADCAST,
+    Frame, FrameKind, HopInfo, Mac, MacAction, MacConfig, MacCtx, MacInput, MacTiming, PacketFate, TimerKind, BROADCAST,
 };
 use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
 
@@ -61,16 +60,8 @@ use FrameKind::{Ack, Cts, Data, Rts};
 use Who::{D, R, S};
 
 const DIRECT: [(FrameKind, Who, Who); 4] = [(Rts, S, D), (Cts, D, S), (Data, S, D), (Ack, D, S)];
-const RELAYED: [(FrameKind, Who, Who); 8] = [
-    (Rts, S, R),
-    (Rts, R, D),
-    (Cts, D, R),
-    (Cts, R, S),
-    (Data, S, R),
-    (Data, R, D),
-    (Ack, D, R),
-    (Ack, R, S),
-];
+const RELAYED: [(FrameKind, Who, Who); 8] =
+    [(Rts, S, R), (Rts, R, D), (Cts, D, R), (Cts, R, S), (Data, S, R), (Data, R, D), (Ack, D, R), (Ack, R, S)];
 
 /// One exchange as a participant sees it.
 #[derive(Clone, Debug)]
@@ -113,9 +104,7 @@ impl Exchange {
 
     /// Offset of step `k` on the slot grid: `Σ_{m<k} (busy_m + guard)`.
     fn offset(&self, k: usize, g: SimDuration) -> SimDuration {
-        self.busy[..k]
-            .iter()
-            .fold(SimDuration::ZERO, |acc, &b| acc + b + g)
+        self.busy[..k].iter().fold(SimDuration::ZERO, |acc, &b| acc + b + g)
     }
 
     /// Slot-grid start of step `k` (`k = len` gives the reservation end).
@@ -166,12 +155,7 @@ pub struct Handshake {
 
 impl Handshake {
     pub(crate) fn new(flavor: Flavor, me: NodeId, cfg: &MacConfig) -> Handshake {
-        Handshake {
-            flavor,
-            core: Core::new(me, cfg),
-            part: None,
-            relay_idx: 0,
-        }
+        Handshake { flavor, core: Core::new(me, cfg), part: None, relay_idx: 0 }
     }
 
     fn me(&self) -> NodeId {
@@ -204,27 +188,14 @@ impl Handshake {
         data_bits: u32,
         t0: SimTime,
     ) -> Exchange {
-        let mut ex = Exchange {
-            origin,
-            final_dst,
-            relay,
-            seq,
-            data_bits,
-            created_ns: 0,
-            t0,
-            air: Vec::new(),
-            busy: Vec::new(),
-        };
+        let mut ex =
+            Exchange { origin, final_dst, relay, seq, data_bits, created_ns: 0, t0, air: Vec::new(), busy: Vec::new() };
         let bts = t.airtime(frame_bits(FrameKind::Bts, 0, 0));
         for &(kind, from, _) in ex.steps() {
             let bits = frame_bits(kind, self.hop_count(kind, from), data_bits);
             let a = t.airtime(bits);
             ex.air.push(a);
-            ex.busy.push(if self.flavor.bts() && kind == Cts {
-                a + bts
-            } else {
-                a
-            });
+            ex.busy.push(if self.flavor.bts() && kind == Cts { a + bts } else { a });
         }
         ex
     }
@@ -242,15 +213,7 @@ impl Handshake {
         if relay.is_some() && !self.flavor.linear() {
             return None;
         }
-        let mut ex = self.exchange(
-            ctx.timing,
-            f.origin,
-            f.final_dst,
-            relay,
-            f.seq,
-            f.data_bits,
-            SimTime::ZERO,
-        );
+        let mut ex = self.exchange(ctx.timing, f.origin, f.final_dst, relay, f.seq, f.data_bits, SimTime::ZERO);
         ex.t0 = if self.flavor.slotted() {
             let g = guard(ctx.timing);
             before(sent_at(ctx, f), ex.offset(step, g))
@@ -284,11 +247,7 @@ impl Handshake {
     }
 
     fn own_record(&self, ctx: &MacCtx) -> HopInfo {
-        HopInfo {
-            node: self.me(),
-            pos: ctx.pos.map(|x| x as f32),
-            vel: ctx.vel.map(|x| x as f32),
-        }
+        HopInfo { node: self.me(), pos: ctx.pos.map(|x| x as f32), vel: ctx.vel.map(|x| x as f32) }
     }
 
     fn step_frame(&self, ctx: &MacCtx, ex: &Exchange, k: usize, hops: Vec<HopInfo>) -> Frame {
@@ -342,14 +301,7 @@ impl Handshake {
         ex.created_ns = created;
         let f = self.step_frame(ctx, &ex, 0, Vec::new());
         self.core.transmit(ctx, f, Tx::Step(0), out);
-        self.part = Some(Part {
-            ex,
-            me_as: S,
-            phase: Phase::Send {
-                step: 0,
-                overtime: false,
-            },
-        });
+        self.part = Some(Part { ex, me_as: S, phase: Phase::Send { step: 0, overtime: false } });
     }
 
     /// Leave the current exchange (a fresh RTS from the same source
@@ -364,21 +316,12 @@ impl Handshake {
     }
 
     /// A timeout or a relay's overtime report ends the source's attempt.
-    fn source_failed(
-        &mut self,
-        ctx: &MacCtx,
-        rng: &mut StreamRng,
-        reselect: bool,
-        out: &mut Vec<MacAction>,
-    ) {
+    fn source_failed(&mut self, ctx: &MacCtx, rng: &mut StreamRng, reselect: bool, out: &mut Vec<MacAction>) {
         self.part = None;
         if reselect {
             self.relay_idx += 1;
         }
-        if self
-            .core
-            .fail(ctx, rng, Self::backoff_slot(ctx.timing), out)
-        {
+        if self.core.fail(ctx, rng, Self::backoff_slot(ctx.timing), out) {
             self.relay_idx = 0;
         }
     }
@@ -415,14 +358,7 @@ impl Handshake {
     }
 
     /// Step `i` of the current exchange arrived: send the next one.
-    fn advance(
-        &mut self,
-        ctx: &MacCtx,
-        f: &Frame,
-        i: usize,
-        rng: &mut StreamRng,
-        out: &mut Vec<MacAction>,
-    ) {
+    fn advance(&mut self, ctx: &MacCtx, f: &Frame, i: usize, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
         let me = self.me();
         let linear = self.flavor.linear();
         let part = self.part.as_mut().expect("advance within a part");
@@ -452,11 +388,7 @@ impl Handshake {
             let mut h = vec![self.own_record(ctx)];
             if part.me_as == R {
                 if f.hops.is_empty() {
-                    h.push(HopInfo {
-                        node: f.src,
-                        pos: f.pos,
-                        vel: f.vel,
-                    });
+                    h.push(HopInfo { node: f.src, pos: f.pos, vel: f.vel });
                 } else {
                     h.extend(f.hops.iter().copied());
                 }
@@ -467,10 +399,7 @@ impl Handshake {
         };
         let frame = self.step_frame(ctx, &part.ex, i + 1, hops);
         let at = self.send_time(ctx, &part.ex, i + 1);
-        self.part.as_mut().expect("part").phase = Phase::Send {
-            step: i + 1,
-            overtime: false,
-        };
+        self.part.as_mut().expect("part").phase = Phase::Send { step: i + 1, overtime: false };
         self.core.send_at(ctx, at, frame, Tx::Step(i + 1), out);
     }
 
@@ -496,21 +425,10 @@ impl Handshake {
         }
         self.core.suspend_backoff(out);
         let me_as = if ex.relay == Some(me) { R } else { D };
-        let hops = if self.flavor.linear() && me_as == D {
-            vec![self.own_record(ctx)]
-        } else {
-            Vec::new()
-        };
+        let hops = if self.flavor.linear() && me_as == D { vec![self.own_record(ctx)] } else { Vec::new() };
         let frame = self.step_frame(ctx, &ex, step + 1, hops);
         let at = self.send_time(ctx, &ex, step + 1);
-        self.part = Some(Part {
-            ex,
-            me_as,
-            phase: Phase::Send {
-                step: step + 1,
-                overtime: false,
-            },
-        });
+        self.part = Some(Part { ex, me_as, phase: Phase::Send { step: step + 1, overtime: false } });
         self.core.send_at(ctx, at, frame, Tx::Step(step + 1), out);
     }
 
@@ -524,8 +442,7 @@ impl Handshake {
         match &self.part {
             Some(p) => {
                 let ex = &p.ex;
-                !(f.seq == ex.seq
-                    && (f.origin == ex.origin || (f.kind == FrameKind::Bts && ex.involves(f.src))))
+                !(f.seq == ex.seq && (f.origin == ex.origin || (f.kind == FrameKind::Bts && ex.involves(f.src))))
             }
             None => true,
         }
@@ -562,8 +479,7 @@ impl Handshake {
             Some(Tx::Bcast) => self.core.finish(PacketFate::Sent, out),
             Some(Tx::Bts) => self.after_sent(ctx, out),
             Some(Tx::Step(k)) => {
-                let bts_follows = self.flavor.bts()
-                    && self.part.as_ref().is_some_and(|p| p.ex.steps()[k].0 == Cts);
+                let bts_follows = self.flavor.bts() && self.part.as_ref().is_some_and(|p| p.ex.steps()[k].0 == Cts);
                 if bts_follows {
                     let p = self.part.as_ref().expect("part");
                     let mut b = Frame::new(FrameKind::Bts, self.me(), BROADCAST);
@@ -618,37 +534,21 @@ impl Handshake {
             (R, Cts | Ack) => {
                 let mut f = self.step_frame(ctx, &part.ex, i + 1, vec![self.own_record(ctx)]);
                 f.reserve_until_ns = 0;
-                self.part.as_mut().expect("part").phase = Phase::Send {
-                    step: i + 1,
-                    overtime: true,
-                };
+                self.part.as_mut().expect("part").phase = Phase::Send { step: i + 1, overtime: true };
                 self.core.send_at(ctx, ctx.now, f, Tx::Step(i + 1), out);
             }
             _ => self.part = None,
         }
     }
 
-    fn on_timer(
-        &mut self,
-        ctx: &MacCtx,
-        kind: TimerKind,
-        rng: &mut StreamRng,
-        out: &mut Vec<MacAction>,
-    ) {
+    fn on_timer(&mut self, ctx: &MacCtx, kind: TimerKind, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
         match kind {
             TimerKind::SendAt => self.core.on_send_timer(ctx, out),
             TimerKind::Backoff => self.core.on_backoff_timer(),
             TimerKind::DeferEnd => self.core.on_defer_timer(),
             TimerKind::SendAt2 => {}
-            TimerKind::CtsTimeout
-            | TimerKind::AckTimeout
-            | TimerKind::DataTimeout
-            | TimerKind::RelayTimeout => {
-                if let Some(Part {
-                    phase: Phase::Wait { step, timer },
-                    ..
-                }) = self.part
-                {
+            TimerKind::CtsTimeout | TimerKind::AckTimeout | TimerKind::DataTimeout | TimerKind::RelayTimeout => {
+                if let Some(Part { phase: Phase::Wait { step, timer }, .. }) = self.part {
                     if timer == kind {
                         self.missed(ctx, step, rng, out);
                     }
@@ -659,13 +559,7 @@ impl Handshake {
 }
 
 impl Mac for Handshake {
-    fn handle(
-        &mut self,
-        ctx: &MacCtx,
-        input: MacInput,
-        rng: &mut StreamRng,
-        out: &mut Vec<MacAction>,
-    ) {
+    fn handle(&mut self, ctx: &MacCtx, input: MacInput, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
         match input {
             MacInput::Packet(p) => self.core.accept(p, out),
             MacInput::Received(f) => self.on_frame(ctx, f, rng, out),

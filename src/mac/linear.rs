@@ -86,12 +86,7 @@ pub fn new(me: NodeId, cfg: &MacConfig) -> Handshake {
 
 /// Saturated cycle, exact in ns, of a relayed (`relayed = true`, first hop
 /// S–R of `first_hop_m`) or direct (`first_hop_m` = S–D) link.
-pub fn saturated_cycle(
-    t: &MacTiming,
-    payload_bits: u32,
-    relayed: bool,
-    first_hop_m: f64,
-) -> SimDuration {
+pub fn saturated_cycle(t: &MacTiming, payload_bits: u32, relayed: bool, first_hop_m: f64) -> SimDuration {
     use FrameKind::{Ack, Cts, Data, Rts};
     let air = |k, hops, bits| t.airtime(frame_bits(k, hops, bits));
     let g = guard(t);
@@ -111,15 +106,9 @@ pub fn saturated_cycle(
 }
 
 /// Saturated normalised throughput `U = T_DATA / C`.
-pub fn saturated_utilization(
-    t: &MacTiming,
-    payload_bits: u32,
-    relayed: bool,
-    first_hop_m: f64,
-) -> f64 {
+pub fn saturated_utilization(t: &MacTiming, payload_bits: u32, relayed: bool, first_hop_m: f64) -> f64 {
     let data = t.airtime(frame_bits(FrameKind::Data, 0, payload_bits));
-    data.as_nanos() as f64
-        / saturated_cycle(t, payload_bits, relayed, first_hop_m).as_nanos() as f64
+    data.as_nanos() as f64 / saturated_cycle(t, payload_bits, relayed, first_hop_m).as_nanos() as f64
 }
 
 #[cfg(test)]
@@ -142,8 +131,7 @@ mod tests {
             + 7 * 1_000_000_000
             + 500_000_000;
         assert_eq!(saturated_cycle(&t, 1024, true, 750.0).as_nanos(), relayed);
-        let direct =
-            95_703_125 + 164_062_500 + 361_328_125 + 140_625_000 + 3_000_000_000 + 200_000_000;
+        let direct = 95_703_125 + 164_062_500 + 361_328_125 + 140_625_000 + 3_000_000_000 + 200_000_000;
         assert_eq!(saturated_cycle(&t, 1024, false, 300.0).as_nanos(), direct);
         let u = saturated_utilization(&t, 1024, true, 750.0);
         assert!((u - 361_328_125.0 / relayed as f64).abs() < 1e-15);

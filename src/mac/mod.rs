@@ -165,13 +165,7 @@ pub struct MacCtx<'a> {
 pub trait Mac {
     /// React to `input`, appending actions to `out`. `rng` is this node's
     /// own backoff stream.
-    fn handle(
-        &mut self,
-        ctx: &MacCtx,
-        input: MacInput,
-        rng: &mut StreamRng,
-        out: &mut Vec<MacAction>,
-    );
+    fn handle(&mut self, ctx: &MacCtx, input: MacInput, rng: &mut StreamRng, out: &mut Vec<MacAction>);
 
     /// Packets waiting (including one in service).
     fn queued(&self) -> usize;
@@ -237,10 +231,7 @@ impl MacConfig {
             return Err(FieldError::new("cw_max_slots", "expected at least 1 slot"));
         }
         if self.queue_limit == 0 {
-            return Err(FieldError::new(
-                "queue_limit",
-                "expected room for at least 1 packet",
-            ));
+            return Err(FieldError::new("queue_limit", "expected room for at least 1 packet"));
         }
         Ok(())
     }

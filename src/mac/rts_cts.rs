@@ -106,9 +106,6 @@ mod tests {
         assert!((u - 361_328_125.0 / c as f64).abs() < 1e-15);
         // A 2 ms turnaround adds three of them.
         let t = MacTiming::new(4096.0, 1500.0, 1500.0, 0.002);
-        assert_eq!(
-            saturated_cycle(&t, 1024, 750.0).as_nanos(),
-            c + 3 * 2_000_000
-        );
+        assert_eq!(saturated_cycle(&t, 1024, 750.0).as_nanos(), c + 3 * 2_000_000);
     }
 }

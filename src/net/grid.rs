@@ -23,11 +23,7 @@ impl SpatialGrid {
     /// A grid of cells `cell_m` wide holding `positions` (node i at index i).
     pub fn new(cell_m: f64, positions: &[[f64; 3]]) -> SpatialGrid {
         assert!(cell_m > 0.0, "cell width must be positive");
-        let mut g = SpatialGrid {
-            cell_m,
-            cells: BTreeMap::new(),
-            node_cell: Vec::with_capacity(positions.len()),
-        };
+        let mut g = SpatialGrid { cell_m, cells: BTreeMap::new(), node_cell: Vec::with_capacity(positions.len()) };
         for (i, p) in positions.iter().enumerate() {
             let c = g.cell_of(*p);
             g.node_cell.push(c);
@@ -84,13 +80,7 @@ mod tests {
     fn candidates_contain_everyone_in_range() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let mut pos: Vec<[f64; 3]> = (0..500)
-            .map(|_| {
-                [
-                    rng.random_range(-20e3..20e3),
-                    rng.random_range(-20e3..20e3),
-                    rng.random_range(0.0..500.0),
-                ]
-            })
+            .map(|_| [rng.random_range(-20e3..20e3), rng.random_range(-20e3..20e3), rng.random_range(0.0..500.0)])
             .collect();
         let range = 3000.0;
         let mut g = SpatialGrid::new(range, &pos);
@@ -101,17 +91,12 @@ mod tests {
                 let truth: Vec<NodeId> = (0..pos.len())
                     .filter(|&j| {
                         let q = pos[j];
-                        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
-                            .sqrt()
-                            <= range
+                        ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt() <= range
                     })
                     .map(|j| j as NodeId)
                     .collect();
                 for t in &truth {
-                    assert!(
-                        out.binary_search(t).is_ok(),
-                        "step {step}: node {t} within range of {i} not a candidate"
-                    );
+                    assert!(out.binary_search(t).is_ok(), "step {step}: node {t} within range of {i} not a candidate");
                 }
                 assert!(out.windows(2).all(|w| w[0] < w[1]));
             }

@@ -91,12 +91,7 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// Ranked relay candidates for a packet from `src` to `dst`; empty means
 /// direct (contending). `others` are `(id, position)` of the nodes the
 /// source knows about (its neighbour table), excluding both ends.
-pub fn select_relays(
-    cfg: &TopologyConfig,
-    src: [f64; 3],
-    dst: [f64; 3],
-    others: &[(NodeId, [f64; 3])],
-) -> Vec<NodeId> {
+pub fn select_relays(cfg: &TopologyConfig, src: [f64; 3], dst: [f64; 3], others: &[(NodeId, [f64; 3])]) -> Vec<NodeId> {
     if cfg.mode == TopologyMode::ForceContending {
         return Vec::new();
     }
@@ -130,12 +125,7 @@ mod tests {
     #[test]
     fn near_destinations_go_direct() {
         let cfg = TopologyConfig::default();
-        let r = select_relays(
-            &cfg,
-            [0.0; 3],
-            [1000.0, 0.0, 0.0],
-            &[(2, [500.0, 0.0, 0.0])],
-        );
+        let r = select_relays(&cfg, [0.0; 3], [1000.0, 0.0, 0.0], &[(2, [500.0, 0.0, 0.0])]);
         assert!(r.is_empty());
     }
 
@@ -156,24 +146,9 @@ mod tests {
     #[test]
     fn modes_force_the_choice() {
         let others = [(3, [500.0, 0.0, 0.0])];
-        let lin = TopologyConfig {
-            mode: TopologyMode::ForceLinear,
-            ..TopologyConfig::default()
-        };
-        assert_eq!(
-            select_relays(&lin, [0.0; 3], [1000.0, 0.0, 0.0], &others),
-            vec![3]
-        );
-        let con = TopologyConfig {
-            mode: TopologyMode::ForceContending,
-            ..TopologyConfig::default()
-        };
-        assert!(select_relays(
-            &con,
-            [0.0; 3],
-            [3000.0, 0.0, 0.0],
-            &[(3, [1500.0, 0.0, 0.0])]
-        )
-        .is_empty());
+        let lin = TopologyConfig { mode: TopologyMode::ForceLinear, ..TopologyConfig::default() };
+        assert_eq!(select_relays(&lin, [0.0; 3], [1000.0, 0.0, 0.0], &others), vec![3]);
+        let con = TopologyConfig { mode: TopologyMode::ForceContending, ..TopologyConfig::default() };
+        assert!(select_relays(&con, [0.0; 3], [3000.0, 0.0, 0.0], &[(3, [1500.0, 0.0, 0.0])]).is_empty());
     }
 }

@@ -15,10 +15,7 @@ use crate::Error;
 
 /// The temporary name `path` is written under before the rename.
 pub fn temp_path(path: &Path) -> PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
     name.push(".partial");
     path.with_file_name(name)
 }
@@ -26,18 +23,11 @@ pub fn temp_path(path: &Path) -> PathBuf {
 /// Write `bytes` to `path` atomically: write `path.partial`, flush, rename.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let tmp = temp_path(path);
-    let mut f =
-        fs::File::create(&tmp).map_err(|e| Error::io(format!("creating {}", tmp.display()), e))?;
-    f.write_all(bytes)
-        .map_err(|e| Error::io(format!("writing {}", tmp.display()), e))?;
+    let mut f = fs::File::create(&tmp).map_err(|e| Error::io(format!("creating {}", tmp.display()), e))?;
+    f.write_all(bytes).map_err(|e| Error::io(format!("writing {}", tmp.display()), e))?;
     f.sync_all().ok();
     drop(f);
-    fs::rename(&tmp, path).map_err(|e| {
-        Error::io(
-            format!("renaming {} to {}", tmp.display(), path.display()),
-            e,
-        )
-    })
+    fs::rename(&tmp, path).map_err(|e| Error::io(format!("renaming {} to {}", tmp.display(), path.display()), e))
 }
 
 #[cfg(test)]

@@ -7,13 +7,7 @@ use super::plot::{write_svg, Chart, Series, Style};
 use crate::Error;
 
 /// Names of the loss reasons in [`NetBin::lost`] order.
-pub const LOSS_NAMES: [&str; 5] = [
-    "below_threshold",
-    "collision",
-    "half_duplex",
-    "bit_errors",
-    "out_of_range",
-];
+pub const LOSS_NAMES: [&str; 5] = ["below_threshold", "collision", "half_duplex", "bit_errors", "out_of_range"];
 
 /// One time bin of the network time series.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -67,33 +61,17 @@ pub fn write_csv(path: &Path, bins: &[NetBin], bin_s: f64, t_end_s: f64) -> Resu
 }
 
 /// Write `throughput.svg` and `losses.svg` into `dir`.
-pub fn write_plots(
-    dir: &Path,
-    title: &str,
-    bins: &[NetBin],
-    bin_s: f64,
-    t_end_s: f64,
-) -> Result<(), Error> {
+pub fn write_plots(dir: &Path, title: &str, bins: &[NetBin], bin_s: f64, t_end_s: f64) -> Result<(), Error> {
     let n = used(bins, bin_s, t_end_s);
     let mid = |i: usize| (i as f64 + 0.5) * bin_s;
     let width = |i: usize| (t_end_s - i as f64 * bin_s).min(bin_s).max(1e-12);
-    let thr: Vec<(f64, f64)> = (0..n)
-        .map(|i| (mid(i), bins[i].delivered_bits as f64 / width(i)))
-        .collect();
-    let mut c = Chart::new(
-        format!("{title}: delivered throughput"),
-        "time [s]",
-        "throughput [bit/s]",
-    )
-    .with(Series::styled("delivered payload", thr, Style::LinePoints));
+    let thr: Vec<(f64, f64)> = (0..n).map(|i| (mid(i), bins[i].delivered_bits as f64 / width(i))).collect();
+    let mut c = Chart::new(format!("{title}: delivered throughput"), "time [s]", "throughput [bit/s]")
+        .with(Series::styled("delivered payload", thr, Style::LinePoints));
     c.y_from_zero = true;
     write_svg(&dir.join("throughput.svg"), &c)?;
 
-    let mut c = Chart::new(
-        format!("{title}: lost receptions per bin"),
-        "time [s]",
-        "lost receptions",
-    );
+    let mut c = Chart::new(format!("{title}: lost receptions per bin"), "time [s]", "lost receptions");
     c.y_from_zero = true;
     for (k, name) in LOSS_NAMES.iter().enumerate() {
         if bins[..n].iter().any(|b| b.lost[k] > 0) {
@@ -107,23 +85,12 @@ pub fn write_plots(
     let ratio: Vec<(f64, f64)> = (0..n)
         .map(|i| {
             let tot = bins[i].received + bins[i].lost.iter().sum::<u64>();
-            (
-                mid(i),
-                if tot > 0 {
-                    bins[i].lost.iter().sum::<u64>() as f64 / tot as f64
-                } else {
-                    0.0
-                },
-            )
+            (mid(i), if tot > 0 { bins[i].lost.iter().sum::<u64>() as f64 / tot as f64 } else { 0.0 })
         })
         .collect();
     write_svg(&dir.join("losses.svg"), &c)?;
-    let mut c = Chart::new(
-        format!("{title}: reception loss ratio"),
-        "time [s]",
-        "lost / arrivals",
-    )
-    .with(Series::styled("all reasons", ratio, Style::LinePoints));
+    let mut c = Chart::new(format!("{title}: reception loss ratio"), "time [s]", "lost / arrivals")
+        .with(Series::styled("all reasons", ratio, Style::LinePoints));
     c.y_from_zero = true;
     write_svg(&dir.join("loss_ratio.svg"), &c)
 }

@@ -38,20 +38,12 @@ pub struct Series {
 impl Series {
     /// A line series.
     pub fn line(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
-        Series {
-            label: label.into(),
-            points,
-            style: Style::Line,
-        }
+        Series { label: label.into(), points, style: Style::Line }
     }
 
     /// A series with an explicit style.
     pub fn styled(label: impl Into<String>, points: Vec<(f64, f64)>, style: Style) -> Self {
-        Series {
-            label: label.into(),
-            points,
-            style,
-        }
+        Series { label: label.into(), points, style }
     }
 }
 
@@ -74,11 +66,7 @@ pub struct Chart {
 
 impl Chart {
     /// A chart with no series yet.
-    pub fn new(
-        title: impl Into<String>,
-        x_label: impl Into<String>,
-        y_label: impl Into<String>,
-    ) -> Self {
+    pub fn new(title: impl Into<String>, x_label: impl Into<String>, y_label: impl Into<String>) -> Self {
         Chart {
             title: title.into(),
             x_label: x_label.into(),
@@ -177,16 +165,12 @@ pub fn render_svg(chart: &Chart) -> Result<String, Error> {
     {
         let root = SVGBackend::with_string(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         draw(&root, chart).map_err(|e| Error::Run(format!("plot `{}`: {e}", chart.title)))?;
-        root.present()
-            .map_err(|e| Error::Run(format!("plot `{}`: {e}", chart.title)))?;
+        root.present().map_err(|e| Error::Run(format!("plot `{}`: {e}", chart.title)))?;
     }
     Ok(buf)
 }
 
-fn draw<DB: DrawingBackend>(
-    root: &DrawingArea<DB, plotters::coord::Shift>,
-    chart: &Chart,
-) -> Result<(), String>
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, plotters::coord::Shift>, chart: &Chart) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -208,32 +192,21 @@ where
     let mut labelled = false;
     for (i, s) in chart.series.iter().enumerate() {
         let color = palette(i);
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .copied()
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .collect();
+        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|(x, y)| x.is_finite() && y.is_finite()).collect();
         let anno = match s.style {
             Style::Line => ctx.draw_series(LineSeries::new(pts, color.stroke_width(2))),
-            Style::Dashed => {
-                ctx.draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1)))
-            }
-            Style::Points => {
-                ctx.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-            }
+            Style::Dashed => ctx.draw_series(DashedLineSeries::new(pts, 6, 4, color.stroke_width(1))),
+            Style::Points => ctx.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled()))),
             Style::LinePoints => {
-                ctx.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                    .map_err(|e| e.to_string())?;
+                ctx.draw_series(LineSeries::new(pts.clone(), color.stroke_width(2))).map_err(|e| e.to_string())?;
                 ctx.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
             }
         }
         .map_err(|e| e.to_string())?;
         if !s.label.is_empty() {
             labelled = true;
-            anno.label(s.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+            anno.label(s.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
         }
     }
     if labelled {
@@ -260,15 +233,8 @@ mod tests {
     #[test]
     fn renders_every_series_and_label() {
         let c = Chart::new("Throughput", "t [s]", "S")
-            .with(Series::line(
-                "aloha",
-                vec![(0.0, 0.0), (1.0, 0.2), (2.0, 0.18)],
-            ))
-            .with(Series::styled(
-                "theory",
-                vec![(0.0, 0.0), (2.0, 0.18)],
-                Style::Dashed,
-            ));
+            .with(Series::line("aloha", vec![(0.0, 0.0), (1.0, 0.2), (2.0, 0.18)]))
+            .with(Series::styled("theory", vec![(0.0, 0.0), (2.0, 0.18)], Style::Dashed));
         let svg = render_svg(&c).unwrap();
         assert!(svg.starts_with("<svg"));
         assert!(svg.contains("Throughput"));

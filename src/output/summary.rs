@@ -21,11 +21,7 @@ pub struct Losses {
 impl Losses {
     /// Sum over reasons.
     pub fn total(&self) -> u64 {
-        self.below_threshold
-            + self.collision
-            + self.half_duplex
-            + self.bit_errors
-            + self.out_of_range
+        self.below_threshold + self.collision + self.half_duplex + self.bit_errors + self.out_of_range
     }
 }
 

@@ -6,6 +6,4 @@ mod modem;
 mod reception;
 
 pub use modem::{LinkBudget, ModemParams};
-pub use reception::{
-    decide, needs_draw, CollisionModel, LossReason, Reception, RxOutcome, RxState,
-};
+pub use reception::{decide, needs_draw, CollisionModel, LossReason, Reception, RxOutcome, RxState};

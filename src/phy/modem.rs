@@ -54,25 +54,16 @@ impl ModemParams {
         if self.bandwidth_hz / 2000.0 >= self.carrier_khz {
             return Err(FieldError::new(
                 "bandwidth_hz",
-                format!(
-                    "band [f0 − B/2, f0 + B/2] must stay above 0 Hz (f0 = {} kHz)",
-                    self.carrier_khz
-                ),
+                format!("band [f0 − B/2, f0 + B/2] must stay above 0 Hz (f0 = {} kHz)", self.carrier_khz),
             ));
         }
         if self.power_levels_w.is_empty() {
-            return Err(FieldError::new(
-                "power_levels_w",
-                "expected at least one power level",
-            ));
+            return Err(FieldError::new("power_levels_w", "expected at least one power level"));
         }
         for (i, &p) in self.power_levels_w.iter().enumerate() {
             check::positive(&format!("power_levels_w[{i}]"), p)?;
             if i > 0 && p <= self.power_levels_w[i - 1] {
-                return Err(FieldError::new(
-                    format!("power_levels_w[{i}]"),
-                    "levels must be strictly ascending",
-                ));
+                return Err(FieldError::new(format!("power_levels_w[{i}]"), "levels must be strictly ascending"));
             }
         }
         check::in_range("efficiency", self.efficiency, 1e-6, 1.0)?;
@@ -117,11 +108,8 @@ impl LinkBudget {
     /// The budget of `modem` in `channel`.
     pub fn new(modem: &ModemParams, channel: &ChannelModel) -> LinkBudget {
         let nl = channel.noise_level_db(modem.carrier_khz, modem.bandwidth_hz);
-        let sl: Vec<f64> = modem
-            .power_levels_w
-            .iter()
-            .map(|&p| source_level_db(p, modem.efficiency, modem.directivity_db))
-            .collect();
+        let sl: Vec<f64> =
+            modem.power_levels_w.iter().map(|&p| source_level_db(p, modem.efficiency, modem.directivity_db)).collect();
         LinkBudget {
             source_power: sl.iter().map(|&l| from_db(l)).collect(),
             source_level_db: sl,

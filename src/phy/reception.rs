@@ -171,25 +171,26 @@ impl RxState {
     pub fn finish(&mut self, tx: u64, now: SimTime) -> Option<Reception> {
         let j = self.arrivals.iter().position(|a| a.tx == tx && !a.decided)?;
         let (s, e, signal) = (self.arrivals[j].start, self.arrivals[j].end, self.arrivals[j].signal);
-        let overlaps = |a: &Arrival| a.start < e && s < a.end;
         let mut overlapped = false;
         let mut worst = 0.0f64;
-        // Interference at each instant where it can rise: our start and
-        // every other start inside our interval.
-        for (i, a) in self.arrivals.iter().enumerate() {
-            if i == j || !overlaps(a) {
-                continue;
+        if self.arrivals.len() > 1 {
+            let overlaps = |a: &Arrival| a.start < e && s < a.end;
+            // Interference at each instant where it can rise: our start and
+            // every other start inside our interval.
+            for (i, a) in self.arrivals.iter().enumerate() {
+                if i == j || !overlaps(a) {
+                    continue;
+                }
+                overlapped = true;
+                let t = if a.start > s { a.start } else { s };
+                let mut at_t = 0.0;
+                for (k, b) in self.arrivals.iter().enumerate() {
+                    if k != j && b.start <= t && t < b.end {
+                        at_t += b.signal;
+                    }
+                }
+                worst = worst.max(at_t);
             }
-            overlapped = true;
-            let t = if a.start > s { a.start } else { s };
-            let at_t: f64 = self
-                .arrivals
-                .iter()
-                .enumerate()
-                .filter(|&(k, b)| k != j && b.start <= t && t < b.end)
-                .map(|(_, b)| b.signal)
-                .sum();
-            worst = worst.max(at_t);
         }
         let half_duplex = self.own_tx.iter().any(|&(a, b)| a < e && s < b);
         self.arrivals[j].decided = true;
@@ -208,13 +209,7 @@ impl RxState {
 
 /// Decide a finished reception of `bits` bits. `u` is a uniform draw in
 /// `[0, 1)` from the receiver's stream (used only by the SINR decision).
-pub fn decide(
-    r: &Reception,
-    budget: &LinkBudget,
-    model: CollisionModel,
-    bits: u32,
-    u: f64,
-) -> RxOutcome {
+pub fn decide(r: &Reception, budget: &LinkBudget, model: CollisionModel, bits: u32, u: f64) -> RxOutcome {
     if r.half_duplex {
         return RxOutcome::Lost(LossReason::HalfDuplex);
     }
@@ -236,6 +231,9 @@ pub fn decide(
         CollisionModel::Sinr => {
             if u < per_noise {
                 return RxOutcome::Lost(LossReason::BitErrors);
+            }
+            if r.max_interference <= 0.0 {
+                return RxOutcome::Received;
             }
             let sinr = r.signal / (budget.noise_power + r.max_interference);
             if u < budget.packet_error(sinr, bits) {
@@ -358,10 +356,7 @@ mod tests {
             RxOutcome::Lost(LossReason::BelowThreshold)
         );
         // Strong and clean: received for any draw but the extreme.
-        assert_eq!(
-            decide(&mk(1e4, 0.0, false), &b, CollisionModel::Sinr, 800, 0.0),
-            RxOutcome::Received
-        );
+        assert_eq!(decide(&mk(1e4, 0.0, false), &b, CollisionModel::Sinr, 800, 0.0), RxOutcome::Received);
         // Strong signal buried in interference: SINR ≈ 1 → PER ≈ 1 → collision.
         assert_eq!(
             decide(&mk(1e4, 1e4, true), &b, CollisionModel::Sinr, 800, 0.5),
@@ -369,30 +364,15 @@ mod tests {
         );
         // Destroy model: any overlap, even weak, is a collision.
         assert_eq!(
-            decide(
-                &mk(1e4, 1e-3, true),
-                &b,
-                CollisionModel::DestroyOverlaps,
-                800,
-                0.5
-            ),
+            decide(&mk(1e4, 1e-3, true), &b, CollisionModel::DestroyOverlaps, 800, 0.5),
             RxOutcome::Lost(LossReason::Collision)
         );
-        assert_eq!(
-            decide(&mk(1e4, 1e-3, true), &b, CollisionModel::Sinr, 800, 0.5),
-            RxOutcome::Received
-        );
+        assert_eq!(decide(&mk(1e4, 1e-3, true), &b, CollisionModel::Sinr, 800, 0.5), RxOutcome::Received);
         // Marginal SNR with no interference: the draw decides bit errors.
         let r = mk(12.0, 0.0, false);
         let per = b.packet_error(12.0, 800);
         assert!(per > 0.0 && per < 1.0);
-        assert_eq!(
-            decide(&r, &b, CollisionModel::Sinr, 800, per * 0.5),
-            RxOutcome::Lost(LossReason::BitErrors)
-        );
-        assert_eq!(
-            decide(&r, &b, CollisionModel::Sinr, 800, (per + 1.0) * 0.5),
-            RxOutcome::Received
-        );
+        assert_eq!(decide(&r, &b, CollisionModel::Sinr, 800, per * 0.5), RxOutcome::Lost(LossReason::BitErrors));
+        assert_eq!(decide(&r, &b, CollisionModel::Sinr, 800, (per + 1.0) * 0.5), RxOutcome::Received);
     }
 }

@@ -72,10 +72,7 @@ fn is_ident_char(c: u8) -> bool {
 
 impl<'a> Parser<'a> {
     fn err<T>(&self, message: impl Into<String>) -> Result<T, SyntaxError> {
-        Err(SyntaxError {
-            offset: self.pos,
-            message: message.into(),
-        })
+        Err(SyntaxError { offset: self.pos, message: message.into() })
     }
 
     fn peek(&self) -> Option<u8> {
@@ -123,9 +120,7 @@ impl<'a> Parser<'a> {
 
     fn ident(&mut self) -> Option<String> {
         let start = self.pos;
-        if self.s[self.pos..].starts_with(b"r#")
-            && self.s.get(self.pos + 2).is_some_and(|&c| is_ident_start(c))
-        {
+        if self.s[self.pos..].starts_with(b"r#") && self.s.get(self.pos + 2).is_some_and(|&c| is_ident_start(c)) {
             self.pos += 2;
         }
         if !self.peek().is_some_and(is_ident_start) {
@@ -199,19 +194,11 @@ impl<'a> Parser<'a> {
             None => self.err("expected a value, found the end of the text"),
             Some(b'"') => {
                 self.string()?;
-                Ok(Node {
-                    start,
-                    end: self.pos,
-                    kind: Kind::Atom,
-                })
+                Ok(Node { start, end: self.pos, kind: Kind::Atom })
             }
             Some(b'r') if matches!(self.s.get(self.pos + 1), Some(b'"') | Some(b'#')) => {
                 self.raw_string()?;
-                Ok(Node {
-                    start,
-                    end: self.pos,
-                    kind: Kind::Atom,
-                })
+                Ok(Node { start, end: self.pos, kind: Kind::Atom })
             }
             Some(b'\'') => {
                 self.pos += 1;
@@ -226,24 +213,12 @@ impl<'a> Parser<'a> {
                     return self.err("unterminated char");
                 }
                 self.pos += 1;
-                Ok(Node {
-                    start,
-                    end: self.pos,
-                    kind: Kind::Atom,
-                })
+                Ok(Node { start, end: self.pos, kind: Kind::Atom })
             }
             Some(b'[') => {
                 self.pos += 1;
                 let (items, close) = self.items(b']')?;
-                Ok(Node {
-                    start,
-                    end: self.pos,
-                    kind: Kind::Seq {
-                        name: None,
-                        items,
-                        close,
-                    },
-                })
+                Ok(Node { start, end: self.pos, kind: Kind::Seq { name: None, items, close } })
             }
             Some(b'{') => {
                 self.pos += 1;
@@ -253,15 +228,10 @@ impl<'a> Parser<'a> {
                     if self.peek() == Some(b'}') {
                         let close = self.pos;
                         self.pos += 1;
-                        return Ok(Node {
-                            start,
-                            end: self.pos,
-                            kind: Kind::Map { entries, close },
-                        });
+                        return Ok(Node { start, end: self.pos, kind: Kind::Map { entries, close } });
                     }
                     let key = self.value()?;
-                    let key_text =
-                        String::from_utf8_lossy(&self.s[key.start..key.end]).into_owned();
+                    let key_text = String::from_utf8_lossy(&self.s[key.start..key.end]).into_owned();
                     self.skip_ws()?;
                     if self.peek() != Some(b':') {
                         return self.err("expected `:` after a map key");
@@ -286,31 +256,19 @@ impl<'a> Parser<'a> {
                     self.paren(start, Some(name))
                 } else {
                     self.pos = after;
-                    Ok(Node {
-                        start,
-                        end: self.pos,
-                        kind: Kind::Atom,
-                    })
+                    Ok(Node { start, end: self.pos, kind: Kind::Atom })
                 }
             }
             Some(c) if c == b'-' || c == b'+' || c == b'.' || c.is_ascii_digit() => {
                 self.pos += 1;
-                while self.peek().is_some_and(|c| {
-                    c.is_ascii_alphanumeric() || matches!(c, b'.' | b'_' | b'+' | b'-')
-                }) {
+                while self.peek().is_some_and(|c| c.is_ascii_alphanumeric() || matches!(c, b'.' | b'_' | b'+' | b'-')) {
                     // Signs only directly after an exponent marker.
-                    if matches!(self.peek(), Some(b'+') | Some(b'-'))
-                        && !matches!(self.s[self.pos - 1], b'e' | b'E')
-                    {
+                    if matches!(self.peek(), Some(b'+') | Some(b'-')) && !matches!(self.s[self.pos - 1], b'e' | b'E') {
                         break;
                     }
                     self.pos += 1;
                 }
-                Ok(Node {
-                    start,
-                    end: self.pos,
-                    kind: Kind::Atom,
-                })
+                Ok(Node { start, end: self.pos, kind: Kind::Atom })
             }
             Some(c) => self.err(format!("unexpected character `{}`", c as char)),
         }
@@ -353,11 +311,7 @@ impl<'a> Parser<'a> {
         };
         if !named {
             let (items, close) = self.items(b')')?;
-            return Ok(Node {
-                start,
-                end: self.pos,
-                kind: Kind::Seq { name, items, close },
-            });
+            return Ok(Node { start, end: self.pos, kind: Kind::Seq { name, items, close } });
         }
         let mut fields = Vec::new();
         loop {
@@ -365,15 +319,7 @@ impl<'a> Parser<'a> {
             if self.peek() == Some(b')') {
                 let close = self.pos;
                 self.pos += 1;
-                return Ok(Node {
-                    start,
-                    end: self.pos,
-                    kind: Kind::Struct {
-                        name,
-                        fields,
-                        close,
-                    },
-                });
+                return Ok(Node { start, end: self.pos, kind: Kind::Struct { name, fields, close } });
             }
             let Some(field) = self.ident() else {
                 return self.err("expected a field name");
@@ -397,10 +343,7 @@ impl<'a> Parser<'a> {
 
 /// Parse a whole document: optional `#![enable(...)]` attributes, one value.
 pub fn parse(text: &str) -> Result<Node, SyntaxError> {
-    let mut p = Parser {
-        s: text.as_bytes(),
-        pos: 0,
-    };
+    let mut p = Parser { s: text.as_bytes(), pos: 0 };
     loop {
         p.skip_ws()?;
         if p.s[p.pos..].starts_with(b"#![") {
@@ -452,12 +395,8 @@ pub fn parse_path(path: &str) -> Result<Vec<Step>, String> {
             }
         }
         while !rest.is_empty() {
-            let close = rest
-                .find(']')
-                .ok_or_else(|| format!("missing `]` in `{path}`"))?;
-            let idx = rest[1..close]
-                .parse::<usize>()
-                .map_err(|_| format!("bad index in `{path}`"))?;
+            let close = rest.find(']').ok_or_else(|| format!("missing `]` in `{path}`"))?;
+            let idx = rest[1..close].parse::<usize>().map_err(|_| format!("bad index in `{path}`"))?;
             steps.push(Step::Index(idx));
             rest = &rest[close + 1..];
             if !rest.is_empty() && !rest.starts_with('[') {
@@ -489,11 +428,7 @@ pub enum Found {
 /// looked through when a path continues into it.
 fn unwrap_newtype(node: &Node) -> &Node {
     match &node.kind {
-        Kind::Seq {
-            name: Some(_),
-            items,
-            ..
-        } if items.len() == 1 => unwrap_newtype(&items[0]),
+        Kind::Seq { name: Some(_), items, .. } if items.len() == 1 => unwrap_newtype(&items[0]),
         _ => node,
     }
 }
@@ -506,23 +441,17 @@ pub fn find(text: &str, root: &Node, steps: &[Step]) -> Result<Found, String> {
         let last = i + 1 == steps.len();
         let inner = unwrap_newtype(node);
         match (step, &inner.kind) {
-            (Step::Field(f), Kind::Struct { fields, close, .. }) => {
-                match fields.iter().find(|(n, _)| n == f) {
-                    Some((_, v)) => node = v,
-                    None if last => {
-                        let needs_comma = match fields.last() {
-                            Some((_, v)) => !text[v.end..*close].contains(','),
-                            None => false,
-                        };
-                        return Ok(Found::Missing {
-                            close: *close,
-                            needs_comma,
-                            field: f.clone(),
-                        });
-                    }
-                    None => return Err(format!("no field `{f}` at `{}`", display(&walked))),
+            (Step::Field(f), Kind::Struct { fields, close, .. }) => match fields.iter().find(|(n, _)| n == f) {
+                Some((_, v)) => node = v,
+                None if last => {
+                    let needs_comma = match fields.last() {
+                        Some((_, v)) => !text[v.end..*close].contains(','),
+                        None => false,
+                    };
+                    return Ok(Found::Missing { close: *close, needs_comma, field: f.clone() });
                 }
-            }
+                None => return Err(format!("no field `{f}` at `{}`", display(&walked))),
+            },
             (Step::Field(f), Kind::Map { entries, .. }) => {
                 let hit = entries.iter().find(|(k, _)| k.trim_matches('"') == f);
                 match hit {
@@ -533,25 +462,13 @@ pub fn find(text: &str, root: &Node, steps: &[Step]) -> Result<Found, String> {
             (Step::Index(k), Kind::Seq { items, .. }) => match items.get(*k) {
                 Some(v) => node = v,
                 None => {
-                    return Err(format!(
-                        "index {k} out of range at `{}` ({} items)",
-                        display(&walked),
-                        items.len()
-                    ))
+                    return Err(format!("index {k} out of range at `{}` ({} items)", display(&walked), items.len()))
                 }
             },
             (Step::Field(f), _) => {
-                return Err(format!(
-                    "`{}` has no fields, cannot select `{f}`",
-                    display(&walked)
-                ));
+                return Err(format!("`{}` has no fields, cannot select `{f}`", display(&walked)));
             }
-            (Step::Index(k), _) => {
-                return Err(format!(
-                    "`{}` is not a list, cannot select [{k}]",
-                    display(&walked)
-                ))
-            }
+            (Step::Index(k), _) => return Err(format!("`{}` is not a list, cannot select [{k}]", display(&walked))),
         }
         match step {
             Step::Field(f) => {
@@ -617,11 +534,7 @@ Scenario(
     #[test]
     fn missing_last_field_gives_insertion_point() {
         match at("mac.retries") {
-            Found::Missing {
-                close,
-                needs_comma,
-                field,
-            } => {
+            Found::Missing { close, needs_comma, field } => {
                 assert_eq!(&DOC[close..close + 1], ")");
                 assert!(needs_comma);
                 assert_eq!(field, "retries");

@@ -43,11 +43,7 @@ const MAX_INCLUDE_DEPTH: usize = 8;
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = 1 + before.bytes().filter(|&b| b == b'\n').count();
-    let col = 1 + before
-        .rsplit('\n')
-        .next()
-        .map(|l| l.chars().count())
-        .unwrap_or(0);
+    let col = 1 + before.rsplit('\n').next().map(|l| l.chars().count()).unwrap_or(0);
     (line, col)
 }
 
@@ -55,11 +51,7 @@ fn offset_of(text: &str, line: usize, col: usize) -> usize {
     let mut off = 0;
     for (i, l) in text.split_inclusive('\n').enumerate() {
         if i + 1 == line {
-            return off
-                + l.char_indices()
-                    .nth(col.saturating_sub(1))
-                    .map(|(b, _)| b)
-                    .unwrap_or(l.len());
+            return off + l.char_indices().nth(col.saturating_sub(1)).map(|(b, _)| b).unwrap_or(l.len());
         }
         off += l.len();
     }
@@ -71,11 +63,7 @@ impl Source {
     pub fn from_text(name: &str, text: &str) -> Result<Source, Error> {
         let src = Source {
             text: text.to_string(),
-            segs: vec![Seg {
-                start: 0,
-                end: text.len(),
-                origin: Origin::File { file: 0, offset: 0 },
-            }],
+            segs: vec![Seg { start: 0, end: text.len(), origin: Origin::File { file: 0, offset: 0 } }],
             files: vec![(name.to_string(), text.to_string())],
         };
         src.expand_includes(None, 0)
@@ -88,14 +76,9 @@ impl Source {
 
     fn load_depth(path: &Path, depth: usize) -> Result<Source, Error> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| Error::Input(format!("{name}: cannot read: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Input(format!("{name}: cannot read: {e}")))?;
         let src = Source {
-            segs: vec![Seg {
-                start: 0,
-                end: text.len(),
-                origin: Origin::File { file: 0, offset: 0 },
-            }],
+            segs: vec![Seg { start: 0, end: text.len(), origin: Origin::File { file: 0, offset: 0 } }],
             files: vec![(name, text.clone())],
             text,
         };
@@ -113,8 +96,7 @@ impl Source {
     }
 
     fn syntax_tree(&self) -> Result<Node, Error> {
-        rontree::parse(&self.text)
-            .map_err(|e| Error::Input(format!("{}: {}", self.locate(e.offset), e.message)))
+        rontree::parse(&self.text).map_err(|e| Error::Input(format!("{}: {}", self.locate(e.offset), e.message)))
     }
 
     fn expand_includes(mut self, dir: Option<&Path>, depth: usize) -> Result<Source, Error> {
@@ -124,27 +106,17 @@ impl Source {
         // Splice from the back so earlier offsets stay valid.
         for (range, lit) in incs.into_iter().rev() {
             let rel = parse_string_literal(&self.text[lit.clone()]).ok_or_else(|| {
-                Error::Input(format!(
-                    "{}: include(...) expects a string path",
-                    self.locate(lit.start)
-                ))
+                Error::Input(format!("{}: include(...) expects a string path", self.locate(lit.start)))
             })?;
             if depth >= MAX_INCLUDE_DEPTH {
-                return Err(Error::Input(format!(
-                    "{}: includes nested too deeply",
-                    self.locate(range.start)
-                )));
+                return Err(Error::Input(format!("{}: includes nested too deeply", self.locate(range.start))));
             }
             let path: PathBuf = match dir {
                 Some(d) if !Path::new(&rel).is_absolute() => d.join(&rel),
                 _ => PathBuf::from(&rel),
             };
-            let child = Source::load_depth(&path, depth + 1).map_err(|e| {
-                Error::Input(format!(
-                    "{}: in include(\"{rel}\"): {e}",
-                    self.locate(range.start)
-                ))
-            })?;
+            let child = Source::load_depth(&path, depth + 1)
+                .map_err(|e| Error::Input(format!("{}: in include(\"{rel}\"): {e}", self.locate(range.start))))?;
             self.splice(range, child);
         }
         Ok(self)
@@ -158,44 +130,26 @@ impl Source {
         for s in &self.segs {
             if s.start < range.start {
                 let end = s.end.min(range.start);
-                segs.push(Seg {
-                    start: s.start,
-                    end,
-                    origin: s.origin.clone(),
-                });
+                segs.push(Seg { start: s.start, end, origin: s.origin.clone() });
             }
         }
         for s in &insert.segs {
             let origin = match &s.origin {
-                Origin::File { file, offset } => Origin::File {
-                    file: file + file_base,
-                    offset: *offset,
-                },
+                Origin::File { file, offset } => Origin::File { file: file + file_base, offset: *offset },
                 o => o.clone(),
             };
-            segs.push(Seg {
-                start: s.start + range.start,
-                end: s.end + range.start,
-                origin,
-            });
+            segs.push(Seg { start: s.start + range.start, end: s.end + range.start, origin });
         }
         for s in &self.segs {
             if s.end > range.end {
                 let start = s.start.max(range.end);
                 let origin = match &s.origin {
-                    Origin::File { file, offset } => Origin::File {
-                        file: *file,
-                        offset: offset + (start - s.start),
-                    },
+                    Origin::File { file, offset } => Origin::File { file: *file, offset: offset + (start - s.start) },
                     o => o.clone(),
                 };
                 let ns = (start as isize + shift) as usize;
                 let ne = (s.end as isize + shift) as usize;
-                segs.push(Seg {
-                    start: ns,
-                    end: ne,
-                    origin,
-                });
+                segs.push(Seg { start: ns, end: ne, origin });
             }
         }
         segs.retain(|s| s.end > s.start);
@@ -212,19 +166,12 @@ impl Source {
             .find(|s| offset >= s.start && offset < s.end)
             .or_else(|| self.segs.iter().rev().find(|s| s.start <= offset));
         match seg {
-            Some(Seg {
-                start,
-                origin: Origin::File { file, offset: base },
-                ..
-            }) => {
+            Some(Seg { start, origin: Origin::File { file, offset: base }, .. }) => {
                 let (name, text) = &self.files[*file];
                 let (l, c) = line_col(text, base + (offset - start));
                 format!("{name}:{l}:{c}")
             }
-            Some(Seg {
-                origin: Origin::Set { expr },
-                ..
-            }) => format!("{} (in `--set {expr}`)", self.name()),
+            Some(Seg { origin: Origin::Set { expr }, .. }) => format!("{} (in `--set {expr}`)", self.name()),
             None => self.name().to_string(),
         }
     }
@@ -250,36 +197,23 @@ impl Source {
     /// Apply one `path=value` override (RON value syntax). A missing last
     /// field is added to its struct, so optional fields can be set too.
     pub fn apply_set(&mut self, expr: &str) -> Result<(), Error> {
-        let (path, value) = expr
-            .split_once('=')
-            .ok_or_else(|| Error::Input(format!("--set {expr}: expected path.to.field=value")))?;
+        let (path, value) =
+            expr.split_once('=').ok_or_else(|| Error::Input(format!("--set {expr}: expected path.to.field=value")))?;
         let (path, value) = (path.trim(), value.trim());
-        let steps =
-            rontree::parse_path(path).map_err(|e| Error::Input(format!("--set {expr}: {e}")))?;
+        let steps = rontree::parse_path(path).map_err(|e| Error::Input(format!("--set {expr}: {e}")))?;
         // The value must itself be one RON value.
-        rontree::parse(value)
-            .map_err(|e| Error::Input(format!("--set {expr}: bad value: {}", e.message)))?;
+        rontree::parse(value).map_err(|e| Error::Input(format!("--set {expr}: bad value: {}", e.message)))?;
         let root = self.syntax_tree()?;
         let found = rontree::find(&self.text, &root, &steps)
             .map_err(|e| Error::Input(format!("--set {expr}: {e} in {}", self.name())))?;
         let set = |text: String| Source {
-            segs: vec![Seg {
-                start: 0,
-                end: text.len(),
-                origin: Origin::Set {
-                    expr: expr.to_string(),
-                },
-            }],
+            segs: vec![Seg { start: 0, end: text.len(), origin: Origin::Set { expr: expr.to_string() } }],
             text,
             files: Vec::new(),
         };
         match found {
             Found::Value(a, b) => self.splice(a..b, set(value.to_string())),
-            Found::Missing {
-                close,
-                needs_comma,
-                field,
-            } => {
+            Found::Missing { close, needs_comma, field } => {
                 let t = format!("{}{field}: {value}", if needs_comma { ", " } else { "" });
                 self.splice(close..close, set(t));
             }
@@ -289,16 +223,14 @@ impl Source {
 
     /// Deserialize into `T`. Errors carry the location and the field path.
     pub fn deserialize<T: DeserializeOwned>(&self) -> Result<T, Error> {
-        let opts = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
-        let mut de = ron::Deserializer::from_str_with_options(&self.text, &opts)
-            .map_err(|e| self.ron_error(&e, None))?;
+        let opts = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let mut de =
+            ron::Deserializer::from_str_with_options(&self.text, &opts).map_err(|e| self.ron_error(&e, None))?;
         let mut track = serde_path_to_error::Track::new();
         let result = T::deserialize(serde_path_to_error::Deserializer::new(&mut de, &mut track));
         match result {
             Ok(v) => {
-                de.end()
-                    .map_err(|e| self.ron_error(&de.span_error(e), None))?;
+                de.end().map_err(|e| self.ron_error(&de.span_error(e), None))?;
                 Ok(v)
             }
             Err(e) => {
@@ -312,10 +244,7 @@ impl Source {
         let path = path.filter(|p| !p.is_empty() && p != "?");
         // A value of the wrong type is best located by its path (the parser
         // has already moved past it); an unknown field by the parser.
-        let by_path = !matches!(
-            e.code,
-            ron::Error::NoSuchStructField { .. } | ron::Error::NoSuchEnumVariant { .. }
-        );
+        let by_path = !matches!(e.code, ron::Error::NoSuchStructField { .. } | ron::Error::NoSuchEnumVariant { .. });
         let at = match (&path, by_path) {
             (Some(p), true) => self.locate_path(p),
             _ => self.locate(offset_of(&self.text, e.span.start.line, e.span.start.col)),
@@ -332,11 +261,7 @@ impl Source {
 
 fn collect_includes(node: &Node, out: &mut Vec<(Range<usize>, Range<usize>)>) {
     match &node.kind {
-        Kind::Seq {
-            name: Some(n),
-            items,
-            ..
-        } if n == "include" && items.len() == 1 => {
+        Kind::Seq { name: Some(n), items, .. } if n == "include" && items.len() == 1 => {
             out.push((node.start..node.end, items[0].start..items[0].end));
         }
         Kind::Seq { items, .. } => items.iter().for_each(|i| collect_includes(i, out)),
@@ -382,13 +307,7 @@ mod tests {
         s.apply_set("name=\"b\"").unwrap();
         let d: Doc = s.deserialize().unwrap();
         assert_eq!(d.name, "b");
-        assert_eq!(
-            d.inner,
-            Inner {
-                rate: 2.5,
-                retries: 4
-            }
-        );
+        assert_eq!(d.inner, Inner { rate: 2.5, retries: 4 });
         assert_eq!(d.list[1].rate, 9.0);
     }
 
@@ -402,8 +321,7 @@ mod tests {
 
     #[test]
     fn unknown_fields_are_rejected_with_location() {
-        let s = Source::from_text("t.ron", &TEXT.replace("(rate: 1.5)", "(rate: 1.5, rte: 2)"))
-            .unwrap();
+        let s = Source::from_text("t.ron", &TEXT.replace("(rate: 1.5)", "(rate: 1.5, rte: 2)")).unwrap();
         let e = s.deserialize::<Doc>().unwrap_err().to_string();
         assert!(e.starts_with("t.ron:3:"), "{e}");
         assert!(e.contains("rte"), "{e}");
@@ -417,30 +335,19 @@ mod tests {
         assert!(e.contains("--set inner.rate=\"x\""), "{e}");
         // Positions after an override still map to the file.
         let mut s = Source::from_text("t.ron", TEXT).unwrap();
-        s.apply_set("name=\"a much longer name than before\"")
-            .unwrap();
+        s.apply_set("name=\"a much longer name than before\"").unwrap();
         assert_eq!(s.locate_path("list[1].retries"), "t.ron:4:40");
-        assert!(Source::from_text("t.ron", TEXT)
-            .unwrap()
-            .apply_set("nope.x=1")
-            .is_err());
-        assert!(Source::from_text("t.ron", TEXT)
-            .unwrap()
-            .apply_set("inner.rate")
-            .is_err());
+        assert!(Source::from_text("t.ron", TEXT).unwrap().apply_set("nope.x=1").is_err());
+        assert!(Source::from_text("t.ron", TEXT).unwrap().apply_set("inner.rate").is_err());
     }
 
     #[test]
     fn validation_errors_are_located() {
         let s = Source::from_text("t.ron", TEXT).unwrap();
-        let e = s
-            .field_error(&FieldError::new("list[1].retries", "too many"))
-            .to_string();
+        let e = s.field_error(&FieldError::new("list[1].retries", "too many")).to_string();
         assert_eq!(e, "t.ron:4:40: field `list[1].retries`: too many");
         // A field absent from the text is located at its parent.
-        let e = s
-            .field_error(&FieldError::new("inner.retries", "x"))
-            .to_string();
+        let e = s.field_error(&FieldError::new("inner.retries", "x")).to_string();
         assert!(e.starts_with("t.ron:3:10"), "{e}");
     }
 
@@ -448,16 +355,8 @@ mod tests {
     fn includes_expand_with_their_own_locations() {
         let dir = std::env::temp_dir().join(format!("mauv-inc-{}", std::process::id()));
         std::fs::create_dir_all(dir.join("m")).unwrap();
-        std::fs::write(
-            dir.join("m/inner.ron"),
-            "// inner\n(\n  rate: \"bad\",\n)\n",
-        )
-        .unwrap();
-        std::fs::write(
-            dir.join("top.ron"),
-            "(name: \"a\", inner: include(\"m/inner.ron\"), list: [])\n",
-        )
-        .unwrap();
+        std::fs::write(dir.join("m/inner.ron"), "// inner\n(\n  rate: \"bad\",\n)\n").unwrap();
+        std::fs::write(dir.join("top.ron"), "(name: \"a\", inner: include(\"m/inner.ron\"), list: [])\n").unwrap();
         let s = Source::load(&dir.join("top.ron")).unwrap();
         let e = s.deserialize::<Doc>().unwrap_err().to_string();
         assert!(e.contains("m/inner.ron:3:"), "{e}");

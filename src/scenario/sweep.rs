@@ -59,26 +59,17 @@ impl SweepSpec {
     /// Reject an empty or malformed sweep.
     pub fn validate(&self) -> Result<(), FieldError> {
         if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
-            return Err(FieldError::new(
-                "name",
-                "expected a non-empty name without path separators",
-            ));
+            return Err(FieldError::new("name", "expected a non-empty name without path separators"));
         }
         if self.seeds.is_empty() {
             return Err(FieldError::new("seeds", "expected at least one seed"));
         }
         for (i, a) in self.grid.iter().enumerate() {
             if a.values.is_empty() {
-                return Err(FieldError::new(
-                    format!("grid[{i}].values"),
-                    "expected at least one value",
-                ));
+                return Err(FieldError::new(format!("grid[{i}].values"), "expected at least one value"));
             }
             if a.path.trim().is_empty() {
-                return Err(FieldError::new(
-                    format!("grid[{i}].path"),
-                    "expected a field path",
-                ));
+                return Err(FieldError::new(format!("grid[{i}].path"), "expected a field path"));
             }
         }
         for (i, s) in self.set.iter().enumerate() {
@@ -124,14 +115,8 @@ mod tests {
             base: "b.ron".into(),
             set: vec![],
             grid: vec![
-                Axis {
-                    path: "a".into(),
-                    values: vec!["1".into(), "2".into()],
-                },
-                Axis {
-                    path: "b".into(),
-                    values: vec!["x".into(), "y".into(), "z".into()],
-                },
+                Axis { path: "a".into(), values: vec!["1".into(), "2".into()] },
+                Axis { path: "b".into(), values: vec!["x".into(), "y".into(), "z".into()] },
             ],
             seeds: vec![10, 20],
             columns: vec![],
@@ -139,13 +124,7 @@ mod tests {
         assert_eq!(s.len(), 12);
         let p = |id| {
             let (v, seed) = s.point(id);
-            (
-                v.iter()
-                    .map(|(_, x)| x.clone())
-                    .collect::<Vec<_>>()
-                    .join(","),
-                seed,
-            )
+            (v.iter().map(|(_, x)| x.clone()).collect::<Vec<_>>().join(","), seed)
         };
         assert_eq!(p(0), ("1,x".into(), 10));
         assert_eq!(p(1), ("1,x".into(), 20));

@@ -66,10 +66,7 @@ pub struct WorldBox {
 
 impl Default for WorldBox {
     fn default() -> Self {
-        WorldBox {
-            min_m: [-100_000.0, -100_000.0, 0.0],
-            max_m: [100_000.0, 100_000.0, 11_000.0],
-        }
+        WorldBox { min_m: [-100_000.0, -100_000.0, 0.0], max_m: [100_000.0, 100_000.0, 11_000.0] }
     }
 }
 
@@ -221,11 +218,7 @@ pub struct OutputConfig {
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        OutputConfig {
-            trace: true,
-            bin_s: None,
-            plots: true,
-        }
+        OutputConfig { trace: true, bin_s: None, plots: true }
     }
 }
 
@@ -236,10 +229,7 @@ fn in_box(path: &str, world: &WorldBox, p: [f64; 3]) -> Result<(), FieldError> {
     if !world.contains(p) {
         return Err(FieldError::new(
             path,
-            format!(
-                "position {p:?} is outside the world box {:?} .. {:?}",
-                world.min_m, world.max_m
-            ),
+            format!("position {p:?} is outside the world box {:?} .. {:?}", world.min_m, world.max_m),
         ));
     }
     Ok(())
@@ -248,18 +238,13 @@ fn in_box(path: &str, world: &WorldBox, p: [f64; 3]) -> Result<(), FieldError> {
 impl Scenario {
     /// Number of static nodes after layouts are expanded.
     pub fn static_node_count(&self) -> usize {
-        self.nodes.len()
-            + if self.link.is_some() { 2 } else { 0 }
-            + self.disk.as_ref().map_or(0, |d| d.count)
+        self.nodes.len() + if self.link.is_some() { 2 } else { 0 } + self.disk.as_ref().map_or(0, |d| d.count)
     }
 
     /// Reject meaningless values, with the field path.
     pub fn validate(&self) -> Result<(), FieldError> {
         if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
-            return Err(FieldError::new(
-                "name",
-                "expected a non-empty name without path separators",
-            ));
+            return Err(FieldError::new("name", "expected a non-empty name without path separators"));
         }
         check::in_range("duration_s", self.duration_s, 1e-9, 1e9)?;
         if self.duration_s <= 0.0 {
@@ -269,10 +254,7 @@ impl Scenario {
             check::finite(&format!("world.min_m[{i}]"), self.world.min_m[i])?;
             check::finite(&format!("world.max_m[{i}]"), self.world.max_m[i])?;
             if self.world.min_m[i] >= self.world.max_m[i] {
-                return Err(FieldError::new(
-                    format!("world.max_m[{i}]"),
-                    "must exceed world.min_m",
-                ));
+                return Err(FieldError::new(format!("world.max_m[{i}]"), "must exceed world.min_m"));
             }
         }
         self.channel.validate().map_err(|e| e.prefixed("channel"))?;
@@ -284,11 +266,7 @@ impl Scenario {
         if let Some(l) = &self.link {
             check::positive("link.distance_m", l.distance_m)?;
             in_box("link.depth_m", &self.world, [0.0, 0.0, l.depth_m])?;
-            in_box(
-                "link.distance_m",
-                &self.world,
-                [l.distance_m, 0.0, l.depth_m],
-            )?;
+            in_box("link.distance_m", &self.world, [l.distance_m, 0.0, l.depth_m])?;
         }
         if let Some(d) = &self.disk {
             if d.count == 0 {
@@ -297,24 +275,15 @@ impl Scenario {
             check::positive("disk.radius_m", d.radius_m)?;
             in_box("disk.center_m", &self.world, d.center_m)?;
             let c = d.center_m;
-            for corner in [
-                [c[0] - d.radius_m, c[1] - d.radius_m, c[2]],
-                [c[0] + d.radius_m, c[1] + d.radius_m, c[2]],
-            ] {
+            for corner in [[c[0] - d.radius_m, c[1] - d.radius_m, c[2]], [c[0] + d.radius_m, c[1] + d.radius_m, c[2]]] {
                 if !self.world.contains(corner) {
-                    return Err(FieldError::new(
-                        "disk.radius_m",
-                        "the disk does not fit in the world box",
-                    ));
+                    return Err(FieldError::new("disk.radius_m", "the disk does not fit in the world box"));
                 }
             }
         }
         let n = self.static_node_count() as u32;
         if n > u16::MAX as u32 - 1 {
-            return Err(FieldError::new(
-                "nodes",
-                "at most 65534 nodes (16-bit addresses)",
-            ));
+            return Err(FieldError::new("nodes", "at most 65534 nodes (16-bit addresses)"));
         }
         if let Some(t) = &self.traffic {
             t.validate(n).map_err(|e| e.prefixed("traffic"))?;
@@ -331,27 +300,16 @@ impl TrafficConfig {
         match self.pattern {
             TrafficPattern::Saturated => {
                 if self.offered_load.is_some() || self.rate_hz.is_some() {
-                    return Err(FieldError::new(
-                        "pattern",
-                        "saturated traffic takes no rate_hz or offered_load",
-                    ));
+                    return Err(FieldError::new("pattern", "saturated traffic takes no rate_hz or offered_load"));
                 }
             }
             _ => match (self.offered_load, self.rate_hz) {
                 (Some(g), None) => check::positive("offered_load", g)?,
                 (None, Some(r)) => check::positive("rate_hz", r)?,
                 (Some(_), Some(_)) => {
-                    return Err(FieldError::new(
-                        "rate_hz",
-                        "give either offered_load or rate_hz, not both",
-                    ))
+                    return Err(FieldError::new("rate_hz", "give either offered_load or rate_hz, not both"))
                 }
-                (None, None) => {
-                    return Err(FieldError::new(
-                        "offered_load",
-                        "give offered_load or rate_hz",
-                    ))
-                }
+                (None, None) => return Err(FieldError::new("offered_load", "give offered_load or rate_hz")),
             },
         }
         if self.payload_bits == 0 {
@@ -364,18 +322,12 @@ impl TrafficConfig {
         };
         for (i, id) in ids.iter().enumerate() {
             if *id >= nodes {
-                return Err(FieldError::new(
-                    format!("sources[{i}]"),
-                    format!("no node {id} (there are {nodes})"),
-                ));
+                return Err(FieldError::new(format!("sources[{i}]"), format!("no node {id} (there are {nodes})")));
             }
         }
         if let Destination::Node(d) = self.destination {
             if d >= nodes {
-                return Err(FieldError::new(
-                    "destination",
-                    format!("no node {d} (there are {nodes})"),
-                ));
+                return Err(FieldError::new("destination", format!("no node {d} (there are {nodes})")));
             }
         }
         Ok(())

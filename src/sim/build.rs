@@ -22,11 +22,7 @@ pub fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
             // Uniform in the disk: r = R √u, θ uniform.
             let r = d.radius_m * libm::sqrt(rng.random::<f64>());
             let th = 2.0 * PI * rng.random::<f64>();
-            v.push([
-                d.center_m[0] + r * libm::cos(th),
-                d.center_m[1] + r * libm::sin(th),
-                d.center_m[2],
-            ]);
+            v.push([d.center_m[0] + r * libm::cos(th), d.center_m[1] + r * libm::sin(th), d.center_m[2]]);
         }
     }
     v
@@ -43,21 +39,10 @@ pub fn data_airtime(scn: &Scenario, payload_bits: u32) -> SimDuration {
 /// The network part of a scenario.
 pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSetup<'a> {
     let n = positions.len() as u32;
-    let nodes = positions
-        .iter()
-        .map(|&p| Kinematics {
-            pos: p,
-            vel: [0.0; 3],
-            t_ref: SimTime::ZERO,
-        })
-        .collect();
+    let nodes = positions.iter().map(|&p| Kinematics { pos: p, vel: [0.0; 3], t_ref: SimTime::ZERO }).collect();
     let macs = (0..n).map(|i| mac::build(&scn.mac, i)).collect();
-    let mac_rngs = (0..n)
-        .map(|i| stream_rng(scn.seed, i as u64, Purpose::MacBackoff))
-        .collect();
-    let decode_rngs = (0..n)
-        .map(|i| stream_rng(scn.seed, i as u64, Purpose::Decode))
-        .collect();
+    let mac_rngs = (0..n).map(|i| stream_rng(scn.seed, i as u64, Purpose::MacBackoff)).collect();
+    let decode_rngs = (0..n).map(|i| stream_rng(scn.seed, i as u64, Purpose::Decode)).collect();
     let mut sources = Vec::new();
     let mut traffic_start = SimTime::ZERO;
     if let Some(t) = &scn.traffic {
@@ -74,9 +59,7 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
         for &id in &ids {
             let arrivals = match t.pattern {
                 TrafficPattern::Poisson => Arrivals::Poisson(per_source_hz),
-                TrafficPattern::Periodic => {
-                    Arrivals::Periodic(SimDuration::from_secs_f64(1.0 / per_source_hz))
-                }
+                TrafficPattern::Periodic => Arrivals::Periodic(SimDuration::from_secs_f64(1.0 / per_source_hz)),
                 TrafficPattern::Saturated => Arrivals::Saturated,
             };
             let dest = match t.destination {
@@ -94,8 +77,7 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
         }
     }
     let end = SimTime::from_secs_f64(scn.duration_s);
-    let bin = SimDuration::from_secs_f64(scn.output.bin_s.unwrap_or(scn.duration_s / 100.0))
-        .max(SimDuration(1));
+    let bin = SimDuration::from_secs_f64(scn.output.bin_s.unwrap_or(scn.duration_s / 100.0)).max(SimDuration(1));
     NetworkSetup {
         modem: &scn.modem,
         channel: &scn.channel,

@@ -22,14 +22,11 @@
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{EventQueue, NodeId, Popped, SimDuration, SimTime, StreamRng};
 use crate::mac::{
-    Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacTiming, Packet, PacketFate, TimerKind,
-    TIMER_KINDS,
+    Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacTiming, Packet, PacketFate, TimerKind, TIMER_KINDS,
 };
 use crate::output::netseries::NetBin as Bin;
 use crate::output::summary::{Drops, FrameBits, FramesByKind, Losses, NetworkSummary, Receptions};
-use crate::phy::{
-    decide, needs_draw, CollisionModel, LinkBudget, LossReason, ModemParams, RxOutcome, RxState,
-};
+use crate::phy::{decide, needs_draw, CollisionModel, LinkBudget, LossReason, ModemParams, RxOutcome, RxState};
 
 use super::record::Recorder;
 use crate::acoustic::ChannelModel;
@@ -118,11 +115,7 @@ impl Kinematics {
             return self.pos;
         }
         let dt = t.as_nanos() as f64 * 1e-9 - self.t_ref.as_nanos() as f64 * 1e-9;
-        [
-            self.pos[0] + self.vel[0] * dt,
-            self.pos[1] + self.vel[1] * dt,
-            self.pos[2] + self.vel[2] * dt,
-        ]
+        [self.pos[0] + self.vel[0] * dt, self.pos[1] + self.vel[1] * dt, self.pos[2] + self.vel[2] * dt]
     }
 }
 
@@ -245,20 +238,12 @@ impl Network {
     /// Build the network; schedules the first packet of every source.
     pub fn new(setup: NetworkSetup, rec: Recorder) -> Network {
         let c = setup.channel.sound_speed_mps();
-        let timing = MacTiming::new(
-            setup.modem.bit_rate_bps,
-            setup.modem.max_range_m,
-            c,
-            setup.modem.turnaround_s,
-        );
+        let timing = MacTiming::new(setup.modem.bit_rate_bps, setup.modem.max_range_m, c, setup.modem.turnaround_s);
         let budget = LinkBudget::new(setup.modem, setup.channel);
         let n = setup.nodes.len();
         let mut nodes = Vec::with_capacity(n);
-        for ((kin, mac), (mac_rng, decode_rng)) in setup
-            .nodes
-            .into_iter()
-            .zip(setup.macs)
-            .zip(setup.mac_rngs.into_iter().zip(setup.decode_rngs))
+        for ((kin, mac), (mac_rng, decode_rng)) in
+            setup.nodes.into_iter().zip(setup.macs).zip(setup.mac_rngs.into_iter().zip(setup.decode_rngs))
         {
             nodes.push(NetNode {
                 kin,
@@ -311,24 +296,18 @@ impl Network {
         };
         if n > GRID_MIN_NODES || setup.force_grid {
             let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
-            net.grid = Some(SpatialGrid::new(
-                setup.modem.max_range_m + GRID_SLACK_M,
-                &pos,
-            ));
+            net.grid = Some(SpatialGrid::new(setup.modem.max_range_m + GRID_SLACK_M, &pos));
         }
         for i in 0..net.sources.len() {
             let first = match net.sources[i].arrivals.clone() {
-                Arrivals::Poisson(rate) => {
-                    setup.traffic_start + exp_interval(&mut net.sources[i].rng, rate)
-                }
+                Arrivals::Poisson(rate) => setup.traffic_start + exp_interval(&mut net.sources[i].rng, rate),
                 Arrivals::Periodic(p) => {
                     let phase = (net.sources[i].rng.random::<f64>() * p.as_nanos() as f64) as u64;
                     setup.traffic_start + SimDuration::from_nanos(phase)
                 }
                 Arrivals::Saturated => setup.traffic_start,
             };
-            net.queue
-                .schedule(first, Event::Traffic { source: i as u32 });
+            net.queue.schedule(first, Event::Traffic { source: i as u32 });
         }
         net
     }
@@ -400,11 +379,7 @@ impl Network {
         if !rec.half_duplex && rec.signal >= self.budget.detect_snr * self.budget.noise_power {
             node.rx_time += rec.end - rec.start;
         }
-        let u = if needs_draw(&rec, &self.budget) {
-            node.decode_rng.random::<f64>()
-        } else {
-            0.0
-        };
+        let u = if needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
         let outcome = decide(&rec, &self.budget, self.collision, bits, u);
         self.rec.rx(now, rx, slot.uid, &slot.frame, bits, outcome);
         match outcome {
@@ -456,14 +431,7 @@ impl Network {
         self.stats.generated_airtime += self.timing.airtime(self.data_header_bits + bits);
         self.bin_of(now).generated += 1;
         self.rec.generate(now, node, uid, dst, bits);
-        let p = Packet {
-            uid,
-            origin: node,
-            dst,
-            created: now,
-            payload_bits: bits,
-            relays: Vec::new(),
-        };
+        let p = Packet { uid, origin: node, dst, created: now, payload_bits: bits, relays: Vec::new() };
         self.mac_input(now, node, MacInput::Packet(p));
     }
 
@@ -484,29 +452,19 @@ impl Network {
             MacAction::Transmit(f) => self.transmit(now, n, f),
             MacAction::SetTimer(kind, at) => {
                 if at < now {
-                    self.fail(format!(
-                        "node {n} set timer {kind:?} in the past at t = {now} s"
-                    ));
+                    self.fail(format!("node {n} set timer {kind:?} in the past at t = {now} s"));
                     return;
                 }
-                self.queue
-                    .set_timer(n as u64 * TIMER_KINDS + kind as u64, at);
+                self.queue.set_timer(n as u64 * TIMER_KINDS + kind as u64, at);
             }
             MacAction::CancelTimer(kind) => {
-                self.queue
-                    .cancel_timer(&(n as u64 * TIMER_KINDS + kind as u64));
+                self.queue.cancel_timer(&(n as u64 * TIMER_KINDS + kind as u64));
             }
-            MacAction::Deliver {
-                origin,
-                seq,
-                created,
-                payload_bits,
-            } => {
+            MacAction::Deliver { origin, seq, created, payload_bits } => {
                 let lat = now.saturating_since(created);
                 self.stats.delivered += 1;
                 self.stats.delivered_bits += payload_bits as u64;
-                self.stats.delivered_airtime +=
-                    self.timing.airtime(self.data_header_bits + payload_bits);
+                self.stats.delivered_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
                 self.stats.latency_sum_s += lat.as_secs_f64();
                 let b = self.bin_of(now);
                 b.delivered += 1;
@@ -515,15 +473,9 @@ impl Network {
             }
             MacAction::Done { uid, fate } => {
                 match fate {
-                    PacketFate::Dropped(crate::mac::DropReason::RetryLimit) => {
-                        self.stats.drops.retry_limit += 1
-                    }
-                    PacketFate::Dropped(crate::mac::DropReason::QueueFull) => {
-                        self.stats.drops.queue_full += 1
-                    }
-                    PacketFate::Dropped(crate::mac::DropReason::Silenced) => {
-                        self.stats.drops.silenced += 1
-                    }
+                    PacketFate::Dropped(crate::mac::DropReason::RetryLimit) => self.stats.drops.retry_limit += 1,
+                    PacketFate::Dropped(crate::mac::DropReason::QueueFull) => self.stats.drops.queue_full += 1,
+                    PacketFate::Dropped(crate::mac::DropReason::Silenced) => self.stats.drops.silenced += 1,
                     _ => {}
                 }
                 self.rec.done(now, n, uid, fate);
@@ -562,9 +514,7 @@ impl Network {
 
     fn transmit(&mut self, now: SimTime, n: NodeId, mut f: Frame) {
         if self.nodes[n as usize].tx_until > now {
-            self.fail(format!(
-                "node {n}'s MAC transmitted while its modem was busy at t = {now} s"
-            ));
+            self.fail(format!("node {n}'s MAC transmitted while its modem was busy at t = {now} s"));
             return;
         }
         let kin = self.nodes[n as usize].kin;
@@ -627,8 +577,12 @@ impl Network {
                 continue;
             }
             let rk = self.nodes[r as usize].kin;
-            let tau =
-                propagation_delay_s(p_s, |t| rk.pos_at(now + SimDuration::from_secs_f64(t)), c);
+            let tau = if rk.vel == [0.0; 3] {
+                // A static receiver: the fixed point is reached at once.
+                distance(p_s, rk.pos) / c
+            } else {
+                propagation_delay_s(p_s, |t| rk.pos_at(now + SimDuration::from_secs_f64(t)), c)
+            };
             let d = c * tau;
             if d > self.max_range_m {
                 continue;
@@ -649,28 +603,10 @@ impl Network {
             self.stats.audience += 1;
             self.stats.losses[LossReason::OutOfRange.index()] += 1;
             self.bin_of(now).lost[LossReason::OutOfRange.index()] += 1;
-            self.rec.rx(
-                now,
-                dst,
-                uid,
-                &f,
-                bits,
-                RxOutcome::Lost(LossReason::OutOfRange),
-            );
+            self.rec.rx(now, dst, uid, &f, bits, RxOutcome::Lost(LossReason::OutOfRange));
         }
-        self.txs[slot_id as usize] = Some(TxSlot {
-            frame: f,
-            uid,
-            bits,
-            pending,
-        });
-        self.queue.schedule(
-            now + airtime,
-            Event::TxEnd {
-                node: n,
-                tx: slot_id,
-            },
-        );
+        self.txs[slot_id as usize] = Some(TxSlot { frame: f, uid, bits, pending });
+        self.queue.schedule(now + airtime, Event::TxEnd { node: n, tx: slot_id });
     }
 
     /// Frame sizes of this run's frame types with `payload_bits` of data.
@@ -714,28 +650,16 @@ impl Network {
             packets_generated: s.generated,
             data_sent: s.data_sent,
             data_delivered: s.delivered,
-            delivery_ratio: if s.generated > 0 {
-                s.delivered as f64 / s.generated as f64
-            } else {
-                0.0
-            },
+            delivery_ratio: if s.generated > 0 { s.delivered as f64 / s.generated as f64 } else { 0.0 },
             throughput_bps: s.delivered_bits as f64 / secs,
             normalized_throughput: s.delivered_airtime.as_secs_f64() / secs,
             offered_load: s.generated_airtime.as_secs_f64() / secs,
-            mean_latency_s: if s.delivered > 0 {
-                s.latency_sum_s / s.delivered as f64
-            } else {
-                0.0
-            },
+            mean_latency_s: if s.delivered > 0 { s.latency_sum_s / s.delivered as f64 } else { 0.0 },
             energy_j: energy,
             energy_tx_j: tx_j,
             energy_rx_j: rx_j,
             energy_idle_j: idle_j,
-            energy_per_bit_j: if s.delivered_bits > 0 {
-                energy / s.delivered_bits as f64
-            } else {
-                0.0
-            },
+            energy_per_bit_j: if s.delivered_bits > 0 { energy / s.delivered_bits as f64 } else { 0.0 },
             losses: Losses {
                 below_threshold: l(LossReason::BelowThreshold),
                 collision: l(LossReason::Collision),
@@ -744,12 +668,7 @@ impl Network {
                 out_of_range: l(LossReason::OutOfRange),
             },
             drops: s.drops.clone(),
-            receptions: Receptions {
-                audience: s.audience,
-                received: s.received,
-                lost,
-                pending: s.in_flight,
-            },
+            receptions: Receptions { audience: s.audience, received: s.received, lost, pending: s.in_flight },
             frame_bits: Self::frame_bits(payload_bits),
         }
     }
@@ -780,6 +699,11 @@ impl Network {
         }
         now
     }
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
 }
 
 /// Feed one input to a node's MAC and collect its actions.

@@ -43,12 +43,7 @@ fn node_str(n: NodeId) -> String {
 impl Recorder {
     /// A recorder writing text lines to `trace` if given.
     pub fn new(trace: Option<Box<dyn Write>>) -> Recorder {
-        Recorder {
-            digest: TraceDigest::new(),
-            trace,
-            line: String::with_capacity(128),
-            io_error: None,
-        }
+        Recorder { digest: TraceDigest::new(), trace, line: String::with_capacity(128), io_error: None }
     }
 
     /// The digest so far.
@@ -80,19 +75,8 @@ impl Recorder {
 
     /// A frame leaves `node`.
     pub fn tx(&mut self, now: SimTime, node: NodeId, uid: u64, f: &Frame, bits: u32, level: usize) {
-        self.digest
-            .record(1, now)
-            .u32(node)
-            .u64(uid)
-            .u8(f.kind as u8)
-            .u32(bits)
-            .u32(f.dst)
-            .u32(level as u32);
-        self.digest
-            .u16(f.seq)
-            .f32(f.pos[0])
-            .f32(f.pos[1])
-            .f32(f.pos[2]);
+        self.digest.record(1, now).u32(node).u64(uid).u8(f.kind as u8).u32(bits).u32(f.dst).u32(level as u32);
+        self.digest.u16(f.seq).f32(f.pos[0]).f32(f.pos[1]).f32(f.pos[2]);
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();
@@ -111,15 +95,7 @@ impl Recorder {
     }
 
     /// A reception at `node` ends with `outcome`.
-    pub fn rx(
-        &mut self,
-        now: SimTime,
-        node: NodeId,
-        uid: u64,
-        f: &Frame,
-        bits: u32,
-        outcome: RxOutcome,
-    ) {
+    pub fn rx(&mut self, now: SimTime, node: NodeId, uid: u64, f: &Frame, bits: u32, outcome: RxOutcome) {
         let code = match outcome {
             RxOutcome::Received => 0u8,
             RxOutcome::Lost(r) => 1 + r.index() as u8,
@@ -145,48 +121,23 @@ impl Recorder {
 
     /// A packet is handed to the MAC of `node`.
     pub fn generate(&mut self, now: SimTime, node: NodeId, puid: u64, dst: NodeId, bits: u32) {
-        self.digest
-            .record(3, now)
-            .u32(node)
-            .u64(puid)
-            .u32(dst)
-            .u32(bits);
+        self.digest.record(3, now).u32(node).u64(puid).u32(dst).u32(bits);
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();
-            let _ = write!(
-                self.line,
-                "s {now} _{node}_ AGT --- p{puid} DATA {bits} [{node} -> {}]",
-                node_str(dst)
-            );
+            let _ = write!(self.line, "s {now} _{node}_ AGT --- p{puid} DATA {bits} [{node} -> {}]", node_str(dst));
             self.emit();
         }
     }
 
     /// A packet reaches its final destination `node`.
-    pub fn deliver(
-        &mut self,
-        now: SimTime,
-        node: NodeId,
-        origin: NodeId,
-        seq: u16,
-        bits: u32,
-        latency: SimDuration,
-    ) {
-        self.digest
-            .record(4, now)
-            .u32(node)
-            .u32(origin)
-            .u32(seq as u32)
-            .u64(latency.as_nanos());
+    pub fn deliver(&mut self, now: SimTime, node: NodeId, origin: NodeId, seq: u16, bits: u32, latency: SimDuration) {
+        self.digest.record(4, now).u32(node).u32(origin).u32(seq as u32).u64(latency.as_nanos());
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();
             let lat = SimTime::from_nanos(latency.as_nanos());
-            let _ = write!(
-                self.line,
-                "r {now} _{node}_ AGT --- o={origin} seq={seq} DATA {bits} lat={lat}"
-            );
+            let _ = write!(self.line, "r {now} _{node}_ AGT --- o={origin} seq={seq} DATA {bits} lat={lat}");
             self.emit();
         }
     }

@@ -75,11 +75,7 @@ fn simulate_with(
         error: failed.clone(),
     };
     summary.wall_time_s = started.elapsed().as_secs_f64();
-    let out = RunOutput {
-        summary,
-        bins: net.bins().to_vec(),
-        bin_s,
-    };
+    let out = RunOutput { summary, bins: net.bins().to_vec(), bin_s };
     if let Some(msg) = failed {
         return Err((Error::Run(msg), Box::new(out)));
     }
@@ -108,11 +104,9 @@ fn progress_bar(scn: &Scenario, quiet: bool) -> Option<ProgressBar> {
     }
     let pb = ProgressBar::new((scn.duration_s * 1000.0) as u64);
     pb.set_style(
-        ProgressStyle::with_template(
-            "{spinner} {msg} [{bar:40}] {percent:>3}% sim, {elapsed} wall, eta {eta}",
-        )
-        .expect("template")
-        .progress_chars("=> "),
+        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {percent:>3}% sim, {elapsed} wall, eta {eta}")
+            .expect("template")
+            .progress_chars("=> "),
     );
     pb.set_message(scn.name.clone());
     Some(pb)
@@ -121,10 +115,7 @@ fn progress_bar(scn: &Scenario, quiet: bool) -> Option<ProgressBar> {
 /// `mauv run`: load, validate, simulate, write. Returns the summary.
 pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
     let (scn, _src) = scenario::load(path, &opts.sets, opts.seed)?;
-    let dir = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
+    let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
     run_to_dir(&scn, &dir, opts.quiet)
 }
 
@@ -134,8 +125,7 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
     let trace_path = dir.join("trace.tr");
     let trace_tmp = temp_path(&trace_path);
     let trace: Option<Box<dyn Write>> = if scn.output.trace {
-        let f = fs::File::create(&trace_tmp)
-            .map_err(|e| Error::io(format!("creating {}", trace_tmp.display()), e))?;
+        let f = fs::File::create(&trace_tmp).map_err(|e| Error::io(format!("creating {}", trace_tmp.display()), e))?;
         Some(Box::new(BufWriter::with_capacity(1 << 16, f)))
     } else {
         None
@@ -173,12 +163,7 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
 
 fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput) -> Result<(), Error> {
     let t_end = out.summary.sim_time_s;
-    netseries::write_csv(
-        &dir.join("network_timeseries.csv"),
-        &out.bins,
-        out.bin_s,
-        t_end,
-    )?;
+    netseries::write_csv(&dir.join("network_timeseries.csv"), &out.bins, out.bin_s, t_end)?;
     if scn.output.plots {
         netseries::write_plots(dir, &scn.name, &out.bins, out.bin_s, t_end)?;
     }
@@ -210,8 +195,7 @@ mod tests {
     fn spatial_grid_changes_nothing() {
         // A population spread beyond the range, with random destinations
         // (some out of range): culling by grid must give the same digest.
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/quickstart.ron");
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/quickstart.ron");
         let sets = vec![
             "nodes=[]".to_string(),
             "disk=Some((count: 30, radius_m: 6000.0, center_m: (0.0, 0.0, 50.0)))".to_string(),

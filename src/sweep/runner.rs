@@ -108,20 +108,10 @@ fn manifest(spec: &SweepSpec) -> Manifest {
     let runs = (0..spec.len())
         .map(|id| {
             let (params, seed) = spec.point(id);
-            ManifestRun {
-                id,
-                hash: run_hash(&params, seed),
-                params,
-                seed,
-            }
+            ManifestRun { id, hash: run_hash(&params, seed), params, seed }
         })
         .collect();
-    Manifest {
-        name: spec.name.clone(),
-        axes: spec.grid.iter().map(|a| a.path.clone()).collect(),
-        columns,
-        runs,
-    }
+    Manifest { name: spec.name.clone(), axes: spec.grid.iter().map(|a| a.path.clone()).collect(), columns, runs }
 }
 
 /// Text of a JSON value for a CSV cell: numbers in Rust's shortest
@@ -173,31 +163,21 @@ fn scenario_of(base: &Source, spec: &SweepSpec, run: &ManifestRun) -> Result<Sce
 }
 
 fn record_path(dir: &Path, run: &ManifestRun) -> PathBuf {
-    dir.join("runs")
-        .join(format!("{:05}-{}.json", run.id, run.hash))
+    dir.join("runs").join(format!("{:05}-{}.json", run.id, run.hash))
 }
 
 fn execute(base: &Source, spec: &SweepSpec, m: &Manifest, run: &ManifestRun) -> RunRecord {
     let started = Instant::now();
-    let result =
-        scenario_of(base, spec, run).and_then(|scn| match crate::sim::simulate(&scn, None, None) {
-            Ok(out) => Ok(out.summary),
-            Err((e, _)) => Err(e),
-        });
+    let result = scenario_of(base, spec, run).and_then(|scn| match crate::sim::simulate(&scn, None, None) {
+        Ok(out) => Ok(out.summary),
+        Err((e, _)) => Err(e),
+    });
     let (status, error, values) = match result {
         Ok(summary) => {
             let v = serde_json::to_value(&summary).expect("summary serializes");
-            (
-                "ok".to_string(),
-                None,
-                m.columns.iter().map(|c| cell(lookup(&v, c))).collect(),
-            )
+            ("ok".to_string(), None, m.columns.iter().map(|c| cell(lookup(&v, c))).collect())
         }
-        Err(e) => (
-            "failed".to_string(),
-            Some(e.to_string()),
-            vec![String::new(); m.columns.len()],
-        ),
+        Err(e) => ("failed".to_string(), Some(e.to_string()), vec![String::new(); m.columns.len()]),
     };
     RunRecord {
         id: run.id,
@@ -275,18 +255,12 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
     }
     if let Some((i, n)) = opts.shard {
         if n == 0 || i >= n {
-            return Err(Error::Input(format!(
-                "--shard {i}/{n}: expected I/N with 0 <= I < N"
-            )));
+            return Err(Error::Input(format!("--shard {i}/{n}: expected I/N with 0 <= I < N")));
         }
     }
     let m = manifest(&spec);
-    let dir = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
-    fs::create_dir_all(dir.join("runs"))
-        .map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
+    fs::create_dir_all(dir.join("runs")).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
     let manifest_path = dir.join("sweep.json");
     let text = serde_json::to_string_pretty(&m).expect("manifest serializes") + "\n";
     if let Ok(old) = fs::read_to_string(&manifest_path) {
@@ -315,11 +289,9 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
     let overall = if show {
         let pb = multi.add(ProgressBar::new(todo.len() as u64));
         pb.set_style(
-            ProgressStyle::with_template(
-                "{msg} [{bar:40}] {pos}/{len} runs, {elapsed} wall, eta {eta}",
-            )
-            .expect("template")
-            .progress_chars("=> "),
+            ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} runs, {elapsed} wall, eta {eta}")
+                .expect("template")
+                .progress_chars("=> "),
         );
         pb.set_message(spec.name.clone());
         Some(pb)
@@ -331,10 +303,7 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
         todo.par_iter().for_each(|run| {
             let spinner = if show {
                 let s = multi.add(ProgressBar::new_spinner());
-                s.set_message(format!(
-                    "run {} (seed {}) {:?}",
-                    run.id, run.seed, run.params
-                ));
+                s.set_message(format!("run {} (seed {}) {:?}", run.id, run.seed, run.params));
                 s.enable_steady_tick(std::time::Duration::from_millis(200));
                 Some(s)
             } else {
@@ -362,11 +331,7 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
     let records = read_records(&dir, &m)?;
     write_tables(&dir, &m, &records)?;
     let present = records.iter().filter(|r| r.is_some()).count();
-    let failed = records
-        .iter()
-        .flatten()
-        .filter(|r| r.status != "ok")
-        .count();
+    let failed = records.iter().flatten().filter(|r| r.status != "ok").count();
     Ok((dir, present, failed))
 }
 
@@ -376,21 +341,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
     let mut manifest: Option<(String, Manifest)> = None;
     for d in dirs {
         let p = d.join("sweep.json");
-        let text = fs::read_to_string(&p)
-            .map_err(|e| Error::Input(format!("{}: cannot read: {e}", p.display())))?;
+        let text = fs::read_to_string(&p).map_err(|e| Error::Input(format!("{}: cannot read: {e}", p.display())))?;
         match &manifest {
             None => {
-                let m: Manifest = serde_json::from_str(&text).map_err(|e| {
-                    Error::Input(format!("{}: not a sweep manifest: {e}", p.display()))
-                })?;
+                let m: Manifest = serde_json::from_str(&text)
+                    .map_err(|e| Error::Input(format!("{}: not a sweep manifest: {e}", p.display())))?;
                 manifest = Some((text, m));
             }
             Some((t, _)) if *t != text => {
-                return Err(Error::Input(format!(
-                    "{}: manifest differs from {}",
-                    p.display(),
-                    dirs[0].display()
-                )))
+                return Err(Error::Input(format!("{}: manifest differs from {}", p.display(), dirs[0].display())))
             }
             _ => {}
         }
@@ -404,12 +363,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
             }
         }
     }
-    let missing: Vec<usize> = all
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| r.is_none())
-        .map(|(i, _)| i)
-        .collect();
+    let missing: Vec<usize> = all.iter().enumerate().filter(|(_, r)| r.is_none()).map(|(i, _)| i).collect();
     if !missing.is_empty() {
         let shown: Vec<String> = missing.iter().take(10).map(|i| i.to_string()).collect();
         return Err(Error::Input(format!(
@@ -420,13 +374,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
             if missing.len() > 10 { ", …" } else { "" }
         )));
     }
-    fs::create_dir_all(out.join("runs"))
-        .map_err(|e| Error::io(format!("creating {}", out.display()), e))?;
+    fs::create_dir_all(out.join("runs")).map_err(|e| Error::io(format!("creating {}", out.display()), e))?;
     atomic_write(&out.join("sweep.json"), text.as_bytes())?;
     for (run, rec) in m.runs.iter().zip(&all) {
-        let json = serde_json::to_string_pretty(rec.as_ref().expect("complete"))
-            .expect("serializes")
-            + "\n";
+        let json = serde_json::to_string_pretty(rec.as_ref().expect("complete")).expect("serializes") + "\n";
         atomic_write(&record_path(out, run), json.as_bytes())?;
     }
     write_tables(out, &m, &all)?;

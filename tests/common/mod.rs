@@ -36,9 +36,5 @@ pub fn tempdir(tag: &str) -> PathBuf {
 
 /// Run the `mauv` binary.
 pub fn mauv(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_mauv"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("mauv runs")
+    Command::new(env!("CARGO_BIN_EXE_mauv")).args(args).current_dir(root()).output().expect("mauv runs")
 }
