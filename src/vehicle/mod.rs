@@ -1,1 +1,45 @@
-//! TODO
+//! Six-degree-of-freedom vehicle dynamics (DESIGN.md §9).
+//!
+//! Fossen's model of a torpedo-shaped AUV,
+//! `M ν̇_r + C(ν_r) ν_r + D(ν_r) ν_r + g(η) = τ`, `η̇ = J(η) ν`,
+//! written as a pure function ([`derivative`]) of the state, the command,
+//! the current and the [`VehicleModel`]; the integrator ([`step`] with an
+//! [`Integrator`]) is separate.
+//!
+//! Conventions:
+//! - NED world frame (x north, y east, z down); body frame x forward,
+//!   y starboard, z down, origin CO at the centre of the hull spheroid.
+//! - η = (x, y, z, φ, θ, ψ) [m, rad], zyx Euler angles; ν = (u, v, w, p, q,
+//!   r) [m/s, rad/s] over ground in the body frame; ν_r = ν − ν_c relative
+//!   to the water.
+//! - Actuators: rudder δ_r > 0 turns to starboard (ψ increases), stern
+//!   planes δ_s > 0 pitch the nose down, shaft speed n in rpm.
+//! - Current: speed and the direction it flows *toward* (β_c = 270° is
+//!   west-going).
+//!
+//! Modules: [`params`] (file values and their validation), [`model`]
+//! (derived quantities), [`forces`] (one function per physical effect),
+//! [`dynamics`] (state, inputs, right-hand side), [`integrate`] (RK4,
+//! semi-implicit Euler, state checks), [`allocate`] (inverse actuator
+//! maps for controllers).
+//!
+//! Determinism: every transcendental function is `libm`'s; no hashing, no
+//! clocks, no threads.
+
+pub mod allocate;
+pub mod dynamics;
+pub mod forces;
+pub mod integrate;
+pub mod model;
+pub mod params;
+
+pub use allocate::{allocate, allocate_in_current};
+pub use dynamics::{
+    derivative, eta_dot, ned_velocity_mps, Actuators, Attitude, Command, Current, StateDerivative,
+    VehicleState,
+};
+pub use integrate::{check_state, step, wrap_pi, Integrator, StateError};
+pub use model::{LambFactors, VehicleModel};
+pub use params::{
+    DampingParams, FinParams, HullParams, PropellerParams, StateLimits, VehicleParams, WaterParams,
+};

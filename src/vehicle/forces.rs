@@ -1,0 +1,318 @@
+//! The generalized forces of M ν̇_r + C(ν_r) ν_r + D(ν_r) ν_r + g(η) = τ,
+//! one pure function per physical effect. All vectors are in the body frame
+//! about CO: forces (X, Y, Z) [N], moments (K, M, N) [N m].
+
+use nalgebra::{Matrix6, Vector3, Vector6};
+
+use super::model::{skew, VehicleModel};
+
+/// C(ν) of a 6×6 mass matrix M by the Kirchhoff parametrization
+/// (Fossen 2021, Thm 3.2):
+/// C = [ 0, −S(M₁₁ν₁ + M₁₂ν₂) ; −S(M₁₁ν₁ + M₁₂ν₂), −S(M₂₁ν₁ + M₂₂ν₂) ],
+/// skew-symmetric, so νᵀ C(ν) ν = 0. M is symmetrized first.
+pub fn coriolis_matrix(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Matrix6<f64> {
+    let ms = 0.5 * (m + m.transpose());
+    let t = ms * nu;
+    let s1 = -skew(&Vector3::new(t[0], t[1], t[2]));
+    let s2 = -skew(&Vector3::new(t[3], t[4], t[5]));
+    let mut c = Matrix6::zeros();
+    c.fixed_view_mut::<3, 3>(0, 3).copy_from(&s1);
+    c.fixed_view_mut::<3, 3>(3, 0).copy_from(&s1);
+    c.fixed_view_mut::<3, 3>(3, 3).copy_from(&s2);
+    c
+}
+
+/// C_A(ν_r) with the Munk-moment entries removed, as in Fossen's REMUS 100:
+/// the quadratic terms in pitch, (4,0) (4,2), and yaw, (5,0) (5,1), and
+/// their transposed partners, so that C_A stays skew-symmetric (it does no
+/// work) but no longer destabilises the model, whose rotational damping is
+/// linear only.
+pub fn added_mass_coriolis(model: &VehicleModel, nu_r: &Vector6<f64>) -> Matrix6<f64> {
+    let mut c = coriolis_matrix(&model.m_a, nu_r);
+    for (i, j) in [(4, 0), (4, 2), (5, 0), (5, 1)] {
+        c[(i, j)] = 0.0;
+        c[(j, i)] = 0.0;
+    }
+    c
+}
+
+/// D(ν_r) ν_r for the linear damping of [`DampingParams`](super::DampingParams),
+/// the surge and sway terms reduced by exp(−k_U U_r).
+pub fn linear_damping(model: &VehicleModel, nu_r: &Vector6<f64>, u_r_mps: f64) -> Vector6<f64> {
+    let decay = libm::exp(-model.params.damping.speed_decay_s_per_m * u_r_mps);
+    let d = &model.d_lin;
+    Vector6::new(
+        d[0] * decay * nu_r[0],
+        d[1] * decay * nu_r[1],
+        d[2] * nu_r[2],
+        d[3] * nu_r[3],
+        d[4] * nu_r[4],
+        d[5] * nu_r[5],
+    )
+}
+
+/// Hull lift and drag in the vertical plane (Beard & McLain 2012; Fossen's
+/// `forceLiftDrag`), acting at CO:
+/// F_D = ½ ρ U_rv² S C_D, F_L = ½ ρ U_rv² S C_L, C_D = C_D0 + C_L² / (π e AR),
+/// rotated from flow to body axes by the angle of attack α = atan2(w_r, u_r):
+/// X = −cos α F_D + sin α F_L, Z = −sin α F_D − cos α F_L.
+///
+/// Two deliberate departures from the reference, both invisible for small
+/// incidence and forward motion:
+/// - Lift C_L = C_Lα · ½ sin 2α instead of C_Lα α (relative difference
+///   −⅔ α², 0.2 % at 3°): it vanishes for broadside flow (α = ±90°) and is
+///   the same for flow from ahead or astern of the fore–aft symmetric hull,
+///   so a sinking or drifting vehicle gets no spurious lift.
+/// - The dynamic pressure uses the vertical-plane speed U_rv² = u_r² + w_r²,
+///   not U_r² (which includes v_r²): the flow angle is only defined in that
+///   plane, and sway drag is the cross-flow term's job. In a turn the
+///   difference is v_r²/U² (under 1 %).
+///
+/// Drag is along −(u_r, w_r) and lift normal to it, so the force never does
+/// positive work.
+pub fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
+    let (u, w) = (nu_r[0], nu_r[2]);
+    let h2 = u * u + w * w;
+    if h2 == 0.0 {
+        return Vector6::zeros();
+    }
+    let h = libm::sqrt(h2);
+    // sin α, cos α of α = atan2(w, u).
+    let (sa, ca) = (w / h, u / h);
+    let cl = model.cl_alpha_per_rad * sa * ca;
+    let cd = model.cd0
+        + cl * cl
+            / (core::f64::consts::PI * model.params.hull.oswald_efficiency * model.aspect_ratio);
+    let q = 0.5 * model.params.water.density_kg_m3 * h2 * model.reference_area_m2;
+    let (f_d, f_l) = (q * cd, q * cl);
+    Vector6::new(
+        -ca * f_d + sa * f_l,
+        0.0,
+        -sa * f_d - ca * f_l,
+        0.0,
+        0.0,
+        0.0,
+    )
+}
+
+/// Cross-flow drag in sway and yaw by strip theory (Fossen 2021, §6.7):
+/// Y = −½ ρ ∫ d C_d,2D |v_r + x r| (v_r + x r) dx, N = −½ ρ ∫ d C_d,2D x |v_r + x r| (v_r + x r) dx
+/// over the hull length, with the section height taken as the hull
+/// diameter d (cylinder-shaped hull, as in the reference), midpoint rule
+/// over [`CROSSFLOW_STRIPS`](super::model::CROSSFLOW_STRIPS) strips.
+pub fn crossflow_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
+    let (v, r) = (nu_r[1], nu_r[5]);
+    if v == 0.0 && r == 0.0 {
+        return Vector6::zeros();
+    }
+    let k = 0.5
+        * model.params.water.density_kg_m3
+        * model.params.hull.diameter_m
+        * model.params.hull.crossflow_drag_coefficient
+        * model.strip_dx_m;
+    let (mut y, mut n) = (0.0, 0.0);
+    for &x in &model.strip_x_m {
+        let s = v + x * r;
+        let f = s.abs() * s;
+        y -= f;
+        n -= x * f;
+    }
+    Vector6::new(0.0, k * y, 0.0, 0.0, 0.0, k * n)
+}
+
+/// g(η), restoring forces and moments of weight W at r_g and buoyancy B at
+/// r_b (Fossen 2021, eq. 4.6) from the roll and pitch angles
+/// (sin φ, cos φ, sin θ, cos θ).
+pub fn restoring(model: &VehicleModel, sphi: f64, cphi: f64, sth: f64, cth: f64) -> Vector6<f64> {
+    let (w, b) = (model.weight_n, model.buoyancy_n);
+    let (rg, rb) = (&model.r_g, &model.r_b);
+    let wb = w - b;
+    let mx = rg.x * w - rb.x * b;
+    let my = rg.y * w - rb.y * b;
+    let mz = rg.z * w - rb.z * b;
+    Vector6::new(
+        wb * sth,
+        -wb * cth * sphi,
+        -wb * cth * cphi,
+        -my * cth * cphi + mz * cth * sphi,
+        mz * sth + mx * cth * cphi,
+        -mx * cth * sphi - my * sth,
+    )
+}
+
+/// Open-water propeller thrust T [N] and torque Q [N m] at shaft speed
+/// `n_rpm` and advance speed `va_mps`:
+/// T = ρ D⁴ K_T(J) |n| n, Q = ρ D⁵ K_Q(J) |n| n with n in rev/s and
+/// K(J) linear in J = V_a/(n D) between K(0) and K(J_max) (Allen et al.
+/// 2000; Fossen's REMUS 100). Written as ρ D⁴ (K_T0 |n| n + s_T (V_a/D) |n|)
+/// so it is finite at n = 0. In reverse (n < 0) only K_T0, K_Q0 are used.
+pub fn propeller_thrust_torque(model: &VehicleModel, n_rpm: f64, va_mps: f64) -> (f64, f64) {
+    let p = &model.params.propeller;
+    let rho = model.params.water.density_kg_m3;
+    let n = n_rpm / 60.0;
+    let d = p.diameter_m;
+    let d4 = d * d * d * d;
+    if n > 0.0 {
+        let kt_slope = (p.kt_at_j_max - p.kt_0) / p.j_max;
+        let kq_slope = (p.kq_at_j_max - p.kq_0) / p.j_max;
+        let j_n = va_mps / d; // J · n
+        let t = rho * d4 * (p.kt_0 * n * n + kt_slope * j_n * n);
+        let q = rho * d4 * d * (p.kq_0 * n * n + kq_slope * j_n * n);
+        (t, q)
+    } else {
+        let t = rho * d4 * p.kt_0 * n.abs() * n;
+        let q = rho * d4 * d * p.kq_0 * n.abs() * n;
+        (t, q)
+    }
+}
+
+/// Forces of the tail rudder (deflection `delta_r_rad`) and stern planes
+/// (`delta_s_rad`) at relative velocity ν_r:
+/// - rudder: Y_r = −½ ρ U_rh² A_r C_Lδ,r δ_r at x_r, so N = x_r Y_r;
+///   drag X_r = −½ ρ U_rh² A_r C_Lδ,r δ_r²; U_rh² = u_r² + v_r²;
+/// - stern: Z_s = −½ ρ U_rv² A_s C_Lδ,s δ_s at x_s, so M = −x_s Z_s;
+///   drag X_s = −½ ρ U_rv² A_s C_Lδ,s δ_s²; U_rv² = u_r² + w_r².
+///
+/// Signs: with the fins aft (x < 0), a positive rudder angle gives a
+/// positive yaw moment (turn to starboard, ψ increasing), a positive stern
+/// angle a negative pitch moment (nose down).
+pub fn fin_forces(
+    model: &VehicleModel,
+    nu_r: &Vector6<f64>,
+    delta_r_rad: f64,
+    delta_s_rad: f64,
+) -> Vector6<f64> {
+    let rho = model.params.water.density_kg_m3;
+    let (u, v, w) = (nu_r[0], nu_r[1], nu_r[2]);
+    let (r, s) = (&model.params.rudder, &model.params.stern);
+    let qr = 0.5 * rho * (u * u + v * v) * r.area_m2 * r.lift_slope_per_rad;
+    let qs = 0.5 * rho * (u * u + w * w) * s.area_m2 * s.lift_slope_per_rad;
+    let y_r = -qr * delta_r_rad;
+    let z_s = -qs * delta_s_rad;
+    let x_fins = -qr * delta_r_rad * delta_r_rad - qs * delta_s_rad * delta_s_rad;
+    Vector6::new(x_fins, y_r, z_s, 0.0, -s.x_m * z_s, r.x_m * y_r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vehicle::VehicleParams;
+
+    fn remus() -> VehicleModel {
+        let p: VehicleParams = ron::from_str(include_str!("../../models/remus100.ron")).unwrap();
+        VehicleModel::new(&p).unwrap()
+    }
+
+    #[test]
+    fn coriolis_terms_do_no_work() {
+        let m = remus();
+        let nu = Vector6::new(1.3, -0.2, 0.15, 0.3, -0.1, 0.25);
+        let crb = coriolis_matrix(m.rigid_body_mass_matrix(), &nu);
+        let ca = added_mass_coriolis(&m, &nu);
+        assert!((crb + crb.transpose()).abs().max() < 1e-12);
+        assert!((ca + ca.transpose()).abs().max() < 1e-12);
+        assert!((nu.dot(&(crb * nu))).abs() < 1e-12);
+        assert!((nu.dot(&(ca * nu))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rigid_body_coriolis_is_newton_in_a_rotating_frame() {
+        // With the CG at CO, C_RB(ν)ν = [m ω × v ; ω × (I ω)].
+        let mut p: VehicleParams =
+            ron::from_str(include_str!("../../models/remus100.ron")).unwrap();
+        p.hull.cg_m = [0.0, 0.0, 1e-9];
+        let m = VehicleModel::new(&p).unwrap();
+        let nu = Vector6::new(1.3, -0.2, 0.15, 0.3, -0.1, 0.25);
+        let got = coriolis_matrix(m.rigid_body_mass_matrix(), &nu) * nu;
+        let v = Vector3::new(nu[0], nu[1], nu[2]);
+        let om = Vector3::new(nu[3], nu[4], nu[5]);
+        let i = m.inertia_cg_kg_m2();
+        let lin = m.mass_kg() * om.cross(&v);
+        let ang = om.cross(&Vector3::new(i.x * om.x, i.y * om.y, i.z * om.z));
+        for k in 0..3 {
+            assert!((got[k] - lin[k]).abs() < 1e-6, "{got} {lin}");
+            assert!((got[k + 3] - ang[k]).abs() < 1e-6, "{got} {ang}");
+        }
+    }
+
+    #[test]
+    fn hull_drag_opposes_relative_flow_and_lift_resists_incidence() {
+        let m = remus();
+        for &(u, w) in &[
+            (2.0, 0.1),
+            (-2.0, 0.1),
+            (2.0, -0.3),
+            (-1.0, -0.2),
+            (0.0, 0.5),
+        ] {
+            let nu = Vector6::new(u, 0.0, w, 0.0, 0.0, 0.0);
+            let f = hull_lift_drag(&m, &nu);
+            // Dissipative: the force never does positive work on the flow.
+            assert!(f[0] * u + f[2] * w <= 1e-12, "{u} {w}: {f}");
+            // The heave force opposes the heave velocity (lift and drag both).
+            assert!(f[2] * w < 0.0, "{u} {w}: {f}");
+        }
+        // Fore–aft symmetric hull: reversing the flow mirrors the force.
+        let a = hull_lift_drag(&m, &Vector6::new(2.0, 0.0, 0.1, 0.0, 0.0, 0.0));
+        let b = hull_lift_drag(&m, &Vector6::new(-2.0, 0.0, 0.1, 0.0, 0.0, 0.0));
+        assert!((a[0] + b[0]).abs() < 1e-12 && (a[2] - b[2]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn crossflow_of_pure_sway_matches_the_closed_form() {
+        // Pure sway: Y = −½ ρ d C_d L |v| v, N = 0 by symmetry.
+        let m = remus();
+        let v = 0.4;
+        let f = crossflow_drag(&m, &Vector6::new(0.0, v, 0.0, 0.0, 0.0, 0.0));
+        let expect = -0.5 * 1026.0 * 0.19 * 1.2 * 1.6 * v * v;
+        assert!((f[1] - expect).abs() < 1e-9 && f[5].abs() < 1e-12, "{f}");
+        // Pure yaw: N = −½ ρ d C_d |r| r ∫ |x|³ dx = −½ ρ d C_d |r| r L⁴/32;
+        // the midpoint rule with n = 10 strips per half-length underestimates
+        // ∫₀^a x³ dx by exactly 1/(2n²) = 0.5 %.
+        let r = 0.3;
+        let f = crossflow_drag(&m, &Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, r));
+        let expect = -0.5 * 1026.0 * 0.19 * 1.2 * r * r * 1.6f64.powi(4) / 32.0;
+        assert!(
+            (f[5] / expect - 0.995).abs() < 1e-12 && f[1].abs() < 1e-12,
+            "{f}"
+        );
+    }
+
+    #[test]
+    fn propeller_curve_is_continuous_and_matches_kt() {
+        let m = remus();
+        // At the design point J = J_max, K_T = K_T,max.
+        let n_rps = 1525.0 / 60.0;
+        let va = 0.6632 * n_rps * 0.14;
+        let (t, q) = propeller_thrust_torque(&m, 1525.0, va);
+        let rho_d4 = 1026.0 * 0.14f64.powi(4);
+        assert!((t - rho_d4 * 0.1798 * n_rps * n_rps).abs() < 1e-9);
+        assert!((q - rho_d4 * 0.14 * 0.0312 * n_rps * n_rps).abs() < 1e-9);
+        // Bollard (J = 0) and reverse.
+        let (t0, _) = propeller_thrust_torque(&m, 1525.0, 0.0);
+        let (tr, _) = propeller_thrust_torque(&m, -1525.0, 0.0);
+        assert!((t0 - rho_d4 * 0.4566 * n_rps * n_rps).abs() < 1e-9 && (tr + t0).abs() < 1e-9);
+        assert_eq!(propeller_thrust_torque(&m, 0.0, 2.0), (0.0, 0.0));
+    }
+
+    #[test]
+    fn restoring_moment_rights_the_vehicle() {
+        let m = remus();
+        let phi: f64 = 0.2;
+        let th: f64 = -0.1;
+        let g = restoring(&m, phi.sin(), phi.cos(), th.sin(), th.cos());
+        // g enters as −g: moments opposing the heel and trim.
+        assert!(g[3] > 0.0 && g[4] < 0.0, "{g}");
+        assert!(g[0].abs() + g[1].abs() + g[2].abs() < 1e-12, "neutral: {g}");
+    }
+
+    #[test]
+    fn fins_turn_to_starboard_and_pitch_nose_down_for_positive_angles() {
+        let m = remus();
+        let nu = Vector6::new(2.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let f = fin_forces(&m, &nu, 0.1, 0.1);
+        assert!(f[5] > 0.0 && f[4] < 0.0 && f[0] < 0.0, "{f}");
+        let lift = 0.5 * 1026.0 * 4.0 * 0.0133 * 0.5 * 0.1;
+        assert!((f[5] - 0.8 * lift).abs() < 1e-9, "{f}");
+    }
+}
