@@ -96,10 +96,18 @@ pub fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64>
 }
 
 /// Cross-flow drag in sway and yaw by strip theory (Fossen 2021, §6.7):
-/// Y = −½ ρ ∫ d C_d,2D |v_r + x r| (v_r + x r) dx, N = −½ ρ ∫ d C_d,2D x |v_r + x r| (v_r + x r) dx
-/// over the hull length, with the section height taken as the hull
-/// diameter d (cylinder-shaped hull, as in the reference), midpoint rule
-/// over [`CROSSFLOW_STRIPS`](super::model::CROSSFLOW_STRIPS) strips.
+/// each section of the hull sees the local cross-flow v_r + x r and feels
+/// the 2-D drag ½ ρ d C_d,2D |v_r + x r| (v_r + x r) per metre, so
+///
+/// Y = −½ ρ d C_d,2D ∫ |v_r + x r| (v_r + x r) dx,
+/// N = −½ ρ d C_d,2D ∫ x |v_r + x r| (v_r + x r) dx, x ∈ [−L/2, L/2],
+///
+/// with the section height taken as the hull diameter d (cylinder-shaped
+/// hull, as in the reference). The strip integral is evaluated in closed
+/// form — the limit of infinitely many strips — rather than as a sum over a
+/// few strips (Fossen sums 21 points of width L/20): exact, cheaper, and
+/// smooth where the pivot point x = −v_r/r crosses a strip, which keeps RK4
+/// at fourth order through turns.
 pub fn crossflow_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
     let (v, r) = (nu_r[1], nu_r[5]);
     if v == 0.0 && r == 0.0 {
@@ -108,16 +116,34 @@ pub fn crossflow_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64>
     let k = 0.5
         * model.params.water.density_kg_m3
         * model.params.hull.diameter_m
-        * model.params.hull.crossflow_drag_coefficient
-        * model.strip_dx_m;
-    let (mut y, mut n) = (0.0, 0.0);
-    for &x in &model.strip_x_m {
-        let s = v + x * r;
-        let f = s.abs() * s;
-        y -= f;
-        n -= x * f;
+        * model.params.hull.crossflow_drag_coefficient;
+    let (i0, i1) = crossflow_integrals(v, r, model.a_m);
+    Vector6::new(0.0, -k * i0, 0.0, 0.0, 0.0, -k * i1)
+}
+
+/// I₀ = ∫ |s| s dx and I₁ = ∫ x |s| s dx over x ∈ [−a, a], s = v + r x.
+///
+/// - No sign change along the hull (|v| ≥ |r| a): |s| s = sgn(v) s², so
+///   I₀ = sgn(v) (2a v² + ⅔ a³ r²), I₁ = sgn(v) · 4/3 a³ v r.
+/// - Pivot on the hull (|v| < |r| a, so r ≠ 0): with s₁,₂ = v ∓ r a,
+///   G(s) = s²|s|/3 and H(s) = s³|s|/4 (antiderivatives of |s| s and
+///   |s| s²), I₀ = (G(s₂) − G(s₁))/r, I₁ = (H(s₂) − H(s₁) − v (G(s₂) − G(s₁)))/r².
+///   s₁ and s₂ have opposite signs here, so the differences do not cancel.
+fn crossflow_integrals(v: f64, r: f64, a: f64) -> (f64, f64) {
+    let a3 = a * a * a;
+    if v.abs() >= r.abs() * a {
+        let sg = if v >= 0.0 { 1.0 } else { -1.0 };
+        (
+            sg * (2.0 * a * v * v + 2.0 / 3.0 * a3 * r * r),
+            sg * 4.0 / 3.0 * a3 * v * r,
+        )
+    } else {
+        let g = |s: f64| s * s * s.abs() / 3.0;
+        let h = |s: f64| s * s * s * s.abs() / 4.0;
+        let (s1, s2) = (v - r * a, v + r * a);
+        let dg = g(s2) - g(s1);
+        (dg / r, (h(s2) - h(s1) - v * dg) / (r * r))
     }
-    Vector6::new(0.0, k * y, 0.0, 0.0, 0.0, k * n)
 }
 
 /// g(η), restoring forces and moments of weight W at r_g and buoyancy B at
@@ -259,23 +285,38 @@ mod tests {
     }
 
     #[test]
-    fn crossflow_of_pure_sway_matches_the_closed_form() {
+    fn crossflow_matches_a_fine_strip_sum() {
         // Pure sway: Y = −½ ρ d C_d L |v| v, N = 0 by symmetry.
         let m = remus();
-        let v = 0.4;
-        let f = crossflow_drag(&m, &Vector6::new(0.0, v, 0.0, 0.0, 0.0, 0.0));
-        let expect = -0.5 * 1026.0 * 0.19 * 1.2 * 1.6 * v * v;
-        assert!((f[1] - expect).abs() < 1e-9 && f[5].abs() < 1e-12, "{f}");
-        // Pure yaw: N = −½ ρ d C_d |r| r ∫ |x|³ dx = −½ ρ d C_d |r| r L⁴/32;
-        // the midpoint rule with n = 10 strips per half-length underestimates
-        // ∫₀^a x³ dx by exactly 1/(2n²) = 0.5 %.
-        let r = 0.3;
-        let f = crossflow_drag(&m, &Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, r));
-        let expect = -0.5 * 1026.0 * 0.19 * 1.2 * r * r * 1.6f64.powi(4) / 32.0;
-        assert!(
-            (f[5] / expect - 0.995).abs() < 1e-12 && f[1].abs() < 1e-12,
-            "{f}"
-        );
+        let k = 0.5 * 1026.0 * 0.19 * 1.2;
+        let f = crossflow_drag(&m, &Vector6::new(0.0, 0.4, 0.0, 0.0, 0.0, 0.0));
+        assert!((f[1] + k * 1.6 * 0.16).abs() < 1e-12 && f[5] == 0.0, "{f}");
+        // Pure yaw: N = −½ ρ d C_d |r| r ∫ |x|³ dx = −½ ρ d C_d |r| r L⁴/32.
+        let f = crossflow_drag(&m, &Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, -0.3));
+        assert!((f[5] - k * 0.09 * 1.6f64.powi(4) / 32.0).abs() < 1e-12 && f[1] == 0.0);
+        // Anything, pivot on or off the hull: a 200 000-strip midpoint sum.
+        for &(v, r) in &[
+            (0.3, 0.1),
+            (-0.2, 0.5),
+            (0.05, -0.4),
+            (0.4, -0.5),
+            (-0.1, -0.125),
+        ] {
+            let n = 200_000;
+            let dx = 1.6 / n as f64;
+            let (mut y, mut nn) = (0.0, 0.0);
+            for i in 0..n {
+                let x = -0.8 + (i as f64 + 0.5) * dx;
+                let s = v + x * r;
+                y -= k * s.abs() * s * dx;
+                nn -= k * x * s.abs() * s * dx;
+            }
+            let f = crossflow_drag(&m, &Vector6::new(0.0, v, 0.0, 0.0, 0.0, r));
+            assert!(
+                (f[1] - y).abs() < 1e-8 && (f[5] - nn).abs() < 1e-8,
+                "{v} {r}: {f} vs {y} {nn}"
+            );
+        }
     }
 
     #[test]

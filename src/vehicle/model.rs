@@ -9,9 +9,6 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use super::params::VehicleParams;
 use crate::FieldError;
 
-/// Number of strips of the cross-flow drag integral along the hull.
-pub const CROSSFLOW_STRIPS: usize = 20;
-
 /// Lamb's k-factors of a prolate spheroid with semi-axes a > b = c
 /// (Lamb 1932; Fossen 2021, §8.4.2), from the eccentricity
 /// e = √(1 − (b/a)²):
@@ -90,9 +87,6 @@ pub struct VehicleModel {
     pub(crate) cd0: f64,
     pub(crate) aspect_ratio: f64,
     pub(crate) cl_alpha_per_rad: f64,
-    /// Strip centres x_i along the hull [m] and their width [m].
-    pub(crate) strip_x_m: [f64; CROSSFLOW_STRIPS],
-    pub(crate) strip_dx_m: f64,
 }
 
 impl VehicleModel {
@@ -149,7 +143,7 @@ impl VehicleModel {
         // Metacentric restoring in roll and pitch, linearised g(η):
         // ∂g₄/∂φ = ∂g₅/∂θ = z_g W − z_b B; ω = √(that / M_ii).
         let gm = r_g.z * weight - r_b.z * buoyancy;
-        if !(gm > 0.0) {
+        if gm.is_nan() || gm <= 0.0 {
             return Err(FieldError::new(
                 "hull.cg_m[2]",
                 format!(
@@ -180,12 +174,6 @@ impl VehicleModel {
             core::f64::consts::PI * aspect / (1.0 + libm::sqrt(1.0 + 0.25 * aspect * aspect));
         let cd0 = p.hull.axial_drag_coefficient * core::f64::consts::PI * b * b / area;
 
-        let dx = p.hull.length_m / CROSSFLOW_STRIPS as f64;
-        let mut strip_x = [0.0; CROSSFLOW_STRIPS];
-        for (i, x) in strip_x.iter_mut().enumerate() {
-            *x = -a + (i as f64 + 0.5) * dx;
-        }
-
         let model = VehicleModel {
             params: params.clone(),
             a_m: a,
@@ -209,8 +197,6 @@ impl VehicleModel {
             cd0,
             aspect_ratio: aspect,
             cl_alpha_per_rad: cl_alpha,
-            strip_x_m: strip_x,
-            strip_dx_m: dx,
         };
         Ok(model)
     }
@@ -417,7 +403,7 @@ mod tests {
         let m = remus();
         let mrb = m.rigid_body_mass_matrix();
         assert!((mrb - mrb.transpose()).abs().max() < 1e-12);
-        assert!(m.mass_matrix().clone().cholesky().is_some());
+        assert!((*m.mass_matrix()).cholesky().is_some());
         // CG offset couples surge–pitch and sway–roll by ±m z_g.
         let mz = m.mass_kg() * 0.02;
         assert!((mrb[(0, 4)] - mz).abs() < 1e-12 && (mrb[(1, 3)] + mz).abs() < 1e-12);

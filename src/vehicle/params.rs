@@ -356,7 +356,8 @@ mod tests {
 
     #[test]
     fn meaningless_values_name_their_field() {
-        let cases: Vec<(fn(&mut VehicleParams), &str)> = vec![
+        type Edit = fn(&mut VehicleParams);
+        let cases: Vec<(Edit, &str)> = vec![
             (
                 |p| p.hull.mean_density_kg_m3 = -1026.0,
                 "hull.mean_density_kg_m3",
