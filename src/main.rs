@@ -53,7 +53,12 @@ enum Command {
         #[arg(long, value_name = "DEG", conflicts_with = "rudder_deg")]
         zigzag: Option<f64>,
         /// Ocean current: speed [m/s] @ direction it flows toward [deg]; 0.1@270 is west-going.
-        #[arg(long, value_name = "SPEED@DIR_DEG", value_parser = mauv::sim::maneuver::parse_current)]
+        #[arg(
+            long,
+            value_name = "SPEED@DIR_DEG",
+            allow_hyphen_values = true,
+            value_parser = mauv::sim::maneuver::parse_current
+        )]
         current: Option<mauv::vehicle::Current>,
         /// Simulated time [s].
         #[arg(long, default_value_t = 100.0)]

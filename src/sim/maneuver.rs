@@ -38,7 +38,7 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::kernel::SimDuration;
+use crate::kernel::{SimDuration, SimTime};
 use crate::output::plot::{write_svg, Chart, Series, Style};
 use crate::output::{atomic_write, temp_path};
 use crate::scenario::Source;
@@ -573,7 +573,7 @@ pub fn run(o: &ManeuverOptions) -> Result<ManeuverReport, Error> {
             plan.dt_s(),
             o.integrator,
         );
-        let t_s = (k * plan.dt_ns) as f64 * 1e-9;
+        let t_s = SimTime::from_nanos(k * plan.dt_ns).as_secs_f64();
         if let Err(e) = check_state(&model, &state, &name, t_s) {
             return Err(fail(o, &svg_path, csv, Error::from(e)));
         }
@@ -587,7 +587,7 @@ pub fn run(o: &ManeuverOptions) -> Result<ManeuverReport, Error> {
         }
     }
 
-    let duration_s = (plan.steps * plan.dt_ns) as f64 * 1e-9;
+    let duration_s = SimTime::from_nanos(plan.steps * plan.dt_ns).as_secs_f64();
     let window_s = (0.1 * duration_s).min(10.0);
     let t_from = duration_s - window_s;
     let window_from = samples
@@ -650,7 +650,7 @@ pub fn run(o: &ManeuverOptions) -> Result<ManeuverReport, Error> {
 
 impl Plan {
     fn dt_s(&self) -> f64 {
-        self.dt_ns as f64 * 1e-9
+        SimDuration::from_nanos(self.dt_ns).as_secs_f64()
     }
 }
 

@@ -306,8 +306,8 @@ impl FinParams {
                 "fins at the body origin give no moment; expected x_m != 0",
             ));
         }
-        in_range("angle_min_deg", self.angle_min_deg, -90.0, 0.0)?;
-        in_range("angle_max_deg", self.angle_max_deg, 0.0, 90.0)?;
+        finite("angle_min_deg", self.angle_min_deg)?;
+        finite("angle_max_deg", self.angle_max_deg)?;
         if self.angle_max_deg <= self.angle_min_deg {
             return Err(FieldError::new(
                 "angle_max_deg",
@@ -317,6 +317,9 @@ impl FinParams {
                 ),
             ));
         }
+        // Zero deflection must be reachable, and a fin beyond 90° is not a fin.
+        in_range("angle_min_deg", self.angle_min_deg, -90.0, 0.0)?;
+        in_range("angle_max_deg", self.angle_max_deg, 0.0, 90.0)?;
         positive("time_constant_s", self.time_constant_s)
     }
 
