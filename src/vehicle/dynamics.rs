@@ -87,11 +87,8 @@ impl Current {
 
     /// v_c^n = V_c (cos β_c, sin β_c, 0), the current's NED velocity [m/s].
     pub fn ned_velocity_mps(&self) -> Vector3<f64> {
-        Vector3::new(
-            self.speed_mps * libm::cos(self.toward_rad),
-            self.speed_mps * libm::sin(self.toward_rad),
-            0.0,
-        )
+        let (s, c) = libm::sincos(self.toward_rad);
+        Vector3::new(self.speed_mps * c, self.speed_mps * s, 0.0)
     }
 }
 
@@ -160,13 +157,16 @@ pub struct Attitude {
 impl Attitude {
     /// From η's angles.
     pub fn of(eta: &Vector6<f64>) -> Attitude {
+        let (sphi, cphi) = libm::sincos(eta[3]);
+        let (sth, cth) = libm::sincos(eta[4]);
+        let (spsi, cpsi) = libm::sincos(eta[5]);
         Attitude {
-            sphi: libm::sin(eta[3]),
-            cphi: libm::cos(eta[3]),
-            sth: libm::sin(eta[4]),
-            cth: libm::cos(eta[4]),
-            spsi: libm::sin(eta[5]),
-            cpsi: libm::cos(eta[5]),
+            sphi,
+            cphi,
+            sth,
+            cth,
+            spsi,
+            cpsi,
         }
     }
 
@@ -232,7 +232,11 @@ pub fn ned_velocity_mps(state: &VehicleState) -> Vector3<f64> {
 
 /// ν_c = (R(Θ)ᵀ v_c^n, 0, 0, 0), the current in the body frame [m/s].
 pub fn current_in_body(att: &Attitude, current: &Current) -> Vector6<f64> {
-    let c = att.rotation().transpose() * current.ned_velocity_mps();
+    current_ned_in_body(&att.rotation(), &current.ned_velocity_mps())
+}
+
+fn current_ned_in_body(rotation: &Matrix3<f64>, vc_ned: &Vector3<f64>) -> Vector6<f64> {
+    let c = rotation.transpose() * vc_ned;
     Vector6::new(c.x, c.y, c.z, 0.0, 0.0, 0.0)
 }
 
@@ -277,9 +281,21 @@ pub fn derivative(
     command: &Command,
     current: &Current,
 ) -> StateDerivative {
+    derivative_in(model, state, command, &current.ned_velocity_mps())
+}
+
+/// [`derivative`] with the current given as its NED velocity v_c^n [m/s]
+/// (the integrators compute it once per step, not once per stage).
+pub(crate) fn derivative_in(
+    model: &VehicleModel,
+    state: &VehicleState,
+    command: &Command,
+    vc_ned: &Vector3<f64>,
+) -> StateDerivative {
     let att = Attitude::of(&state.eta);
+    let rotation = att.rotation();
     let nu = &state.nu;
-    let nu_c = current_in_body(&att, current);
+    let nu_c = current_ned_in_body(&rotation, vc_ned);
     let nu_r = nu - nu_c;
     // ν̇_c = −ω × ν_c,1 = ν_c,1 × ω.
     let vc = Vector3::new(nu_c[0], nu_c[1], nu_c[2]);
@@ -289,10 +305,11 @@ pub fn derivative(
     let act = actual(model, &state.actuators);
     let u_r = libm::sqrt(nu_r[0] * nu_r[0] + nu_r[1] * nu_r[1] + nu_r[2] * nu_r[2]);
     let tau = external_forces(model, &nu_r, &act);
-    let c = forces::coriolis_matrix(&model.m_rb, &nu_r) + forces::added_mass_coriolis(model, &nu_r);
+    let c = forces::coriolis_force(&model.m_rb, &nu_r)
+        + forces::added_mass_coriolis_force(model, &nu_r);
     let d = forces::linear_damping(model, &nu_r, u_r);
     let g = forces::restoring(model, att.sphi, att.cphi, att.sth, att.cth);
-    let tau_sum = tau - c * nu_r - d - g;
+    let tau_sum = tau - c - d - g;
     let mut nu_dot = model.m_inv * tau_sum;
     nu_dot[0] += vc_dot.x;
     nu_dot[1] += vc_dot.y;
@@ -305,8 +322,10 @@ pub fn derivative(
         stern_rad: (cmd.stern_rad - state.actuators.stern_rad) / p.stern.time_constant_s,
         rpm: (cmd.rpm - state.actuators.rpm) / p.propeller.time_constant_s,
     };
+    let v = rotation * Vector3::new(nu[0], nu[1], nu[2]);
+    let w = att.euler_rate_matrix() * Vector3::new(nu[3], nu[4], nu[5]);
     StateDerivative {
-        eta_dot: att.eta_dot(nu),
+        eta_dot: Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z),
         nu_dot,
         actuators_dot,
     }

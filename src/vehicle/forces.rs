@@ -36,6 +36,38 @@ pub fn added_mass_coriolis(model: &VehicleModel, nu_r: &Vector6<f64>) -> Matrix6
     c
 }
 
+/// C(ν) ν for a symmetric mass matrix M without forming C:
+/// with t = M ν = (t₁, t₂), C(ν) ν = [ν₂ × t₁ ; ν₁ × t₁ + ν₂ × t₂]
+/// (since −S(a) b = b × a). The hot-path form of [`coriolis_matrix`].
+pub fn coriolis_force(m_sym: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
+    let t = m_sym * nu;
+    let t1 = Vector3::new(t[0], t[1], t[2]);
+    let t2 = Vector3::new(t[3], t[4], t[5]);
+    let n1 = Vector3::new(nu[0], nu[1], nu[2]);
+    let n2 = Vector3::new(nu[3], nu[4], nu[5]);
+    let f = n2.cross(&t1);
+    let g = n1.cross(&t1) + n2.cross(&t2);
+    Vector6::new(f.x, f.y, f.z, g.x, g.y, g.z)
+}
+
+/// C_A(ν_r) ν_r with the Munk entries removed ([`added_mass_coriolis`]),
+/// without forming the matrix: the full product minus the removed
+/// entries' contributions, which with t₁ = (M_A ν_r)₁ are
+/// C₀₄ = t₁z, C₀₅ = −t₁y, C₁₅ = t₁x, C₂₄ = −t₁x, C₄₀ = −t₁z, C₄₂ = t₁x,
+/// C₅₀ = t₁y, C₅₁ = −t₁x.
+pub fn added_mass_coriolis_force(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
+    let n = nu_r;
+    let t = model.m_a * n;
+    let (tx, ty, tz) = (t[0], t[1], t[2]);
+    let mut f = coriolis_force(&model.m_a, n);
+    f[0] -= tz * n[4] - ty * n[5];
+    f[1] -= tx * n[5];
+    f[2] -= -tx * n[4];
+    f[4] -= -tz * n[0] + tx * n[2];
+    f[5] -= ty * n[0] - tx * n[1];
+    f
+}
+
 /// D(ν_r) ν_r for the linear damping of [`DampingParams`](super::DampingParams),
 /// the surge and sway terms reduced by exp(−k_U U_r).
 pub fn linear_damping(model: &VehicleModel, nu_r: &Vector6<f64>, u_r_mps: f64) -> Vector6<f64> {
@@ -239,6 +271,22 @@ mod tests {
         assert!((ca + ca.transpose()).abs().max() < 1e-12);
         assert!((nu.dot(&(crb * nu))).abs() < 1e-12);
         assert!((nu.dot(&(ca * nu))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn matrix_free_coriolis_equals_the_matrix_form() {
+        let m = remus();
+        for nu in [
+            Vector6::new(1.3, -0.2, 0.15, 0.3, -0.1, 0.25),
+            Vector6::new(-0.4, 0.7, -0.3, -0.2, 0.5, -0.6),
+        ] {
+            let a = coriolis_matrix(m.rigid_body_mass_matrix(), &nu) * nu;
+            let b = coriolis_force(m.rigid_body_mass_matrix(), &nu);
+            assert!((a - b).abs().max() < 1e-12, "{a} {b}");
+            let a = added_mass_coriolis(&m, &nu) * nu;
+            let b = added_mass_coriolis_force(&m, &nu);
+            assert!((a - b).abs().max() < 1e-12, "{a} {b}");
+        }
     }
 
     #[test]

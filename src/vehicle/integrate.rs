@@ -9,7 +9,7 @@ use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use super::dynamics::{derivative, Actuators, Command, Current, StateDerivative, VehicleState};
+use super::dynamics::{derivative_in, Actuators, Command, Current, StateDerivative, VehicleState};
 use super::model::VehicleModel;
 
 /// Which integrator advances the state.
@@ -114,16 +114,17 @@ pub fn step(
     dt_s: f64,
     integrator: Integrator,
 ) -> VehicleState {
+    let vc = current.ned_velocity_mps();
     let mut next = match integrator {
         Integrator::Rk4 => {
-            let k1 = derivative(model, state, command, current);
-            let k2 = derivative(model, &advanced(state, &k1, 0.5 * dt_s), command, current);
-            let k3 = derivative(model, &advanced(state, &k2, 0.5 * dt_s), command, current);
-            let k4 = derivative(model, &advanced(state, &k3, dt_s), command, current);
+            let k1 = derivative_in(model, state, command, &vc);
+            let k2 = derivative_in(model, &advanced(state, &k1, 0.5 * dt_s), command, &vc);
+            let k3 = derivative_in(model, &advanced(state, &k2, 0.5 * dt_s), command, &vc);
+            let k4 = derivative_in(model, &advanced(state, &k3, dt_s), command, &vc);
             advanced(state, &rk4_average(&k1, &k2, &k3, &k4), dt_s)
         }
         Integrator::Euler => {
-            let d = derivative(model, state, command, current);
+            let d = derivative_in(model, state, command, &vc);
             let mut n = advanced(state, &d, dt_s);
             // η from the new ν, with J evaluated at the old η.
             n.eta = state.eta + super::dynamics::eta_dot(&state.eta, &n.nu) * dt_s;
