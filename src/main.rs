@@ -29,6 +29,10 @@ enum Command {
     /// Maneuvering test of one vehicle model from rest: straight run,
     /// turning circle (constant rudder) or Kempf zigzag; writes a CSV row
     /// every --every seconds and the track as an SVG next to it.
+    ///
+    /// If the state blows up (exit 1) the rows so far are written to
+    /// FILE.csv.partial, ending in a `# INCOMPLETE: reason` line, and no
+    /// FILE.csv or FILE.svg is left.
     Maneuver {
         /// Vehicle model file (.ron), e.g. models/remus100.ron.
         model: std::path::PathBuf,

@@ -5,9 +5,9 @@
 //!
 //! Outputs:
 //! - `FILE.csv`, one row every `every_s` (and at t = 0), header
-//!   `t,x,y,z,phi,theta,psi,u,v,w,p,q,r,rudder,stern,rpm`: time [s], η
-//!   [m, rad], ν [m/s, rad/s], the *actual* (lagged) rudder and stern-plane
-//!   angles [rad] and shaft speed [rpm]. Numbers are printed in Rust's
+//!   `t,x,y,z,phi,theta,psi,u,v,w,p,q,r,rudder,stern,rpm`: time \[s\], η
+//!   \[m, rad\], ν \[m/s, rad/s\], the *actual* (lagged) rudder and stern-plane
+//!   angles \[rad\] and shaft speed \[rpm\]. Numbers are printed in Rust's
 //!   shortest round-trip form, so the file is bit-reproducible.
 //! - `FILE.svg` (same stem), the track in the horizontal plane.
 //! - A [`ManeuverReport`]: steady speed over the last 10 s (or 10 % of the
@@ -56,24 +56,24 @@ pub const CSV_HEADER: &str = "t,x,y,z,phi,theta,psi,u,v,w,p,q,r,rudder,stern,rpm
 pub struct ManeuverOptions {
     /// Vehicle model file (.ron).
     pub model: PathBuf,
-    /// Commanded shaft speed [rpm].
+    /// Commanded shaft speed \[rpm\].
     pub rpm: f64,
-    /// Constant rudder command [deg] (positive: to starboard).
+    /// Constant rudder command \[deg\] (positive: to starboard).
     pub rudder_deg: f64,
-    /// Constant stern-plane command [deg] (positive: nose down).
+    /// Constant stern-plane command \[deg\] (positive: nose down).
     pub stern_deg: f64,
-    /// Kempf zigzag with this rudder angle and heading threshold [deg];
+    /// Kempf zigzag with this rudder angle and heading threshold \[deg\];
     /// excludes a nonzero `rudder_deg`.
     pub zigzag_deg: Option<f64>,
     /// Ocean current.
     pub current: Current,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration_s: f64,
-    /// Integration step [s].
+    /// Integration step \[s\].
     pub dt_s: f64,
     /// Integrator.
     pub integrator: Integrator,
-    /// Output row interval [s]; a multiple of `dt_s`.
+    /// Output row interval \[s\]; a multiple of `dt_s`.
     pub every_s: f64,
     /// Output CSV path; the SVG goes next to it with extension `.svg`.
     pub out: PathBuf,
@@ -103,26 +103,26 @@ impl ManeuverOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct TurningCircle {
     /// Diameter of the circle fitted over the last full turn, in the frame
-    /// moving with the water [m]; `None` if the run did not complete a
+    /// moving with the water \[m\]; `None` if the run did not complete a
     /// full turn after the first 180°.
     pub diameter_m: Option<f64>,
-    /// Time of the last full 360° of heading [s]; `None` as above.
+    /// Time of the last full 360° of heading \[s\]; `None` as above.
     pub period_s: Option<f64>,
-    /// Mean yaw rate over the final window [rad/s].
+    /// Mean yaw rate over the final window \[rad/s\].
     pub yaw_rate_rad_s: f64,
     /// 2 U_h / |r| over the final window, U_h the horizontal speed
-    /// through the water [m].
+    /// through the water \[m\].
     pub kinematic_diameter_m: f64,
-    /// Total heading change over the run [deg].
+    /// Total heading change over the run \[deg\].
     pub heading_change_deg: f64,
 }
 
 /// Outcome of a zigzag.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Zigzag {
-    /// Rudder angle and heading threshold δ [deg].
+    /// Rudder angle and heading threshold δ \[deg\].
     pub angle_deg: f64,
-    /// Overshoot angles after each completed rudder reversal [deg].
+    /// Overshoot angles after each completed rudder reversal \[deg\].
     pub overshoots_deg: Vec<f64>,
     /// Number of rudder reversals.
     pub reversals: usize,
@@ -135,9 +135,9 @@ pub struct ManeuverReport {
     pub model_name: String,
     /// Options echoed for the printout.
     pub integrator: Integrator,
-    /// Step [s].
+    /// Step \[s\].
     pub dt_s: f64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub duration_s: f64,
     /// Rows written (excluding the header).
     pub rows: usize,
@@ -145,15 +145,15 @@ pub struct ManeuverReport {
     pub csv_path: PathBuf,
     /// The SVG written.
     pub svg_path: PathBuf,
-    /// Length of the final averaging window [s].
+    /// Length of the final averaging window \[s\].
     pub window_s: f64,
-    /// Mean surge velocity u over the window [m/s].
+    /// Mean surge velocity u over the window \[m/s\].
     pub steady_surge_mps: f64,
-    /// Mean speed through the water |ν_r,1| over the window [m/s].
+    /// Mean speed through the water |ν_r,1| over the window \[m/s\].
     pub steady_speed_through_water_mps: f64,
-    /// Mean horizontal speed over ground over the window [m/s].
+    /// Mean horizontal speed over ground over the window \[m/s\].
     pub steady_speed_over_ground_mps: f64,
-    /// Final depth z [m].
+    /// Final depth z \[m\].
     pub final_depth_m: f64,
     /// For a constant nonzero rudder.
     pub turning: Option<TurningCircle>,
@@ -266,6 +266,9 @@ fn nanos(name: &str, s: f64) -> Result<u64, Error> {
     }
 }
 
+/// Most CSV rows one maneuver may write.
+pub const MAX_ROWS: u64 = 10_000_000;
+
 /// Checked option values in integer nanoseconds.
 struct Plan {
     dt_ns: u64,
@@ -305,6 +308,14 @@ fn plan(o: &ManeuverOptions, model: &VehicleModel) -> Result<Plan, Error> {
         return Err(input(format!(
             "--duration {} with --dt {}: {steps} steps is more than 2e8",
             o.duration_s, o.dt_s
+        )));
+    }
+    let rows = steps / (every_ns / dt_ns) + 1;
+    if rows > MAX_ROWS {
+        return Err(input(format!(
+            "--every {} with --duration {}: {rows} rows is more than {MAX_ROWS}; \
+             choose a larger --every",
+            o.every_s, o.duration_s
         )));
     }
     let pr = &p.propeller;
@@ -497,7 +508,7 @@ struct ZigzagState {
     sign: f64,
     reversals: usize,
     /// Largest heading excursion past the threshold since the last reversal,
-    /// in the direction of the turn before it [rad].
+    /// in the direction of the turn before it \[rad\].
     peak_rad: f64,
     overshoots_deg: Vec<f64>,
 }
@@ -514,7 +525,7 @@ impl ZigzagState {
     }
 
     /// Update with the heading deviation from the initial heading; returns
-    /// the rudder command [rad].
+    /// the rudder command \[rad\].
     fn rudder(&mut self, dev_rad: f64) -> f64 {
         if self.reversals > 0 {
             // After a reversal the heading keeps going in the direction of
@@ -541,7 +552,8 @@ pub fn run(o: &ManeuverOptions) -> Result<ManeuverReport, Error> {
     let svg_path = o.out.with_extension("svg");
     let name = model.name().to_string();
 
-    let mut csv = String::with_capacity(64 + 200 * (plan.steps / plan.row_stride + 1) as usize);
+    let expected_rows = (plan.steps / plan.row_stride + 1) as usize;
+    let mut csv = String::with_capacity(64 + 320 * expected_rows.min(100_000));
     csv.push_str(CSV_HEADER);
     csv.push('\n');
     let mut state = VehicleState::at_rest();

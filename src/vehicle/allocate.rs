@@ -19,8 +19,8 @@ use nalgebra::Vector6;
 use super::dynamics::{current_in_body, Attitude, Command, Current, VehicleState};
 use super::model::VehicleModel;
 
-/// Commands for a surge force `tau_surge_n` [N], pitch moment
-/// `tau_pitch_nm` [N m] and yaw moment `tau_yaw_nm` [N m], evaluated at the
+/// Commands for a surge force `tau_surge_n` \[N\], pitch moment
+/// `tau_pitch_nm` \[N m\] and yaw moment `tau_yaw_nm` \[N m\], evaluated at the
 /// velocity `state.nu`, taken as the velocity through the water (exact in
 /// still water; see [`allocate_in_current`] otherwise).
 pub fn allocate(
@@ -78,7 +78,7 @@ fn allocate_at(
     .saturated(model)
 }
 
-/// n [rev/s] with (1 − t) T(n, V_a) = `tau_n`.
+/// n \[rev/s\] with (1 − t) T(n, V_a) = `tau_n`.
 fn shaft_speed_rps(model: &VehicleModel, tau_n: f64, va_mps: f64) -> f64 {
     let p = &model.params.propeller;
     if !tau_n.is_finite() || tau_n == 0.0 {

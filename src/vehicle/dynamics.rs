@@ -18,11 +18,11 @@ use super::model::VehicleModel;
 /// The actual (lagged, saturated) state of the actuators.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Actuators {
-    /// δ_r, tail rudder angle [rad]; positive turns to starboard.
+    /// δ_r, tail rudder angle \[rad\]; positive turns to starboard.
     pub rudder_rad: f64,
-    /// δ_s, stern-plane angle [rad]; positive pitches the nose down.
+    /// δ_s, stern-plane angle \[rad\]; positive pitches the nose down.
     pub stern_rad: f64,
-    /// n, propeller shaft speed [rpm].
+    /// n, propeller shaft speed \[rpm\].
     pub rpm: f64,
 }
 
@@ -30,11 +30,11 @@ pub struct Actuators {
 /// lags after saturation at the model's limits.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Command {
-    /// Commanded shaft speed [rpm].
+    /// Commanded shaft speed \[rpm\].
     pub rpm: f64,
-    /// Commanded rudder angle δ_r,c [rad].
+    /// Commanded rudder angle δ_r,c \[rad\].
     pub rudder_rad: f64,
-    /// Commanded stern-plane angle δ_s,c [rad].
+    /// Commanded stern-plane angle δ_s,c \[rad\].
     pub stern_rad: f64,
 }
 
@@ -62,10 +62,10 @@ impl Command {
 /// An ocean current, constant and horizontal in NED.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Current {
-    /// V_c, speed [m/s].
+    /// V_c, speed \[m/s\].
     pub speed_mps: f64,
     /// β_c, the direction the water flows *toward*, clockwise from north
-    /// [rad]: 0 north-going, π/2 east-going, 3π/2 (270°) west-going.
+    /// \[rad\]: 0 north-going, π/2 east-going, 3π/2 (270°) west-going.
     pub toward_rad: f64,
 }
 
@@ -85,7 +85,7 @@ impl Current {
         }
     }
 
-    /// v_c^n = V_c (cos β_c, sin β_c, 0), the current's NED velocity [m/s].
+    /// v_c^n = V_c (cos β_c, sin β_c, 0), the current's NED velocity \[m/s\].
     pub fn ned_velocity_mps(&self) -> Vector3<f64> {
         let (s, c) = libm::sincos(self.toward_rad);
         Vector3::new(self.speed_mps * c, self.speed_mps * s, 0.0)
@@ -95,11 +95,11 @@ impl Current {
 /// The state of one vehicle.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct VehicleState {
-    /// η = (x, y, z, φ, θ, ψ): NED position of CO [m] (z down) and zyx
-    /// Euler angles roll, pitch, yaw [rad]; φ, ψ wrapped to [−π, π].
+    /// η = (x, y, z, φ, θ, ψ): NED position of CO \[m\] (z down) and zyx
+    /// Euler angles roll, pitch, yaw \[rad\]; φ, ψ wrapped to \[−π, π\].
     pub eta: Vector6<f64>,
-    /// ν = (u, v, w, p, q, r): body-frame linear velocity over ground [m/s]
-    /// and angular velocity [rad/s].
+    /// ν = (u, v, w, p, q, r): body-frame linear velocity over ground \[m/s\]
+    /// and angular velocity \[rad/s\].
     pub nu: Vector6<f64>,
     /// Actual actuator state.
     pub actuators: Actuators,
@@ -111,7 +111,7 @@ impl VehicleState {
         VehicleState::default()
     }
 
-    /// At rest at NED position `position_m` [m] with heading `psi_rad` [rad].
+    /// At rest at NED position `position_m` \[m\] with heading `psi_rad` \[rad\].
     pub fn at_rest_at(position_m: Vector3<f64>, psi_rad: f64) -> VehicleState {
         let mut s = VehicleState::default();
         s.eta[0] = position_m.x;
@@ -121,12 +121,12 @@ impl VehicleState {
         s
     }
 
-    /// NED position (x, y, z) [m].
+    /// NED position (x, y, z) \[m\].
     pub fn position_m(&self) -> Vector3<f64> {
         Vector3::new(self.eta[0], self.eta[1], self.eta[2])
     }
 
-    /// |(u, v, w)|, speed over ground [m/s].
+    /// |(u, v, w)|, speed over ground \[m/s\].
     pub fn speed_mps(&self) -> f64 {
         libm::sqrt(self.nu[0] * self.nu[0] + self.nu[1] * self.nu[1] + self.nu[2] * self.nu[2])
     }
@@ -135,11 +135,11 @@ impl VehicleState {
 /// dx/dt of a [`VehicleState`], component by component.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct StateDerivative {
-    /// η̇ = J(η) ν [m/s, rad/s].
+    /// η̇ = J(η) ν \[m/s, rad/s\].
     pub eta_dot: Vector6<f64>,
-    /// ν̇ [m/s², rad/s²].
+    /// ν̇ \[m/s², rad/s²\].
     pub nu_dot: Vector6<f64>,
-    /// Actuator rates [rad/s, rad/s, rpm/s].
+    /// Actuator rates \[rad/s, rad/s, rpm/s\].
     pub actuators_dot: Actuators,
 }
 
@@ -211,7 +211,7 @@ impl Attitude {
         )
     }
 
-    /// J(η) ν = [R(Θ) ν₁ ; T(Θ) ν₂].
+    /// J(η) ν = \[R(Θ) ν₁ ; T(Θ) ν₂\].
     pub fn eta_dot(&self, nu: &Vector6<f64>) -> Vector6<f64> {
         let v = self.rotation() * Vector3::new(nu[0], nu[1], nu[2]);
         let w = self.euler_rate_matrix() * Vector3::new(nu[3], nu[4], nu[5]);
@@ -219,18 +219,18 @@ impl Attitude {
     }
 }
 
-/// η̇ = J(η) ν: NED velocity [m/s] and Euler-angle rates [rad/s].
+/// η̇ = J(η) ν: NED velocity \[m/s\] and Euler-angle rates \[rad/s\].
 pub fn eta_dot(eta: &Vector6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     Attitude::of(eta).eta_dot(nu)
 }
 
-/// The NED velocity of the vehicle's CO, R(Θ) ν₁ [m/s] — what a neighbour
+/// The NED velocity of the vehicle's CO, R(Θ) ν₁ \[m/s\] — what a neighbour
 /// extrapolates with.
 pub fn ned_velocity_mps(state: &VehicleState) -> Vector3<f64> {
     Attitude::of(&state.eta).rotation() * Vector3::new(state.nu[0], state.nu[1], state.nu[2])
 }
 
-/// ν_c = (R(Θ)ᵀ v_c^n, 0, 0, 0), the current in the body frame [m/s].
+/// ν_c = (R(Θ)ᵀ v_c^n, 0, 0, 0), the current in the body frame \[m/s\].
 pub fn current_in_body(att: &Attitude, current: &Current) -> Vector6<f64> {
     current_ned_in_body(&att.rotation(), &current.ned_velocity_mps())
 }
@@ -284,7 +284,7 @@ pub fn derivative(
     derivative_in(model, state, command, &current.ned_velocity_mps())
 }
 
-/// [`derivative`] with the current given as its NED velocity v_c^n [m/s]
+/// [`derivative`] with the current given as its NED velocity v_c^n \[m/s\]
 /// (the integrators compute it once per step, not once per stage).
 pub(crate) fn derivative_in(
     model: &VehicleModel,

@@ -1,6 +1,6 @@
 //! The generalized forces of M ν̇_r + C(ν_r) ν_r + D(ν_r) ν_r + g(η) = τ,
 //! one pure function per physical effect. All vectors are in the body frame
-//! about CO: forces (X, Y, Z) [N], moments (K, M, N) [N m].
+//! about CO: forces (X, Y, Z) \[N\], moments (K, M, N) \[N m\].
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
@@ -8,7 +8,7 @@ use super::model::{skew, VehicleModel};
 
 /// C(ν) of a 6×6 mass matrix M by the Kirchhoff parametrization
 /// (Fossen 2021, Thm 3.2):
-/// C = [ 0, −S(M₁₁ν₁ + M₁₂ν₂) ; −S(M₁₁ν₁ + M₁₂ν₂), −S(M₂₁ν₁ + M₂₂ν₂) ],
+/// C = \[ 0, −S(M₁₁ν₁ + M₁₂ν₂) ; −S(M₁₁ν₁ + M₁₂ν₂), −S(M₂₁ν₁ + M₂₂ν₂) \],
 /// skew-symmetric, so νᵀ C(ν) ν = 0. M is symmetrized first.
 pub fn coriolis_matrix(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Matrix6<f64> {
     let ms = 0.5 * (m + m.transpose());
@@ -37,7 +37,7 @@ pub fn added_mass_coriolis(model: &VehicleModel, nu_r: &Vector6<f64>) -> Matrix6
 }
 
 /// C(ν) ν for a symmetric mass matrix M without forming C:
-/// with t = M ν = (t₁, t₂), C(ν) ν = [ν₂ × t₁ ; ν₁ × t₁ + ν₂ × t₂]
+/// with t = M ν = (t₁, t₂), C(ν) ν = \[ν₂ × t₁ ; ν₁ × t₁ + ν₂ × t₂\]
 /// (since −S(a) b = b × a). The hot-path form of [`coriolis_matrix`].
 pub fn coriolis_force(m_sym: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     let t = m_sym * nu;
@@ -132,7 +132,7 @@ pub fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64>
 /// the 2-D drag ½ ρ d C_d,2D |v_r + x r| (v_r + x r) per metre, so
 ///
 /// Y = −½ ρ d C_d,2D ∫ |v_r + x r| (v_r + x r) dx,
-/// N = −½ ρ d C_d,2D ∫ x |v_r + x r| (v_r + x r) dx, x ∈ [−L/2, L/2],
+/// N = −½ ρ d C_d,2D ∫ x |v_r + x r| (v_r + x r) dx, x ∈ \[−L/2, L/2\],
 ///
 /// with the section height taken as the hull diameter d (cylinder-shaped
 /// hull, as in the reference). The strip integral is evaluated in closed
@@ -153,7 +153,7 @@ pub fn crossflow_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64>
     Vector6::new(0.0, -k * i0, 0.0, 0.0, 0.0, -k * i1)
 }
 
-/// I₀ = ∫ |s| s dx and I₁ = ∫ x |s| s dx over x ∈ [−a, a], s = v + r x.
+/// I₀ = ∫ |s| s dx and I₁ = ∫ x |s| s dx over x ∈ \[−a, a\], s = v + r x.
 ///
 /// - No sign change along the hull (|v| ≥ |r| a): |s| s = sgn(v) s², so
 ///   I₀ = sgn(v) (2a v² + ⅔ a³ r²), I₁ = sgn(v) · 4/3 a³ v r.
@@ -198,7 +198,7 @@ pub fn restoring(model: &VehicleModel, sphi: f64, cphi: f64, sth: f64, cth: f64)
     )
 }
 
-/// Open-water propeller thrust T [N] and torque Q [N m] at shaft speed
+/// Open-water propeller thrust T \[N\] and torque Q \[N m\] at shaft speed
 /// `n_rpm` and advance speed `va_mps`:
 /// T = ρ D⁴ K_T(J) |n| n, Q = ρ D⁵ K_Q(J) |n| n with n in rev/s and
 /// K(J) linear in J = V_a/(n D) between K(0) and K(J_max) (Allen et al.

@@ -1,7 +1,7 @@
 //! Fixed-step integrators and the state sanity check.
 //!
 //! The command is held constant over a step (zero-order hold). Roll and yaw
-//! are wrapped to [−π, π] after every step; pitch is not wrapped (the zyx
+//! are wrapped to \[−π, π\] after every step; pitch is not wrapped (the zyx
 //! Euler angles are singular at θ = ±90°, which [`check_state`] reports).
 
 use std::fmt;
@@ -57,7 +57,7 @@ impl FromStr for Integrator {
     }
 }
 
-/// `a` wrapped to [−π, π] (unchanged when already inside).
+/// `a` wrapped to \[−π, π\] (unchanged when already inside).
 pub fn wrap_pi(a: f64) -> f64 {
     use core::f64::consts::{PI, TAU};
     if (-PI..=PI).contains(&a) {
@@ -141,7 +141,7 @@ pub fn step(
 pub struct StateError {
     /// Which vehicle.
     pub vehicle: String,
-    /// Simulated time of the offending state [s].
+    /// Simulated time of the offending state \[s\].
     pub time_s: f64,
     /// What is wrong.
     pub message: String,
@@ -166,7 +166,7 @@ impl From<StateError> for crate::Error {
 }
 
 /// Largest |θ| accepted before the Euler angles are considered singular
-/// (89°) [rad].
+/// (89°) \[rad\].
 pub const MAX_PITCH_RAD: f64 = 89.0 * core::f64::consts::PI / 180.0;
 
 /// Check that `state` is finite and within the model's physical bounds

@@ -9,8 +9,8 @@
 //! Conventions:
 //! - NED world frame (x north, y east, z down); body frame x forward,
 //!   y starboard, z down, origin CO at the centre of the hull spheroid.
-//! - η = (x, y, z, φ, θ, ψ) [m, rad], zyx Euler angles; ν = (u, v, w, p, q,
-//!   r) [m/s, rad/s] over ground in the body frame; ν_r = ν − ν_c relative
+//! - η = (x, y, z, φ, θ, ψ) \[m, rad\], zyx Euler angles; ν = (u, v, w, p, q,
+//!   r) \[m/s, rad/s\] over ground in the body frame; ν_r = ν − ν_c relative
 //!   to the water.
 //! - Actuators: rudder δ_r > 0 turns to starboard (ψ increases), stern
 //!   planes δ_s > 0 pitch the nose down, shaft speed n in rpm.
@@ -20,7 +20,7 @@
 //! Modules: [`params`] (file values and their validation), [`model`]
 //! (derived quantities), [`forces`] (one function per physical effect),
 //! [`dynamics`] (state, inputs, right-hand side), [`integrate`] (RK4,
-//! semi-implicit Euler, state checks), [`allocate`] (inverse actuator
+//! semi-implicit Euler, state checks), [`allocate`](mod@allocate) (inverse actuator
 //! maps for controllers).
 //!
 //! Determinism: every transcendental function is `libm`'s; no hashing, no

@@ -19,17 +19,17 @@ use crate::FieldError;
 /// - k′ = e⁴(β₀ − α₀) / ((2 − e²)(2e² − (2 − e²)(β₀ − α₀))) (pitch, yaw).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LambFactors {
-    /// e, eccentricity of the meridian ellipse [-].
+    /// e, eccentricity of the meridian ellipse \[-\].
     pub eccentricity: f64,
-    /// α₀ [-].
+    /// α₀ \[-\].
     pub alpha_0: f64,
-    /// β₀ [-].
+    /// β₀ \[-\].
     pub beta_0: f64,
-    /// k₁: X_u̇ = −k₁ m [-].
+    /// k₁: X_u̇ = −k₁ m \[-\].
     pub k1: f64,
-    /// k₂: Y_v̇ = Z_ẇ = −k₂ m [-].
+    /// k₂: Y_v̇ = Z_ẇ = −k₂ m \[-\].
     pub k2: f64,
-    /// k′: M_q̇ = N_ṙ = −k′ I_y [-].
+    /// k′: M_q̇ = N_ṙ = −k′ I_y \[-\].
     pub k_prime: f64,
 }
 
@@ -211,32 +211,32 @@ impl VehicleModel {
         &self.params.name
     }
 
-    /// Semi-axes (a, b) of the spheroid [m].
+    /// Semi-axes (a, b) of the spheroid \[m\].
     pub fn semi_axes_m(&self) -> (f64, f64) {
         (self.a_m, self.b_m)
     }
 
-    /// Displaced volume ∇ = 4/3 π a b² [m³].
+    /// Displaced volume ∇ = 4/3 π a b² \[m³\].
     pub fn volume_m3(&self) -> f64 {
         self.volume_m3
     }
 
-    /// m, rigid-body mass [kg].
+    /// m, rigid-body mass \[kg\].
     pub fn mass_kg(&self) -> f64 {
         self.mass_kg
     }
 
-    /// W = m g [N].
+    /// W = m g \[N\].
     pub fn weight_n(&self) -> f64 {
         self.weight_n
     }
 
-    /// B = ρ g ∇ [N].
+    /// B = ρ g ∇ \[N\].
     pub fn buoyancy_n(&self) -> f64 {
         self.buoyancy_n
     }
 
-    /// (I_x, I_y, I_z) about the CG [kg m²].
+    /// (I_x, I_y, I_z) about the CG \[kg m²\].
     pub fn inertia_cg_kg_m2(&self) -> Vector3<f64> {
         self.inertia_cg_kg_m2
     }
@@ -246,7 +246,7 @@ impl VehicleModel {
         self.lamb
     }
 
-    /// M_RB, rigid-body mass matrix about CO [kg, kg m, kg m²].
+    /// M_RB, rigid-body mass matrix about CO \[kg, kg m, kg m²\].
     pub fn rigid_body_mass_matrix(&self) -> &Matrix6<f64> {
         &self.m_rb
     }
@@ -267,18 +267,18 @@ impl VehicleModel {
         &self.m_inv
     }
 
-    /// The diagonal of M: effective inertia in (surge, sway, heave) [kg]
-    /// and (roll, pitch, yaw) [kg m²]; what a decoupled controller uses.
+    /// The diagonal of M: effective inertia in (surge, sway, heave) \[kg\]
+    /// and (roll, pitch, yaw) \[kg m²\]; what a decoupled controller uses.
     pub fn mass_diagonal(&self) -> Vector6<f64> {
         self.m_total.diagonal()
     }
 
-    /// ω_roll = √((z_g W − z_b B)/M₄₄) [rad/s].
+    /// ω_roll = √((z_g W − z_b B)/M₄₄) \[rad/s\].
     pub fn roll_natural_frequency_rad_s(&self) -> f64 {
         self.omega_roll_rad_s
     }
 
-    /// ω_pitch = √((z_g W − z_b B)/M₅₅) [rad/s].
+    /// ω_pitch = √((z_g W − z_b B)/M₅₅) \[rad/s\].
     pub fn pitch_natural_frequency_rad_s(&self) -> f64 {
         self.omega_pitch_rad_s
     }
@@ -288,23 +288,23 @@ impl VehicleModel {
         self.d_lin
     }
 
-    /// S, hull reference area [m²].
+    /// S, hull reference area \[m²\].
     pub fn hull_reference_area_m2(&self) -> f64 {
         self.reference_area_m2
     }
 
-    /// C_D0, hull parasitic drag coefficient on S [-].
+    /// C_D0, hull parasitic drag coefficient on S \[-\].
     pub fn hull_cd0(&self) -> f64 {
         self.cd0
     }
 
-    /// C_Lα, hull lift slope [1/rad].
+    /// C_Lα, hull lift slope \[1/rad\].
     pub fn hull_cl_alpha_per_rad(&self) -> f64 {
         self.cl_alpha_per_rad
     }
 
     /// The largest step that keeps the explicit integrators stable on the
-    /// fastest actuator lag: the smallest actuator time constant [s].
+    /// fastest actuator lag: the smallest actuator time constant \[s\].
     pub fn max_stable_dt_s(&self) -> f64 {
         let p = &self.params;
         p.rudder

@@ -41,9 +41,9 @@ pub struct VehicleParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaterParams {
-    /// ρ, water density [kg/m³].
+    /// ρ, water density \[kg/m³\].
     pub density_kg_m3: f64,
-    /// g, acceleration of gravity [m/s²].
+    /// g, acceleration of gravity \[m/s²\].
     pub gravity_m_s2: f64,
 }
 
@@ -52,34 +52,34 @@ pub struct WaterParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HullParams {
-    /// L, overall length [m]. Must exceed the diameter (prolate).
+    /// L, overall length \[m\]. Must exceed the diameter (prolate).
     pub length_m: f64,
-    /// d, maximum diameter [m].
+    /// d, maximum diameter \[m\].
     pub diameter_m: f64,
-    /// Mean density of the vehicle, mass over displaced volume [kg/m³].
+    /// Mean density of the vehicle, mass over displaced volume \[kg/m³\].
     /// Equal to the water density for a neutrally buoyant vehicle (W = B);
     /// the mass is m = this × (4/3)π a b².
     pub mean_density_kg_m3: f64,
     /// r_bg = (x_g, y_g, z_g), centre of gravity relative to the body
-    /// origin CO (the spheroid's centre) [m]. z_g > z_b for metacentric
+    /// origin CO (the spheroid's centre) \[m\]. z_g > z_b for metacentric
     /// stability in roll and pitch.
     pub cg_m: [f64; 3],
-    /// r_bb = (x_b, y_b, z_b), centre of buoyancy relative to CO [m].
+    /// r_bb = (x_b, y_b, z_b), centre of buoyancy relative to CO \[m\].
     pub cb_m: [f64; 3],
-    /// r44: added inertia in roll as a fraction of I_x, K_ṗ = −r44 I_x [-].
+    /// r44: added inertia in roll as a fraction of I_x, K_ṗ = −r44 I_x \[-\].
     pub roll_added_inertia_ratio: f64,
     /// Hull reference (planform) area as a fraction of the rectangle
-    /// L × d: S = this × L d [-] (0.7 in Fossen's REMUS 100).
+    /// L × d: S = this × L d \[-\] (0.7 in Fossen's REMUS 100).
     pub planform_area_ratio: f64,
-    /// C_d, axial drag coefficient on the frontal area π b² [-]
+    /// C_d, axial drag coefficient on the frontal area π b² \[-\]
     /// (0.42, Allen et al. 2000). The parasitic drag coefficient on S is
     /// C_D0 = C_d π b² / S.
     pub axial_drag_coefficient: f64,
     /// e, Oswald efficiency of the hull as a lifting body, for the induced
-    /// drag C_L²/(π e AR) [-].
+    /// drag C_L²/(π e AR) \[-\].
     pub oswald_efficiency: f64,
     /// C_d,2D, cross-flow drag coefficient of a hull section (Hoerner's
-    /// curve; ≈ 1.2 for a circular section, B/2T = 0.5) [-].
+    /// curve; ≈ 1.2 for a circular section, B/2T = 0.5) \[-\].
     pub crossflow_drag_coefficient: f64,
 }
 
@@ -89,20 +89,20 @@ pub struct HullParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DampingParams {
-    /// T_u, surge time constant [s].
+    /// T_u, surge time constant \[s\].
     pub surge_time_constant_s: f64,
-    /// T_v, sway time constant [s].
+    /// T_v, sway time constant \[s\].
     pub sway_time_constant_s: f64,
-    /// T_w, heave time constant [s].
+    /// T_w, heave time constant \[s\].
     pub heave_time_constant_s: f64,
-    /// ζ_φ, relative damping ratio in roll [-].
+    /// ζ_φ, relative damping ratio in roll \[-\].
     pub roll_damping_ratio: f64,
-    /// ζ_θ, relative damping ratio in pitch [-].
+    /// ζ_θ, relative damping ratio in pitch \[-\].
     pub pitch_damping_ratio: f64,
-    /// T_r, yaw time constant [s].
+    /// T_r, yaw time constant \[s\].
     pub yaw_time_constant_s: f64,
     /// k_U in exp(−k_U U_r), the speed reduction of the surge and sway
-    /// damping [s/m] (3 in Fossen's REMUS 100).
+    /// damping \[s/m\] (3 in Fossen's REMUS 100).
     pub speed_decay_s_per_m: f64,
 }
 
@@ -112,31 +112,31 @@ pub struct DampingParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PropellerParams {
-    /// D, propeller diameter [m].
+    /// D, propeller diameter \[m\].
     pub diameter_m: f64,
-    /// K_T0, thrust coefficient at J = 0 [-].
+    /// K_T0, thrust coefficient at J = 0 \[-\].
     pub kt_0: f64,
-    /// K_T,max, thrust coefficient at J = J_max [-].
+    /// K_T,max, thrust coefficient at J = J_max \[-\].
     pub kt_at_j_max: f64,
-    /// K_Q0, torque coefficient at J = 0 [-].
+    /// K_Q0, torque coefficient at J = 0 \[-\].
     pub kq_0: f64,
-    /// K_Q,max, torque coefficient at J = J_max [-].
+    /// K_Q,max, torque coefficient at J = J_max \[-\].
     pub kq_at_j_max: f64,
-    /// J_max, the advance ratio at the design point [-].
+    /// J_max, the advance ratio at the design point \[-\].
     pub j_max: f64,
-    /// t, thrust deduction number: the hull feels (1 − t) T [-].
+    /// t, thrust deduction number: the hull feels (1 − t) T \[-\].
     pub thrust_deduction: f64,
-    /// w, wake fraction: advance speed V_a = (1 − w) U_r [-]
+    /// w, wake fraction: advance speed V_a = (1 − w) U_r \[-\]
     /// (0.056 gives Fossen's V_a = 0.944 U).
     pub wake_fraction: f64,
-    /// Scale of the propeller torque felt as a roll moment, K = this × Q [-]
+    /// Scale of the propeller torque felt as a roll moment, K = this × Q \[-\]
     /// (Fossen scales it by 0.1 to match experiments).
     pub roll_torque_factor: f64,
-    /// Lowest shaft speed (reverse) [rpm].
+    /// Lowest shaft speed (reverse) \[rpm\].
     pub rpm_min: f64,
-    /// Highest shaft speed [rpm].
+    /// Highest shaft speed \[rpm\].
     pub rpm_max: f64,
-    /// T_n, first-order lag of the shaft speed [s].
+    /// T_n, first-order lag of the shaft speed \[s\].
     pub time_constant_s: f64,
 }
 
@@ -144,18 +144,18 @@ pub struct PropellerParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FinParams {
-    /// A, total area of the fins of this set [m²].
+    /// A, total area of the fins of this set \[m²\].
     pub area_m2: f64,
-    /// C_Lδ, lift slope [1/rad].
+    /// C_Lδ, lift slope \[1/rad\].
     pub lift_slope_per_rad: f64,
-    /// x-position of the fins' centre of pressure relative to CO [m]
+    /// x-position of the fins' centre of pressure relative to CO \[m\]
     /// (negative: aft).
     pub x_m: f64,
-    /// Most negative deflection [deg].
+    /// Most negative deflection \[deg\].
     pub angle_min_deg: f64,
-    /// Most positive deflection [deg].
+    /// Most positive deflection \[deg\].
     pub angle_max_deg: f64,
-    /// T_δ, first-order lag of the fin angle [s].
+    /// T_δ, first-order lag of the fin angle \[s\].
     pub time_constant_s: f64,
 }
 
@@ -163,9 +163,9 @@ pub struct FinParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StateLimits {
-    /// Largest believable linear speed |(u, v, w)| [m/s].
+    /// Largest believable linear speed |(u, v, w)| \[m/s\].
     pub max_speed_mps: f64,
-    /// Largest believable angular rate |(p, q, r)| [rad/s].
+    /// Largest believable angular rate |(p, q, r)| \[rad/s\].
     pub max_angular_rate_rad_s: f64,
 }
 
@@ -323,12 +323,12 @@ impl FinParams {
         positive("time_constant_s", self.time_constant_s)
     }
 
-    /// Lower deflection limit [rad].
+    /// Lower deflection limit \[rad\].
     pub fn angle_min_rad(&self) -> f64 {
         self.angle_min_deg.to_radians()
     }
 
-    /// Upper deflection limit [rad].
+    /// Upper deflection limit \[rad\].
     pub fn angle_max_rad(&self) -> f64 {
         self.angle_max_deg.to_radians()
     }
