@@ -46,30 +46,23 @@ fn one_step(c: &mut Criterion) {
             )
         })
     });
-    c.bench_function("vehicle/rk4_step", |b| {
-        b.iter(|| {
-            step(
-                black_box(&m),
-                black_box(&s),
-                black_box(&cmd),
-                black_box(&cur),
-                black_box(0.02),
-                Integrator::Rk4,
-            )
-        })
-    });
-    c.bench_function("vehicle/euler_step", |b| {
-        b.iter(|| {
-            step(
-                black_box(&m),
-                black_box(&s),
-                black_box(&cmd),
-                black_box(&cur),
-                black_box(0.02),
-                Integrator::Euler,
-            )
-        })
-    });
+    for (name, integrator) in [
+        ("vehicle/rk4_step", Integrator::Rk4),
+        ("vehicle/euler_step", Integrator::Euler),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                step(
+                    black_box(&m),
+                    black_box(&s),
+                    black_box(&cmd),
+                    black_box(&cur),
+                    black_box(0.02),
+                    integrator,
+                )
+            })
+        });
+    }
 }
 
 fn ten_vehicles(c: &mut Criterion) {

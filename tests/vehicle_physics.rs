@@ -50,6 +50,18 @@ fn simulate(
     s
 }
 
+/// RK4 for `t_s` seconds at `dt_s`: the final state.
+fn run_for(
+    m: &VehicleModel,
+    s0: VehicleState,
+    cmd: Command,
+    current: Current,
+    t_s: f64,
+    dt_s: f64,
+) -> VehicleState {
+    simulate(m, s0, cmd, current, t_s, dt_s, Integrator::Rk4, |_, _| {})
+}
+
 fn full_ahead() -> Command {
     Command {
         rpm: 1525.0,
@@ -217,18 +229,12 @@ fn neutral_buoyancy_holds_depth_and_a_heavy_hull_sinks() {
         s.eta[2] = 10.0;
         s
     };
+    // Released at rest at 10 m with the propeller off, for 60 s.
+    let released =
+        |m: &VehicleModel| run_for(m, at_depth(), Command::default(), Current::NONE, 60.0, 0.05);
     // At rest and neutral: stays put.
     let m = remus();
-    let s = simulate(
-        &m,
-        at_depth(),
-        Command::default(),
-        Current::NONE,
-        60.0,
-        0.05,
-        Integrator::Rk4,
-        |_, _| {},
-    );
+    let s = released(&m);
     assert!(
         (s.eta[2] - 10.0).abs() < 1e-9 && s.speed_mps() < 1e-9,
         "{s:?}"
@@ -259,16 +265,7 @@ fn neutral_buoyancy_holds_depth_and_a_heavy_hull_sinks() {
     // 1 % heavier than the water it displaces: sinks; 1 % lighter: rises.
     for (density, sign) in [(1036.26, 1.0), (1015.74, -1.0)] {
         let m = remus_with(|p| p.hull.mean_density_kg_m3 = density);
-        let s = simulate(
-            &m,
-            at_depth(),
-            Command::default(),
-            Current::NONE,
-            60.0,
-            0.05,
-            Integrator::Rk4,
-            |_, _| {},
-        );
+        let s = released(&m);
         assert!(
             sign * (s.eta[2] - 10.0) > 1.0,
             "density {density}: z = {}",
@@ -326,16 +323,7 @@ fn positive_rudder_turns_to_starboard() {
         rudder_rad: 0.1,
         stern_rad: 0.0,
     };
-    let s = simulate(
-        &m,
-        VehicleState::at_rest(),
-        cmd,
-        Current::NONE,
-        8.0,
-        0.02,
-        Integrator::Rk4,
-        |_, _| {},
-    );
+    let s = run_for(&m, VehicleState::at_rest(), cmd, Current::NONE, 8.0, 0.02);
     assert!(s.nu[5] > 0.0 && s.eta[5] > 0.0 && s.eta[1] > 0.0, "{s:?}");
 }
 
@@ -409,15 +397,13 @@ fn rk4_converges_at_order_four_and_euler_at_order_one() {
 fn a_drifting_vehicle_ends_up_moving_with_the_current() {
     let m = remus();
     for current in [Current::from_deg(0.3, 60.0), Current::from_deg(0.1, 270.0)] {
-        let s = simulate(
+        let s = run_for(
             &m,
             VehicleState::at_rest(),
             Command::default(),
             current,
             300.0,
             0.05,
-            Integrator::Rk4,
-            |_, _| {},
         );
         let v = ned_velocity_mps(&s);
         let c = current.ned_velocity_mps();
@@ -439,18 +425,9 @@ fn a_current_only_carries_the_maneuver_along() {
     let c = current.ned_velocity_mps();
     // Start moving with the water, so both runs start at rest relative to it.
     let mut s0 = VehicleState::at_rest();
-    let still = simulate(
-        &m,
-        s0,
-        cmd,
-        Current::NONE,
-        50.0,
-        0.02,
-        Integrator::Rk4,
-        |_, _| {},
-    );
+    let still = run_for(&m, s0, cmd, Current::NONE, 50.0, 0.02);
     s0.nu = Vector6::new(c.x, c.y, 0.0, 0.0, 0.0, 0.0);
-    let moved = simulate(&m, s0, cmd, current, 50.0, 0.02, Integrator::Rk4, |_, _| {});
+    let moved = run_for(&m, s0, cmd, current, 50.0, 0.02);
     let carried = still.position_m() + c * 50.0;
     assert!(
         (moved.position_m() - carried).norm() < 1e-6,
@@ -471,7 +448,7 @@ fn derivative_is_a_pure_function_and_runs_are_bit_reproducible() {
     };
     let c = Current::from_deg(0.2, 10.0);
     assert_eq!(derivative(&m, &s, &cmd, &c), derivative(&m, &s, &cmd, &c));
-    let run = || simulate(&m, s, cmd, c, 20.0, 0.02, Integrator::Rk4, |_, _| {});
+    let run = || run_for(&m, s, cmd, c, 20.0, 0.02);
     let (a, b) = (run(), run());
     for i in 0..6 {
         assert_eq!(a.eta[i].to_bits(), b.eta[i].to_bits());
@@ -510,16 +487,7 @@ fn the_heavy_vehicle_is_slower_and_turns_wider() {
             rudder_rad: delta,
             stern_rad: 0.0,
         };
-        simulate(
-            m,
-            VehicleState::at_rest(),
-            cmd,
-            Current::NONE,
-            60.0,
-            0.02,
-            Integrator::Rk4,
-            |_, _| {},
-        )
+        run_for(m, VehicleState::at_rest(), cmd, Current::NONE, 60.0, 0.02)
     };
     let s = go(&heavy, 700.0, 0.0);
     // Designed for about 2 m/s at full power (see models/heavy_auv.ron).

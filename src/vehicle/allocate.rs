@@ -106,12 +106,7 @@ fn shaft_speed_rps(model: &VehicleModel, tau_n: f64, va_mps: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::vehicle::dynamics::{external_forces, Actuators};
-    use crate::vehicle::VehicleParams;
-
-    fn remus() -> VehicleModel {
-        let p: VehicleParams = ron::from_str(include_str!("../../models/remus100.ron")).unwrap();
-        VehicleModel::new(&p).unwrap()
-    }
+    use crate::vehicle::test_models::remus;
 
     fn moving(u: f64, v: f64, w: f64) -> VehicleState {
         let mut s = VehicleState::at_rest();

@@ -254,12 +254,7 @@ pub fn fin_forces(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vehicle::VehicleParams;
-
-    fn remus() -> VehicleModel {
-        let p: VehicleParams = ron::from_str(include_str!("../../models/remus100.ron")).unwrap();
-        VehicleModel::new(&p).unwrap()
-    }
+    use crate::vehicle::test_models::{remus, remus_params};
 
     #[test]
     fn coriolis_terms_do_no_work() {
@@ -292,8 +287,7 @@ mod tests {
     #[test]
     fn rigid_body_coriolis_is_newton_in_a_rotating_frame() {
         // With the CG at CO, C_RB(ν)ν = [m ω × v ; ω × (I ω)].
-        let mut p: VehicleParams =
-            ron::from_str(include_str!("../../models/remus100.ron")).unwrap();
+        let mut p = remus_params();
         p.hull.cg_m = [0.0, 0.0, 1e-9];
         let m = VehicleModel::new(&p).unwrap();
         let nu = Vector6::new(1.3, -0.2, 0.15, 0.3, -0.1, 0.25);

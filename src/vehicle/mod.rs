@@ -33,6 +33,22 @@ pub mod integrate;
 pub mod model;
 pub mod params;
 
+/// The shipped REMUS 100 model, for unit tests.
+#[cfg(test)]
+pub(crate) mod test_models {
+    use super::{VehicleModel, VehicleParams};
+
+    /// Parameters of `models/remus100.ron`.
+    pub fn remus_params() -> VehicleParams {
+        ron::from_str(include_str!("../../models/remus100.ron")).unwrap()
+    }
+
+    /// The model built from them.
+    pub fn remus() -> VehicleModel {
+        VehicleModel::new(&remus_params()).unwrap()
+    }
+}
+
 pub use allocate::{allocate, allocate_in_current};
 pub use dynamics::{
     derivative, eta_dot, ned_velocity_mps, Actuators, Attitude, Command, Current, StateDerivative,

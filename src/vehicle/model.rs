@@ -317,11 +317,7 @@ impl VehicleModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn remus() -> VehicleModel {
-        let p: VehicleParams = ron::from_str(include_str!("../../models/remus100.ron")).unwrap();
-        VehicleModel::new(&p).unwrap()
-    }
+    use crate::vehicle::test_models::remus;
 
     /// Lamb's α₀ and β₀ are the ellipsoid's potential-flow integrals
     /// α₀ = a b² ∫₀^∞ dλ / ((a² + λ) Δ), β₀ = a b² ∫₀^∞ dλ / ((b² + λ) Δ),

@@ -344,10 +344,7 @@ impl StateLimits {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn remus() -> VehicleParams {
-        ron::from_str(include_str!("../../models/remus100.ron")).unwrap()
-    }
+    use crate::vehicle::test_models::remus_params as remus;
 
     #[test]
     fn shipped_models_validate() {
