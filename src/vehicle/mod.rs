@@ -33,6 +33,17 @@ pub mod integrate;
 pub mod model;
 pub mod params;
 
+pub use allocate::{allocate, allocate_in_current};
+pub use dynamics::{
+    derivative, eta_dot, ned_velocity_mps, Actuators, Attitude, Command, Current, StateDerivative,
+    VehicleState,
+};
+pub use integrate::{check_state, step, wrap_pi, Integrator, StateError};
+pub use model::{LambFactors, VehicleModel};
+pub use params::{
+    DampingParams, FinParams, HullParams, PropellerParams, StateLimits, VehicleParams, WaterParams,
+};
+
 /// The shipped REMUS 100 model, for unit tests.
 #[cfg(test)]
 pub(crate) mod test_models {
@@ -48,14 +59,3 @@ pub(crate) mod test_models {
         VehicleModel::new(&remus_params()).unwrap()
     }
 }
-
-pub use allocate::{allocate, allocate_in_current};
-pub use dynamics::{
-    derivative, eta_dot, ned_velocity_mps, Actuators, Attitude, Command, Current, StateDerivative,
-    VehicleState,
-};
-pub use integrate::{check_state, step, wrap_pi, Integrator, StateError};
-pub use model::{LambFactors, VehicleModel};
-pub use params::{
-    DampingParams, FinParams, HullParams, PropellerParams, StateLimits, VehicleParams, WaterParams,
-};
