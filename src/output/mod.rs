@@ -6,6 +6,7 @@
 pub mod netseries;
 pub mod plot;
 pub mod summary;
+pub mod vehicles;
 
 use std::fs;
 use std::io::Write;

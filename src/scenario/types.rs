@@ -10,6 +10,7 @@ use crate::acoustic::ChannelModel;
 use crate::error::{check, FieldError};
 use crate::mac::MacConfig;
 use crate::phy::{CollisionModel, ModemParams};
+use crate::vehicle::{Integrator, VehicleParams};
 
 /// A scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -46,12 +47,113 @@ pub struct Scenario {
     /// Nodes placed uniformly at random in a disk (appended after `link`).
     #[serde(default)]
     pub disk: Option<DiskLayout>,
-    /// Network traffic of the static nodes.
+    /// Vehicles (node ids 0, 1, … in this order; static nodes follow).
+    #[serde(default)]
+    pub vehicles: Vec<VehicleSpec>,
+    /// Physics tick and integrator of the vehicles.
+    #[serde(default)]
+    pub physics: PhysicsConfig,
+    /// Ocean current.
+    #[serde(default)]
+    pub current: CurrentSpec,
+    /// Network traffic (sources and destinations are node ids).
     #[serde(default)]
     pub traffic: Option<TrafficConfig>,
     /// What to write.
     #[serde(default)]
     pub output: OutputConfig,
+}
+
+/// A vehicle of the team.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    /// Name (labels the time series, plots and errors).
+    pub name: String,
+    /// Vehicle model (usually `include("../models/remus100.ron")`).
+    pub model: VehicleParams,
+    /// Start position (x north, y east, z depth), m.
+    pub position_m: [f64; 3],
+    /// Start heading, degrees clockwise from north.
+    #[serde(default)]
+    pub heading_deg: f64,
+    /// Start surge speed through the water, m/s (0: at rest).
+    #[serde(default)]
+    pub speed_mps: f64,
+    /// How it is steered.
+    #[serde(default)]
+    pub control: ControlSpec,
+}
+
+/// How a vehicle is steered.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlSpec {
+    /// Open loop: each step holds from its time until the next one.
+    Scripted(Vec<ScriptStep>),
+}
+
+impl Default for ControlSpec {
+    fn default() -> Self {
+        ControlSpec::Scripted(Vec::new())
+    }
+}
+
+/// One step of an open-loop script.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScriptStep {
+    /// From this time on, s.
+    pub t_s: f64,
+    /// Propeller command, rpm.
+    pub rpm: f64,
+    /// Rudder command, degrees (positive turns to starboard).
+    #[serde(default)]
+    pub rudder_deg: f64,
+    /// Stern-plane command, degrees (positive pitches the nose down).
+    #[serde(default)]
+    pub stern_deg: f64,
+}
+
+fn default_dt() -> f64 {
+    0.02
+}
+fn default_sample() -> f64 {
+    1.0
+}
+
+/// Physics of the vehicles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsConfig {
+    /// Tick, s: every vehicle is integrated on the grid k·dt.
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+    /// `rk4` (default) or `euler` (semi-implicit, as Fossen's simulator).
+    #[serde(default)]
+    pub integrator: Integrator,
+    /// Stride of `timeseries.csv`, s (a multiple of the tick).
+    #[serde(default = "default_sample")]
+    pub sample_s: f64,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig { dt_s: default_dt(), integrator: Integrator::Rk4, sample_s: default_sample() }
+    }
+}
+
+/// A constant horizontal current.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurrentSpec {
+    /// Speed, m/s.
+    #[serde(default)]
+    pub speed_mps: f64,
+    /// Direction the water flows toward, degrees clockwise from north
+    /// (270: west-going).
+    #[serde(default)]
+    pub toward_deg: f64,
 }
 
 /// An axis-aligned box, m (NED: z is depth, positive down).
@@ -241,6 +343,11 @@ impl Scenario {
         self.nodes.len() + if self.link.is_some() { 2 } else { 0 } + self.disk.as_ref().map_or(0, |d| d.count)
     }
 
+    /// Number of network nodes: vehicles, then static nodes.
+    pub fn node_count(&self) -> usize {
+        self.vehicles.len() + self.static_node_count()
+    }
+
     /// Reject meaningless values, with the field path.
     pub fn validate(&self) -> Result<(), FieldError> {
         if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
@@ -281,7 +388,43 @@ impl Scenario {
                 }
             }
         }
-        let n = self.static_node_count() as u32;
+        check::positive("physics.dt_s", self.physics.dt_s)?;
+        if self.physics.dt_s >= self.duration_s {
+            return Err(FieldError::new("physics.dt_s", "the tick must be shorter than duration_s"));
+        }
+        if self.physics.sample_s < self.physics.dt_s || !self.physics.sample_s.is_finite() {
+            return Err(FieldError::new("physics.sample_s", "expected a stride of at least one tick (physics.dt_s)"));
+        }
+        check::in_range("current.speed_mps", self.current.speed_mps, 0.0, 10.0)?;
+        check::finite("current.toward_deg", self.current.toward_deg)?;
+        for (i, v) in self.vehicles.iter().enumerate() {
+            let at = format!("vehicles[{i}]");
+            if v.name.trim().is_empty() {
+                return Err(FieldError::new(format!("{at}.name"), "expected a name"));
+            }
+            if let Some(j) = self.vehicles[..i].iter().position(|w| w.name == v.name) {
+                return Err(FieldError::new(format!("{at}.name"), format!("same name as vehicles[{j}]")));
+            }
+            v.model.validate().map_err(|e| e.prefixed(&format!("{at}.model")))?;
+            in_box(&format!("{at}.position_m"), &self.world, v.position_m)?;
+            check::finite(&format!("{at}.heading_deg"), v.heading_deg)?;
+            check::in_range(&format!("{at}.speed_mps"), v.speed_mps, 0.0, v.model.limits.max_speed_mps)?;
+            match &v.control {
+                ControlSpec::Scripted(steps) => {
+                    for (k, st) in steps.iter().enumerate() {
+                        let p = format!("{at}.control[{k}]");
+                        check::non_negative(&format!("{p}.t_s"), st.t_s)?;
+                        if k > 0 && st.t_s <= steps[k - 1].t_s {
+                            return Err(FieldError::new(format!("{p}.t_s"), "script times must increase"));
+                        }
+                        check::finite(&format!("{p}.rpm"), st.rpm)?;
+                        check::finite(&format!("{p}.rudder_deg"), st.rudder_deg)?;
+                        check::finite(&format!("{p}.stern_deg"), st.stern_deg)?;
+                    }
+                }
+            }
+        }
+        let n = self.node_count() as u32;
         if n > u16::MAX as u32 - 1 {
             return Err(FieldError::new("nodes", "at most 65534 nodes (16-bit addresses)"));
         }

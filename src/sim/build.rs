@@ -28,6 +28,13 @@ pub fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
     v
 }
 
+/// Start positions of every network node: vehicles first, then static nodes.
+pub fn node_positions(scn: &Scenario) -> Vec<[f64; 3]> {
+    let mut v: Vec<[f64; 3]> = scn.vehicles.iter().map(|v| v.position_m).collect();
+    v.extend(static_positions(scn));
+    v
+}
+
 /// Airtime of one DATA frame with `payload_bits`, at the modem's rate.
 pub fn data_airtime(scn: &Scenario, payload_bits: u32) -> SimDuration {
     let mut d = Frame::new(FrameKind::Data, 0, 1);

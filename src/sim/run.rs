@@ -7,12 +7,14 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::build::{network_setup, static_positions};
+use super::build::{network_setup, node_positions};
+use super::fleet::Fleet;
 use super::network::Network;
 use super::record::Recorder;
 use crate::kernel::SimTime;
 use crate::output::netseries::{self, NetBin};
 use crate::output::summary::Summary;
+use crate::output::vehicles::{self, SampleRow};
 use crate::output::{atomic_write, temp_path};
 use crate::scenario::{self, Scenario};
 use crate::Error;
@@ -25,6 +27,10 @@ pub struct RunOutput {
     pub bins: Vec<NetBin>,
     /// Bin width, s.
     pub bin_s: f64,
+    /// Vehicle samples (empty without vehicles).
+    pub samples: Vec<SampleRow>,
+    /// Vehicle names, by index.
+    pub vehicle_names: Vec<String>,
 }
 
 /// Simulate `scn`; the text trace goes to `trace` if given. A failure
@@ -45,19 +51,33 @@ fn simulate_with(
     force_grid: bool,
 ) -> Result<RunOutput, (Error, Box<RunOutput>)> {
     let started = Instant::now();
-    let positions = static_positions(scn);
+    let positions = node_positions(scn);
     let mut setup = network_setup(scn, &positions);
     setup.force_grid = force_grid;
     let bin_s = setup.bin.as_secs_f64();
     let end = setup.end;
     let mut net = Network::new(setup, Recorder::new(trace));
+    let mut fleet = match Fleet::new(scn, &mut net) {
+        Ok(f) => f,
+        Err(e) => {
+            let out = RunOutput {
+                summary: Summary::default(),
+                bins: Vec::new(),
+                bin_s,
+                samples: Vec::new(),
+                vehicle_names: Vec::new(),
+            };
+            return Err((e, Box::new(out)));
+        }
+    };
     let mut tick = |t: SimTime| {
         if let Some(p) = progress {
             p.set_position(t.as_nanos() / 1_000_000);
         }
     };
-    let reached = net.run_until(end, |_, _, _| {}, &mut tick);
-    let failed = net.error().map(|e| e.to_string());
+    let reached = net.run_until(end, |net, t, code| fleet.tick(net, t, code as usize), &mut tick);
+    let fleet_error = fleet.take_error();
+    let failed = fleet_error.as_ref().map(|e| e.to_string()).or_else(|| net.error().map(|e| e.to_string()));
     let t_end = if failed.is_some() { reached } else { end };
     let payload = scn.traffic.as_ref().map_or(0, |t| t.payload_bits);
     let trace_result = net.rec.finish();
@@ -74,8 +94,18 @@ fn simulate_with(
         localization: Default::default(),
         error: failed.clone(),
     };
+    summary.formation.min_separation_m = fleet.min_separation_m;
     summary.wall_time_s = started.elapsed().as_secs_f64();
-    let out = RunOutput { summary, bins: net.bins().to_vec(), bin_s };
+    let out = RunOutput {
+        summary,
+        bins: net.bins().to_vec(),
+        bin_s,
+        samples: std::mem::take(&mut fleet.samples),
+        vehicle_names: fleet.names(),
+    };
+    if let Some(e) = fleet_error {
+        return Err((e, Box::new(out)));
+    }
     if let Some(msg) = failed {
         return Err((Error::Run(msg), Box::new(out)));
     }
@@ -119,9 +149,35 @@ pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
     run_to_dir(&scn, &dir, opts.quiet)
 }
 
+/// Files a run writes; removed before a new run in the same directory.
+const STALE_OUTPUTS: [&str; 15] = [
+    "summary.json",
+    "trace.tr",
+    "trace.tr.incomplete",
+    "timeseries.csv",
+    "timeseries.csv.incomplete",
+    "network_timeseries.csv",
+    "throughput.svg",
+    "losses.svg",
+    "loss_ratio.svg",
+    "trajectories.svg",
+    "depth.svg",
+    "speed.svg",
+    "localization_error.svg",
+    "region_error.svg",
+    "comparison.svg",
+];
+
 /// Simulate `scn` and write every output into `dir`.
 pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Error> {
     fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    // Outputs of an earlier run must not pass for this run's.
+    for stale in STALE_OUTPUTS {
+        let p = dir.join(stale);
+        if p.exists() {
+            fs::remove_file(&p).map_err(|e| Error::io(format!("removing {}", p.display()), e))?;
+        }
+    }
     let trace_path = dir.join("trace.tr");
     let trace_tmp = temp_path(&trace_path);
     let trace: Option<Box<dyn Write>> = if scn.output.trace {
@@ -156,6 +212,9 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
             if trace_tmp.exists() {
                 fs::rename(&trace_tmp, dir.join("trace.tr.incomplete")).ok();
             }
+            if !out.vehicle_names.is_empty() {
+                vehicles::write_timeseries(&dir.join("timeseries.csv.incomplete"), &out.samples, &out.vehicle_names)?;
+            }
             Err(e)
         }
     }
@@ -164,8 +223,14 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
 fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput) -> Result<(), Error> {
     let t_end = out.summary.sim_time_s;
     netseries::write_csv(&dir.join("network_timeseries.csv"), &out.bins, out.bin_s, t_end)?;
+    if !out.vehicle_names.is_empty() {
+        vehicles::write_timeseries(&dir.join("timeseries.csv"), &out.samples, &out.vehicle_names)?;
+    }
     if scn.output.plots {
         netseries::write_plots(dir, &scn.name, &out.bins, out.bin_s, t_end)?;
+        if !out.vehicle_names.is_empty() {
+            vehicles::write_plots(dir, &scn.name, &out.samples, &out.vehicle_names, Vec::new())?;
+        }
     }
     // The summary goes last: its presence means the run is complete.
     atomic_write(&dir.join("summary.json"), out.summary.to_json().as_bytes())

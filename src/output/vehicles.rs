@@ -1,0 +1,73 @@
+//! Vehicle outputs: `timeseries.csv` and the track, depth and speed plots.
+
+use std::path::Path;
+
+use super::atomic_write;
+use super::plot::{write_svg, Chart, Series, Style};
+use crate::Error;
+
+/// One row of `timeseries.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// Vehicle index.
+    pub vehicle: usize,
+    /// η.
+    pub eta: [f64; 6],
+    /// ν.
+    pub nu: [f64; 6],
+    /// Actuators: rpm, rudder, stern (rad).
+    pub actuators: [f64; 3],
+}
+
+/// Header of `timeseries.csv`.
+pub const TIMESERIES_HEADER: &str =
+    "t_s,vehicle,x_m,y_m,z_m,phi_rad,theta_rad,psi_rad,u_mps,v_mps,w_mps,p_radps,q_radps,r_radps,rpm,rudder_rad,stern_rad";
+
+/// Write `timeseries.csv`: one row per vehicle and sample.
+pub fn write_timeseries(path: &Path, samples: &[SampleRow], names: &[String]) -> Result<(), Error> {
+    let mut s = String::with_capacity(64 + samples.len() * 200);
+    s.push_str(TIMESERIES_HEADER);
+    s.push('\n');
+    for r in samples {
+        s.push_str(&format!("{},{}", r.t_s, names[r.vehicle]));
+        for x in r.eta.iter().chain(r.nu.iter()).chain(r.actuators.iter()) {
+            s.push_str(&format!(",{x}"));
+        }
+        s.push('\n');
+    }
+    atomic_write(path, s.as_bytes())
+}
+
+fn per_vehicle(samples: &[SampleRow], names: &[String], f: impl Fn(&SampleRow) -> (f64, f64)) -> Vec<Series> {
+    (0..names.len())
+        .map(|i| {
+            let pts = samples.iter().filter(|r| r.vehicle == i).map(&f).collect();
+            Series::styled(names[i].clone(), pts, Style::Line)
+        })
+        .collect()
+}
+
+/// Write `trajectories.svg` (map view: east to the right, north up, with
+/// `extra` reference series such as the desired path drawn first),
+/// `depth.svg` and `speed.svg` into `dir`.
+pub fn write_plots(
+    dir: &Path,
+    title: &str,
+    samples: &[SampleRow],
+    names: &[String],
+    extra: Vec<Series>,
+) -> Result<(), Error> {
+    let mut c = Chart::new(format!("{title}: tracks"), "east y [m]", "north x [m]");
+    c.equal_aspect = true;
+    c.series = extra;
+    c.series.extend(per_vehicle(samples, names, |r| (r.eta[1], r.eta[0])));
+    write_svg(&dir.join("trajectories.svg"), &c)?;
+    let mut d = Chart::new(format!("{title}: depth"), "time [s]", "depth z [m]");
+    d.series = per_vehicle(samples, names, |r| (r.t_s, r.eta[2]));
+    write_svg(&dir.join("depth.svg"), &d)?;
+    let mut sp = Chart::new(format!("{title}: surge speed"), "time [s]", "u [m/s]");
+    sp.series = per_vehicle(samples, names, |r| (r.t_s, r.nu[0]));
+    write_svg(&dir.join("speed.svg"), &sp)
+}
