@@ -36,7 +36,9 @@ pub struct Drops {
     pub silenced: u64,
 }
 
-/// Frame sizes of the run's frame types, bits (from their fields).
+/// Frame sizes of the run's frame types, bits (from their fields): the
+/// first frame of each kind the run sent, hop records included, or the
+/// bare frame for kinds it never sent.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct FrameBits {
     /// RTS.
@@ -86,6 +88,8 @@ pub struct FramesByKind {
 pub struct NetworkSummary {
     /// MAC protocol.
     pub mac: String,
+    /// Transmit-power control: `fixed_max` or `q_learning`.
+    pub power_control: String,
     /// All frames transmitted.
     pub frames_sent: u64,
     /// Frames transmitted by type.
@@ -107,6 +111,8 @@ pub struct NetworkSummary {
     pub offered_load: f64,
     /// Mean creation-to-delivery time of delivered packets, s.
     pub mean_latency_s: f64,
+    /// Mean electrical transmit power over all frames (airtime-weighted), W.
+    pub mean_tx_power_w: f64,
     /// Energy drawn by all modems (transmit + receive + idle), J.
     pub energy_j: f64,
     /// Transmit energy, J.

@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::acoustic::ChannelModel;
 use crate::error::{check, FieldError};
+use crate::learning::qlearn::QLearnParams;
 use crate::mac::MacConfig;
+use crate::net::topology::TopologyConfig;
 use crate::phy::{CollisionModel, ModemParams};
 use crate::vehicle::{Integrator, VehicleParams};
 
@@ -38,6 +40,12 @@ pub struct Scenario {
     /// Reception model.
     #[serde(default)]
     pub phy: PhyConfig,
+    /// Relay selection of the linear protocol (DESIGN.md §6).
+    #[serde(default)]
+    pub topology: TopologyConfig,
+    /// Transmit-power control (DESIGN.md §8).
+    #[serde(default)]
+    pub power_control: PowerControlSpec,
     /// Explicitly placed static nodes (ids 0, 1, … in this order).
     #[serde(default)]
     pub nodes: Vec<NodeSpec>,
@@ -62,6 +70,29 @@ pub struct Scenario {
     /// What to write.
     #[serde(default)]
     pub output: OutputConfig,
+}
+
+/// Transmit-power control policies.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PowerControlKind {
+    /// Every frame at the modem's highest level (the baseline).
+    #[default]
+    FixedMax,
+    /// The ε-greedy Q-learner over the power levels.
+    QLearning,
+}
+
+/// Transmit-power control.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PowerControlSpec {
+    /// Policy.
+    #[serde(default)]
+    pub kind: PowerControlKind,
+    /// Learner parameters (used by `q_learning`).
+    #[serde(default)]
+    pub learner: QLearnParams,
 }
 
 /// A vehicle of the team.
@@ -367,6 +398,16 @@ impl Scenario {
         self.channel.validate().map_err(|e| e.prefixed("channel"))?;
         self.modem.validate().map_err(|e| e.prefixed("modem"))?;
         self.mac.validate().map_err(|e| e.prefixed("mac"))?;
+        self.topology.validate().map_err(|e| e.prefixed("topology"))?;
+        if self.power_control.kind == PowerControlKind::QLearning {
+            self.power_control.learner.validate().map_err(|e| e.prefixed("power_control.learner"))?;
+            if self.mac.kind == crate::mac::MacKind::Aloha && !self.mac.ack {
+                return Err(FieldError::new(
+                    "power_control.kind",
+                    "q_learning learns from acknowledgements: use a handshake MAC or ALOHA with ack: true",
+                ));
+            }
+        }
         for (i, n) in self.nodes.iter().enumerate() {
             in_box(&format!("nodes[{i}].position_m"), &self.world, n.position_m)?;
         }

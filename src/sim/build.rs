@@ -6,8 +6,9 @@ use rand::RngExt;
 
 use super::network::{Arrivals, DestRule, Kinematics, NetworkSetup, TrafficSource};
 use crate::kernel::{stream_rng, Purpose, SimDuration, SimTime};
+use crate::learning::qlearn::{PowerLearner, PowerPolicy};
 use crate::mac::{self, Frame, FrameKind};
-use crate::scenario::{Destination, Scenario, TrafficPattern};
+use crate::scenario::{Destination, PowerControlKind, Scenario, TrafficPattern};
 
 /// Positions of the static nodes: explicit `nodes`, then `link`, then `disk`.
 pub fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
@@ -85,7 +86,21 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
     }
     let end = SimTime::from_secs_f64(scn.duration_s);
     let bin = SimDuration::from_secs_f64(scn.output.bin_s.unwrap_or(scn.duration_s / 100.0)).max(SimDuration(1));
+    let max = scn.modem.power_levels_w.len();
+    let power = (0..n)
+        .map(|_| match scn.power_control.kind {
+            PowerControlKind::FixedMax => PowerPolicy::fixed_max(max),
+            PowerControlKind::QLearning => PowerPolicy::learned(
+                PowerLearner::new(scn.power_control.learner.clone(), max).expect("validated learner"),
+            ),
+        })
+        .collect();
+    let power_rngs = (0..n).map(|i| stream_rng(scn.seed, i as u64, Purpose::PowerLearner)).collect();
     NetworkSetup {
+        mac_kind: scn.mac.kind,
+        power,
+        power_rngs,
+        topology: Some(scn.topology.clone()),
         modem: &scn.modem,
         channel: &scn.channel,
         collision: scn.phy.collision,

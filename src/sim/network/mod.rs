@@ -1,0 +1,403 @@
+//! The acoustic network on the event queue: transmissions, propagation to
+//! every receiver in range, reception with interference, MAC state
+//! machines, traffic sources, power control, and the summary's counters.
+//!
+//! Choices (DESIGN.md §3, §4, where it leaves room):
+//! - A node's position at an arbitrary instant is its last known state
+//!   extrapolated with its velocity (static nodes: fixed).
+//! - The audience of a frame is every other node whose solved propagation
+//!   distance `c·τ` is within the modem's `max_range_m`; farther nodes are
+//!   culled, except the addressed receiver, which records an
+//!   `out_of_range` loss.
+//! - Received power uses the same distance `c·τ`; the delay is rounded to
+//!   the nanosecond once.
+//! - Receive energy is charged for the airtime of every frame decoded at a
+//!   node (SNR above the detection threshold, not lost to half-duplex),
+//!   as ns-3's UAN energy model does; idle energy for the rest of the time
+//!   not spent transmitting or receiving.
+//! - Arrival starts are not events: the sender announces each arrival to
+//!   the receiver's ledger, and the decision at arrival end sees every
+//!   overlap (see `phy::reception`).
+//! - A silenced modem (a fault) neither transmits nor receives: its MAC
+//!   still runs (and times out), its frames reach nobody, and it is left
+//!   out of every audience.
+
+mod power;
+mod stats;
+#[cfg(test)]
+mod tests;
+mod traffic;
+mod transmit;
+mod types;
+
+pub use power::PowerCtl;
+pub use stats::template_frame_bits;
+pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, TrafficSource};
+
+use rand::RngExt;
+
+use crate::acoustic::ChannelModel;
+use crate::kernel::{EventQueue, NodeId, Popped, SimDuration, SimTime, StreamRng};
+use crate::mac::{Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacKind, MacTiming, TimerKind, TIMER_KINDS};
+use crate::net::grid::SpatialGrid;
+use crate::net::topology::TopologyConfig;
+use crate::output::netseries::NetBin as Bin;
+use crate::phy::{CollisionModel, LinkBudget, ModemParams, RxState};
+
+use super::record::Recorder;
+use stats::Stats;
+
+struct NetNode {
+    kin: Kinematics,
+    rx: RxState,
+    mac: Box<dyn Mac>,
+    mac_rng: StreamRng,
+    decode_rng: StreamRng,
+    power: PowerCtl,
+    tx_until: SimTime,
+    tx_energy_j: f64,
+    tx_time: SimDuration,
+    /// Time spent decoding detected frames (receive energy is charged for it).
+    rx_time: SimDuration,
+    /// (final destination, seq) of the last DATA this node originated.
+    last_data: Option<u64>,
+    /// The modem is dead from this time on (a fault).
+    silenced_from: Option<SimTime>,
+}
+
+impl NetNode {
+    fn silent(&self, now: SimTime) -> bool {
+        self.silenced_from.is_some_and(|t| now >= t)
+    }
+}
+
+struct TxSlot {
+    frame: Frame,
+    uid: u64,
+    bits: u32,
+    /// Arrivals still to end, plus one for the sender's own TxEnd.
+    pending: u32,
+}
+
+/// The network and its event queue.
+pub struct Network {
+    /// The queue (shared with the owner for external events).
+    pub queue: EventQueue<Event, u64>,
+    nodes: Vec<NetNode>,
+    txs: Vec<Option<TxSlot>>,
+    free: Vec<u32>,
+    next_uid: u64,
+    next_packet: u64,
+    timing: MacTiming,
+    budget: LinkBudget,
+    channel: ChannelModel,
+    modem: ModemParams,
+    collision: CollisionModel,
+    mac_kind: MacKind,
+    topology: Option<TopologyConfig>,
+    sources: Vec<TrafficSource>,
+    saturated_of_node: Vec<Option<u32>>,
+    data_header_bits: u32,
+    stats: Stats,
+    bins: Vec<Bin>,
+    bin: SimDuration,
+    end: SimTime,
+    rx_power_w: f64,
+    idle_power_w: f64,
+    /// Digest and trace.
+    pub rec: Recorder,
+    error: Option<String>,
+    /// Receiver culling for large populations (`None`: visit everyone).
+    grid: Option<SpatialGrid>,
+    candidates: Vec<NodeId>,
+    /// Per ordered pair (a·n + b): last distance and its gain.
+    gain_cache: Vec<(f64, f64)>,
+    /// Frames decoded since the owner last drained them (when collected).
+    heard: Option<Vec<Heard>>,
+}
+
+/// Populations up to this size cache pair gains (n² entries).
+const GAIN_CACHE_MAX_NODES: usize = 1024;
+
+/// Populations above this use the spatial grid to cull receivers.
+pub const GRID_MIN_NODES: usize = 48;
+
+/// Slack added to the range for the grid's cell width, m: covers motion
+/// between position updates and during a propagation delay.
+const GRID_SLACK_M: f64 = 200.0;
+
+impl Network {
+    /// Build the network; schedules the first packet of every source.
+    pub fn new(setup: NetworkSetup, rec: Recorder) -> Network {
+        let c = setup.channel.sound_speed_mps();
+        let timing = MacTiming::new(setup.modem.bit_rate_bps, setup.modem.max_range_m, c, setup.modem.turnaround_s);
+        let budget = LinkBudget::new(setup.modem, setup.channel);
+        let n = setup.nodes.len();
+        let mut nodes = Vec::with_capacity(n);
+        let per_node = setup.nodes.into_iter().zip(setup.macs).zip(setup.mac_rngs).zip(setup.decode_rngs);
+        for ((((kin, mac), mac_rng), decode_rng), (policy, prng)) in
+            per_node.zip(setup.power.into_iter().zip(setup.power_rngs))
+        {
+            nodes.push(NetNode {
+                kin,
+                rx: RxState::default(),
+                mac,
+                mac_rng,
+                decode_rng,
+                power: PowerCtl::new(policy, prng),
+                tx_until: SimTime::ZERO,
+                tx_energy_j: 0.0,
+                tx_time: SimDuration::ZERO,
+                rx_time: SimDuration::ZERO,
+                last_data: None,
+                silenced_from: None,
+            });
+        }
+        let nbins = (setup.end.as_nanos() / setup.bin.as_nanos().max(1) + 1) as usize;
+        let mut saturated_of_node = vec![None; n];
+        for (i, s) in setup.sources.iter().enumerate() {
+            if matches!(s.arrivals, Arrivals::Saturated) {
+                saturated_of_node[s.node as usize] = Some(i as u32);
+            }
+        }
+        let mut net = Network {
+            queue: EventQueue::with_capacity(1024),
+            nodes,
+            txs: Vec::new(),
+            free: Vec::new(),
+            next_uid: 0,
+            next_packet: 0,
+            timing,
+            budget,
+            channel: setup.channel.clone(),
+            modem: setup.modem.clone(),
+            collision: setup.collision,
+            mac_kind: setup.mac_kind,
+            topology: setup.topology,
+            sources: setup.sources,
+            saturated_of_node,
+            data_header_bits: Frame::new(FrameKind::Data, 0, 1).header_bits(),
+            stats: Stats::default(),
+            bins: vec![Bin::default(); nbins],
+            bin: setup.bin,
+            end: setup.end,
+            rx_power_w: setup.modem.rx_power_w,
+            idle_power_w: setup.modem.idle_power_w,
+            rec,
+            error: None,
+            grid: None,
+            candidates: Vec::new(),
+            gain_cache: if n <= GAIN_CACHE_MAX_NODES { vec![(f64::NAN, 0.0); n * n] } else { Vec::new() },
+            heard: None,
+        };
+        if n > GRID_MIN_NODES || setup.force_grid {
+            let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
+            net.grid = Some(SpatialGrid::new(setup.modem.max_range_m + GRID_SLACK_M, &pos));
+        }
+        for i in 0..net.sources.len() {
+            let first = match net.sources[i].arrivals.clone() {
+                Arrivals::Poisson(rate) => setup.traffic_start + exp_interval(&mut net.sources[i].rng, rate),
+                Arrivals::Periodic(p) => {
+                    let phase = (net.sources[i].rng.random::<f64>() * p.as_nanos() as f64) as u64;
+                    setup.traffic_start + SimDuration::from_nanos(phase)
+                }
+                Arrivals::Saturated => setup.traffic_start,
+            };
+            net.queue.schedule(first, Event::Traffic { source: i as u32 });
+        }
+        net
+    }
+
+    /// MAC timing of the run.
+    pub fn timing(&self) -> &MacTiming {
+        &self.timing
+    }
+
+    /// Number of nodes.
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// What the network knows of node `n`'s motion.
+    pub fn kinematics(&self, n: NodeId) -> Kinematics {
+        self.nodes[n as usize].kin
+    }
+
+    /// Update what the network knows of node `n`'s motion (vehicle ticks).
+    pub fn set_kinematics(&mut self, n: NodeId, kin: Kinematics) {
+        self.nodes[n as usize].kin = kin;
+        if let Some(g) = self.grid.as_mut() {
+            g.update(n, kin.pos);
+        }
+    }
+
+    /// Silence node `n`'s modem from `at` on (a fault).
+    pub fn silence(&mut self, n: NodeId, at: SimTime) {
+        let s = &mut self.nodes[n as usize].silenced_from;
+        *s = Some(s.map_or(at, |t| t.min(at)));
+    }
+
+    /// Start collecting the frames every node decodes (see [`Network::drain_heard`]).
+    pub fn collect_heard(&mut self) {
+        self.heard.get_or_insert_with(Vec::new);
+    }
+
+    /// Frames decoded since the last call, in order of reception.
+    pub fn drain_heard(&mut self) -> Vec<Heard> {
+        self.heard.as_mut().map(std::mem::take).unwrap_or_default()
+    }
+
+    /// The first internal error, if any (a MAC asked for the impossible).
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    fn fail(&mut self, msg: String) {
+        if self.error.is_none() {
+            self.error = Some(msg);
+        }
+    }
+
+    fn bin_of(&mut self, t: SimTime) -> &mut Bin {
+        let i = (t.as_nanos() / self.bin.as_nanos().max(1)) as usize;
+        let last = self.bins.len() - 1;
+        &mut self.bins[i.min(last)]
+    }
+
+    /// The time series bins.
+    pub fn bins(&self) -> &[Bin] {
+        &self.bins
+    }
+
+    /// Handle one network event at `now`.
+    pub fn handle_event(&mut self, now: SimTime, ev: Event) {
+        match ev {
+            Event::ArrivalEnd { rx, tx } => self.arrival_end(now, rx, tx),
+            Event::TxEnd { node, tx } => {
+                self.release(tx);
+                self.mac_input(now, node, MacInput::TxDone);
+            }
+            Event::Traffic { source } => self.traffic(now, source),
+            Event::External(_) => {}
+        }
+    }
+
+    /// Handle a fired timer key.
+    pub fn handle_timer(&mut self, now: SimTime, key: u64) {
+        let node = (key / TIMER_KINDS) as NodeId;
+        let kind = timer_kind((key % TIMER_KINDS) as u8);
+        self.mac_input(now, node, MacInput::Timer(kind));
+    }
+
+    /// Feed `input` to node `n`'s MAC and carry out its actions.
+    pub fn mac_input(&mut self, now: SimTime, n: NodeId, input: MacInput) {
+        let out = call_mac(&mut self.nodes[n as usize], &self.timing, now, n, input);
+        self.apply_all(now, n, out);
+    }
+
+    fn apply_all(&mut self, now: SimTime, n: NodeId, out: Vec<MacAction>) {
+        for a in out {
+            self.apply(now, n, a);
+        }
+    }
+
+    fn apply(&mut self, now: SimTime, n: NodeId, action: MacAction) {
+        match action {
+            MacAction::Transmit(f) => self.transmit(now, n, f),
+            MacAction::SetTimer(kind, at) => {
+                if at < now {
+                    self.fail(format!("node {n} set timer {kind:?} in the past at t = {now} s"));
+                    return;
+                }
+                self.queue.set_timer(n as u64 * TIMER_KINDS + kind as u64, at);
+            }
+            MacAction::CancelTimer(kind) => {
+                self.queue.cancel_timer(&(n as u64 * TIMER_KINDS + kind as u64));
+            }
+            MacAction::Deliver { origin, seq, created, payload_bits } => {
+                let lat = now.saturating_since(created);
+                self.stats.delivered += 1;
+                self.stats.delivered_bits += payload_bits as u64;
+                self.stats.delivered_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
+                self.stats.latency_sum_s += lat.as_secs_f64();
+                let b = self.bin_of(now);
+                b.delivered += 1;
+                b.delivered_bits += payload_bits as u64;
+                self.rec.deliver(now, n, origin, seq, payload_bits, lat);
+            }
+            MacAction::Done { uid, fate } => {
+                self.stats.count_fate(fate);
+                self.rec.done(now, n, uid, fate);
+                self.packet_done(now, n, fate);
+            }
+        }
+    }
+
+    fn release(&mut self, tx: u32) {
+        let slot = self.txs[tx as usize].as_mut().expect("live tx");
+        slot.pending -= 1;
+        if slot.pending == 0 {
+            self.txs[tx as usize] = None;
+            self.free.push(tx);
+        }
+    }
+
+    /// Run the queue until `end` (inclusive) or an error; external events
+    /// go to `external`, and `progress` sees the clock every 4096 events.
+    pub fn run_until(
+        &mut self,
+        end: SimTime,
+        mut external: impl FnMut(&mut Network, SimTime, u32),
+        progress: &mut dyn FnMut(SimTime),
+    ) -> SimTime {
+        let mut now = SimTime::ZERO;
+        while let Some(t) = self.queue.peek_time() {
+            if t > end || self.error.is_some() {
+                break;
+            }
+            let (t, item) = self.queue.pop().expect("peeked");
+            now = t;
+            if self.queue.popped() % 4096 == 0 {
+                progress(t);
+            }
+            match item {
+                Popped::Event(Event::External(k)) => external(self, t, k),
+                Popped::Event(e) => self.handle_event(t, e),
+                Popped::Timer(key) => self.handle_timer(t, key),
+            }
+        }
+        now
+    }
+}
+
+/// Feed one input to a node's MAC and collect its actions.
+fn call_mac(node: &mut NetNode, timing: &MacTiming, now: SimTime, n: NodeId, input: MacInput) -> Vec<MacAction> {
+    let mut out = Vec::new();
+    let kin = node.kin;
+    let ctx = MacCtx { now, me: n, pos: kin.pos_at(now), vel: kin.vel, timing };
+    node.mac.handle(&ctx, input, &mut node.mac_rng, &mut out);
+    out
+}
+
+fn exp_interval(rng: &mut StreamRng, rate_hz: f64) -> SimDuration {
+    let u: f64 = rng.random::<f64>();
+    SimDuration::from_secs_f64(-libm::log1p(-u) / rate_hz)
+}
+
+fn timer_kind(k: u8) -> TimerKind {
+    match k {
+        0 => TimerKind::Backoff,
+        1 => TimerKind::CtsTimeout,
+        2 => TimerKind::AckTimeout,
+        3 => TimerKind::DataTimeout,
+        4 => TimerKind::SendAt,
+        5 => TimerKind::DeferEnd,
+        6 => TimerKind::RelayTimeout,
+        _ => TimerKind::SendAt2,
+    }
+}
+
+fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+}

@@ -1,0 +1,145 @@
+//! Counters of the network and the `network` part of the summary.
+
+use super::Network;
+use crate::kernel::{SimDuration, SimTime};
+use crate::mac::{DropReason, Frame, FrameKind, PacketFate};
+use crate::output::summary::{Drops, FrameBits, FramesByKind, Losses, NetworkSummary, Receptions};
+use crate::phy::LossReason;
+
+/// Counters behind [`NetworkSummary`].
+#[derive(Default)]
+pub(super) struct Stats {
+    pub frames: FramesByKind,
+    pub frames_sent: u64,
+    pub generated: u64,
+    pub generated_airtime: SimDuration,
+    pub data_sent: u64,
+    pub delivered: u64,
+    pub delivered_bits: u64,
+    pub delivered_airtime: SimDuration,
+    pub latency_sum_s: f64,
+    pub losses: [u64; 5],
+    pub drops: Drops,
+    pub audience: u64,
+    pub received: u64,
+    pub in_flight: u64,
+    /// Σ power × airtime over frames, and Σ airtime: the mean power.
+    pub tx_power_time: f64,
+    pub tx_time_s: f64,
+    /// Size of the first frame of each kind actually sent (rts, cts, data, ack, bts).
+    pub first_bits: [Option<u32>; 5],
+}
+
+impl Stats {
+    pub fn count_frame(&mut self, kind: FrameKind, bits: u32) {
+        let i = match kind {
+            FrameKind::Rts => {
+                self.frames.rts += 1;
+                0
+            }
+            FrameKind::Cts => {
+                self.frames.cts += 1;
+                1
+            }
+            FrameKind::Data => {
+                self.frames.data += 1;
+                2
+            }
+            FrameKind::Ack => {
+                self.frames.ack += 1;
+                3
+            }
+            FrameKind::Bts => {
+                self.frames.bts += 1;
+                4
+            }
+        };
+        self.first_bits[i].get_or_insert(bits);
+        self.frames_sent += 1;
+    }
+
+    pub fn count_fate(&mut self, fate: PacketFate) {
+        match fate {
+            PacketFate::Dropped(DropReason::RetryLimit) => self.drops.retry_limit += 1,
+            PacketFate::Dropped(DropReason::QueueFull) => self.drops.queue_full += 1,
+            PacketFate::Dropped(DropReason::Silenced) => self.drops.silenced += 1,
+            PacketFate::Sent | PacketFate::Acked => {}
+        }
+    }
+}
+
+/// Frame sizes of the frame types with `payload_bits` of data, from the
+/// frames' fields (no hop records).
+pub fn template_frame_bits(payload_bits: u32) -> FrameBits {
+    let mut d = Frame::new(FrameKind::Data, 0, 1);
+    d.data_bits = payload_bits;
+    FrameBits {
+        rts: Frame::new(FrameKind::Rts, 0, 1).bits(),
+        cts: Frame::new(FrameKind::Cts, 0, 1).bits(),
+        data: d.bits(),
+        ack: Frame::new(FrameKind::Ack, 0, 1).bits(),
+        bts: Frame::new(FrameKind::Bts, 0, 1).bits(),
+    }
+}
+
+impl Network {
+    /// The network part of the summary at simulated time `t_end`.
+    /// `frame_bits` holds the size of the first frame of each kind the run
+    /// sent (the protocol's own frames, hop records included), or the
+    /// template size for kinds it never sent.
+    pub fn summary(&self, t_end: SimTime, mac: &str, payload_bits: u32) -> NetworkSummary {
+        let s = &self.stats;
+        let secs = t_end.as_secs_f64().max(1e-12);
+        let tx_j: f64 = self.nodes.iter().map(|n| n.tx_energy_j).sum();
+        let mut rx_time = 0.0;
+        let mut idle_j = 0.0;
+        for n in &self.nodes {
+            let r = n.rx_time.as_secs_f64().min(secs);
+            rx_time += r;
+            idle_j += self.idle_power_w * (secs - r - n.tx_time.as_secs_f64()).max(0.0);
+        }
+        let rx_j = self.rx_power_w * rx_time;
+        let energy = tx_j + rx_j + idle_j;
+        let lost: u64 = s.losses.iter().sum();
+        let l = |r: LossReason| s.losses[r.index()];
+        let t = template_frame_bits(payload_bits);
+        let fb = |i: usize, d: u32| s.first_bits[i].unwrap_or(d);
+        NetworkSummary {
+            mac: mac.to_string(),
+            power_control: if self.nodes.iter().any(|n| n.power.learns()) { "q_learning" } else { "fixed_max" }
+                .to_string(),
+            frames_sent: s.frames_sent,
+            frames_by_kind: s.frames.clone(),
+            packets_generated: s.generated,
+            data_sent: s.data_sent,
+            data_delivered: s.delivered,
+            delivery_ratio: if s.generated > 0 { s.delivered as f64 / s.generated as f64 } else { 0.0 },
+            throughput_bps: s.delivered_bits as f64 / secs,
+            normalized_throughput: s.delivered_airtime.as_secs_f64() / secs,
+            offered_load: s.generated_airtime.as_secs_f64() / secs,
+            mean_latency_s: if s.delivered > 0 { s.latency_sum_s / s.delivered as f64 } else { 0.0 },
+            mean_tx_power_w: if s.tx_time_s > 0.0 { s.tx_power_time / s.tx_time_s } else { 0.0 },
+            energy_j: energy,
+            energy_tx_j: tx_j,
+            energy_rx_j: rx_j,
+            energy_idle_j: idle_j,
+            energy_per_bit_j: if s.delivered_bits > 0 { energy / s.delivered_bits as f64 } else { 0.0 },
+            losses: Losses {
+                below_threshold: l(LossReason::BelowThreshold),
+                collision: l(LossReason::Collision),
+                half_duplex: l(LossReason::HalfDuplex),
+                bit_errors: l(LossReason::BitErrors),
+                out_of_range: l(LossReason::OutOfRange),
+            },
+            drops: s.drops.clone(),
+            receptions: Receptions { audience: s.audience, received: s.received, lost, pending: s.in_flight },
+            frame_bits: FrameBits {
+                rts: fb(0, t.rts),
+                cts: fb(1, t.cts),
+                data: fb(2, t.data),
+                ack: fb(3, t.ack),
+                bts: fb(4, t.bts),
+            },
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! Packets: generation by the traffic sources (or by the layer above),
+//! relay selection, and the end of a packet's life at its origin.
+
+use rand::RngExt;
+
+use super::{distance, exp_interval, Arrivals, DestRule, Event, Network};
+use crate::kernel::{NodeId, SimTime};
+use crate::mac::{MacInput, MacKind, Packet, PacketFate, BROADCAST};
+use crate::net::topology::select_relays;
+
+impl Network {
+    pub(super) fn traffic(&mut self, now: SimTime, source: u32) {
+        let n_nodes = self.nodes.len() as u32;
+        let s = &mut self.sources[source as usize];
+        let dst = match s.dest {
+            DestRule::Node(d) => d,
+            DestRule::Broadcast => BROADCAST,
+            DestRule::Random => {
+                let k = s.rng.random_range(0..n_nodes - 1);
+                if k >= s.node {
+                    k + 1
+                } else {
+                    k
+                }
+            }
+        };
+        let (node, bits) = (s.node, s.payload_bits);
+        let next = match s.arrivals {
+            Arrivals::Poisson(rate) => Some(now + exp_interval(&mut s.rng, rate)),
+            Arrivals::Periodic(p) => Some(now + p),
+            Arrivals::Saturated => None,
+        };
+        if let Some(t) = next {
+            if t <= self.end {
+                self.queue.schedule(t, Event::Traffic { source });
+            }
+        }
+        self.generate_packet(now, node, dst, bits, None);
+    }
+
+    /// Hand a new packet of `payload_bits` from `node` to `dst` to the
+    /// node's MAC. `relays` are the candidate relays for the linear
+    /// protocol, best first; `None` lets the topology rule choose them from
+    /// the nodes' current positions. Returns the packet's id.
+    pub fn generate_packet(
+        &mut self,
+        now: SimTime,
+        node: NodeId,
+        dst: NodeId,
+        payload_bits: u32,
+        relays: Option<Vec<NodeId>>,
+    ) -> u64 {
+        let uid = self.next_packet;
+        self.next_packet += 1;
+        self.stats.generated += 1;
+        self.stats.generated_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
+        self.bin_of(now).generated += 1;
+        self.rec.generate(now, node, uid, dst, payload_bits);
+        let relays = relays.unwrap_or_else(|| self.relays_for(now, node, dst));
+        let p = Packet { uid, origin: node, dst, created: now, payload_bits, relays };
+        self.mac_input(now, node, MacInput::Packet(p));
+        uid
+    }
+
+    /// Relay candidates by the topology rule, from true positions; only for
+    /// the linear protocol and unicast packets.
+    fn relays_for(&self, now: SimTime, node: NodeId, dst: NodeId) -> Vec<NodeId> {
+        let Some(cfg) = &self.topology else { return Vec::new() };
+        if dst == BROADCAST || self.mac_kind != MacKind::Linear {
+            return Vec::new();
+        }
+        let src = self.nodes[node as usize].kin.pos_at(now);
+        let dpos = self.nodes[dst as usize].kin.pos_at(now);
+        let others: Vec<(NodeId, [f64; 3])> = (0..self.nodes.len() as NodeId)
+            .filter(|&i| i != node && i != dst && !self.nodes[i as usize].silent(now))
+            .map(|i| (i, self.nodes[i as usize].kin.pos_at(now)))
+            .filter(|(_, p)| distance(*p, src) <= self.modem.max_range_m)
+            .collect();
+        select_relays(cfg, src, dpos, &others)
+    }
+
+    /// A packet of `n` ended: close its power-control step; a saturated
+    /// source makes the next one.
+    pub(super) fn packet_done(&mut self, now: SimTime, n: NodeId, fate: PacketFate) {
+        match fate {
+            PacketFate::Acked => self.nodes[n as usize].power.close(true),
+            PacketFate::Dropped(crate::mac::DropReason::RetryLimit) => self.nodes[n as usize].power.close(false),
+            // No feedback (no ACK), or a packet that never reached service.
+            PacketFate::Sent | PacketFate::Dropped(_) => {}
+        }
+        if let Some(src) = self.saturated_of_node[n as usize] {
+            if now < self.end {
+                self.queue.schedule(now, Event::Traffic { source: src });
+            }
+        }
+    }
+}

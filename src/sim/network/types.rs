@@ -1,0 +1,156 @@
+//! Plain types of the network: events, traffic sources, kinematics, what
+//! a node heard, and the setup the network is built from.
+
+use crate::acoustic::ChannelModel;
+use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
+use crate::learning::qlearn::PowerPolicy;
+use crate::mac::{FrameKind, HopInfo, Mac, MacKind};
+use crate::net::topology::TopologyConfig;
+use crate::phy::{CollisionModel, ModemParams};
+
+/// One-shot events of the network.
+#[derive(Debug, Clone)]
+pub enum Event {
+    /// A frame's arrival at `rx` ends: decide it.
+    ArrivalEnd {
+        /// Receiver.
+        rx: NodeId,
+        /// Transmission slot.
+        tx: u32,
+    },
+    /// `node`'s transmission `tx` ends.
+    TxEnd {
+        /// Sender.
+        node: NodeId,
+        /// Transmission slot.
+        tx: u32,
+    },
+    /// Traffic source `source` generates a packet.
+    Traffic {
+        /// Index into the sources.
+        source: u32,
+    },
+    /// Something outside the network (vehicle tick, sampling): the owner
+    /// of the queue handles it.
+    External(u32),
+}
+
+/// How a traffic source draws its packets.
+#[derive(Clone, Debug)]
+pub enum Arrivals {
+    /// Poisson with this rate, packets/s.
+    Poisson(f64),
+    /// Every `period` after a random phase.
+    Periodic(SimDuration),
+    /// A new packet whenever the previous is done.
+    Saturated,
+}
+
+/// Where a source's packets go.
+#[derive(Clone, Debug)]
+pub enum DestRule {
+    /// One node.
+    Node(NodeId),
+    /// Uniform among the other nodes.
+    Random,
+    /// Broadcast.
+    Broadcast,
+}
+
+/// A traffic source at a node.
+pub struct TrafficSource {
+    /// The node.
+    pub node: NodeId,
+    /// Arrival process.
+    pub arrivals: Arrivals,
+    /// Destination rule.
+    pub dest: DestRule,
+    /// Payload, bits.
+    pub payload_bits: u32,
+    /// The source's own stream.
+    pub rng: StreamRng,
+}
+
+/// Kinematic state of a node as the network sees it.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Kinematics {
+    /// Position at `t_ref`, m (NED).
+    pub pos: [f64; 3],
+    /// Velocity, m/s (NED).
+    pub vel: [f64; 3],
+    /// Time of `pos`.
+    pub t_ref: SimTime,
+}
+
+impl Kinematics {
+    /// Extrapolated position at `t`.
+    pub fn pos_at(&self, t: SimTime) -> [f64; 3] {
+        if self.vel == [0.0; 3] {
+            return self.pos;
+        }
+        let dt = t.as_nanos() as f64 * 1e-9 - self.t_ref.as_nanos() as f64 * 1e-9;
+        [self.pos[0] + self.vel[0] * dt, self.pos[1] + self.vel[1] * dt, self.pos[2] + self.vel[2] * dt]
+    }
+}
+
+/// A frame decoded at a node, as the layer above sees it: every received
+/// frame, addressed or overheard, carries its sender's position, velocity
+/// and send time, plus the per-hop records of aggregated frames.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Heard {
+    /// When the reception ended.
+    pub at: SimTime,
+    /// The receiving node.
+    pub rx: NodeId,
+    /// Frame type.
+    pub kind: FrameKind,
+    /// The transmitting node.
+    pub src: NodeId,
+    /// Originator of the exchange.
+    pub origin: NodeId,
+    /// Sender's position at transmission, m (NED, f32 as on the wire).
+    pub pos: [f32; 3],
+    /// Sender's velocity at transmission, m/s.
+    pub vel: [f32; 3],
+    /// Send time, ns.
+    pub stamp_ns: u64,
+    /// Aggregated per-hop records (linear CTS/ACK).
+    pub hops: Vec<HopInfo>,
+}
+
+/// Static description the network is built from.
+pub struct NetworkSetup<'a> {
+    /// Modem of every node.
+    pub modem: &'a ModemParams,
+    /// Channel.
+    pub channel: &'a ChannelModel,
+    /// Collision model.
+    pub collision: CollisionModel,
+    /// Initial kinematics per node.
+    pub nodes: Vec<Kinematics>,
+    /// MAC per node.
+    pub macs: Vec<Box<dyn Mac>>,
+    /// Backoff stream per node.
+    pub mac_rngs: Vec<StreamRng>,
+    /// Decode stream per node.
+    pub decode_rngs: Vec<StreamRng>,
+    /// Transmit-power policy per node.
+    pub power: Vec<PowerPolicy>,
+    /// Power-learner exploration stream per node.
+    pub power_rngs: Vec<StreamRng>,
+    /// The MAC protocol (relays are chosen only for `linear`).
+    pub mac_kind: MacKind,
+    /// Relay selection for packets of the traffic sources; `None` sends
+    /// every packet direct.
+    pub topology: Option<TopologyConfig>,
+    /// Traffic sources.
+    pub sources: Vec<TrafficSource>,
+    /// Start of traffic.
+    pub traffic_start: SimTime,
+    /// Width of a time bin.
+    pub bin: SimDuration,
+    /// End of the run.
+    pub end: SimTime,
+    /// Use the spatial grid even for small populations (tests).
+    pub force_grid: bool,
+}
