@@ -15,7 +15,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a scenario and write summary.json, trace.tr, time series and plots.
+    /// Run a scenario and write summary.json, trace.tr, time series and plots
+    /// (a sweep file runs as `mauv sweep` would).
     Run {
         /// Scenario file (.ron).
         scenario: PathBuf,
@@ -116,6 +117,24 @@ enum Command {
 
 fn run(cmd: Command) -> Result<(), mauv::Error> {
     match cmd {
+        Command::Run { scenario, out, seed, set, quiet } if mauv::scenario::is_sweep_file(&scenario)? => {
+            if seed.is_some() {
+                return Err(mauv::Error::Input(format!(
+                    "{}: a sweep has its own seeds; --seed does not apply",
+                    scenario.display()
+                )));
+            }
+            let opts = mauv::sweep::SweepOptions { out, jobs: None, shard: None, quiet, sets: set };
+            let (dir, present, failed) = mauv::sweep::run_sweep(&scenario, &opts)?;
+            if !quiet {
+                println!(
+                    "{}: {present} runs ({failed} failed); results, summary and plots in {}",
+                    scenario.display(),
+                    dir.display()
+                );
+            }
+            Ok(())
+        }
         Command::Run { scenario, out, seed, set, quiet } => {
             let opts = mauv::sim::RunOptions { out: out.clone(), seed, sets: set, quiet };
             let s = mauv::sim::run_file(&scenario, &opts)?;
@@ -141,7 +160,7 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
                 None => None,
                 Some(s) => Some(parse_shard(&s)?),
             };
-            let opts = mauv::sweep::SweepOptions { out, jobs, shard, quiet };
+            let opts = mauv::sweep::SweepOptions { out, jobs, shard, quiet, sets: Vec::new() };
             let (dir, present, failed) = mauv::sweep::run_sweep(&sweep, &opts)?;
             if !quiet {
                 println!(

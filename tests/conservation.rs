@@ -9,7 +9,14 @@ use std::fs;
 
 #[test]
 fn every_frame_has_one_outcome_at_every_receiver_in_range() {
-    let dir = common::tempdir("conservation");
+    for mac in ["aloha", "rts_cts", "contending", "linear"] {
+        ledger_holds(mac);
+    }
+}
+
+fn ledger_holds(mac: &str) {
+    let dir = common::tempdir(&format!("conservation-{mac}"));
+    let mac_set = format!("mac.kind={mac}");
     // A busy variant of the quickstart so that collisions and half-duplex
     // losses happen, plus a far node so that out-of-range losses do too.
     let out = common::mauv(&[
@@ -22,6 +29,8 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
         "traffic.rate_hz=0.08",
         "--set",
         "nodes[5].position_m=(2400.0, 2900.0, 50.0)",
+        "--set",
+        &mac_set,
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let positions: [[f64; 3]; 6] = [
@@ -90,8 +99,17 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
     }
     // Only frames still in the water at the end lack an outcome.
     assert_eq!(missing, pending, "receptions without outcome");
-    for reason in ["recv", "COL", "HDX", "RNG"] {
-        assert!(reasons.get(reason).copied().unwrap_or(0) > 0, "no {reason} in {reasons:?}");
+    // Every loss has a reason; the busy ALOHA run shows the usual ones.
+    let known = ["recv", "THR", "COL", "HDX", "ERR", "RNG"];
+    assert!(reasons.keys().all(|k| known.contains(&k.as_str())), "{reasons:?}");
+    // Direct MACs cannot reach the far node (RNG); linear relays to it.
+    let expect: &[&str] = match mac {
+        "aloha" => &["recv", "COL", "HDX", "RNG"],
+        "linear" => &["recv"],
+        _ => &["recv", "RNG"],
+    };
+    for reason in expect {
+        assert!(reasons.get(*reason).copied().unwrap_or(0) > 0, "{mac}: no {reason} in {reasons:?}");
     }
     // The summary's ledger agrees with the trace.
     let rec = &summary["network"]["receptions"];

@@ -119,3 +119,41 @@ fn bad_sweep_files_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     fs::remove_dir_all(&t).ok();
 }
+
+#[test]
+fn mac_compare_runs_as_one_command_with_table_and_plots() {
+    let t = common::tempdir("mac-compare");
+    let out = t.join("o");
+    // Shortened runs; the grid is the shipped one.
+    let o = common::mauv(&[
+        "run",
+        "experiments/mac_compare.ron",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "duration_s=200.0",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = fs::read_to_string(out.join("summary.csv")).unwrap();
+    let rows: Vec<&str> = summary.lines().collect();
+    assert!(rows[0].starts_with("mac.kind,power_control.kind,traffic.offered_load,runs_ok,"));
+    assert_eq!(rows.len(), 1 + 4 * 2 * 5);
+    assert!(rows[1..].iter().all(|r| r.split(',').nth(3) == Some("3")), "every point has its 3 seeds");
+    for f in [
+        "throughput_bps_vs_offered_load.svg",
+        "delivery_ratio_vs_offered_load.svg",
+        "mean_latency_s_vs_offered_load.svg",
+        "energy_per_bit_j_vs_offered_load.svg",
+    ] {
+        let svg = fs::read_to_string(out.join(f)).unwrap();
+        for mac in ["aloha", "rts_cts", "contending", "linear"] {
+            assert!(svg.contains(&format!("{mac} / fixed_max")), "{f} lacks {mac}");
+        }
+    }
+    assert_eq!(fs::read_to_string(out.join("results.csv")).unwrap().lines().count(), 1 + 120);
+    // A scenario's --seed does not apply to a sweep.
+    let o = common::mauv(&["run", "experiments/mac_compare.ron", "--seed", "3", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    fs::remove_dir_all(&t).ok();
+}

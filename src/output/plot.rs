@@ -159,6 +159,35 @@ fn bounds(chart: &Chart) -> (f64, f64, f64, f64) {
     (x0, x1, y0, y1)
 }
 
+/// The corner whose quarter of the plot holds the fewest data points, so
+/// the legend hides as little as possible (ties: upper right first).
+fn legend_corner(chart: &Chart, (x0, x1, y0, y1): (f64, f64, f64, f64)) -> SeriesLabelPosition {
+    let mut counts = [0usize; 4]; // UR, UL, LR, LL
+    for s in &chart.series {
+        for &(x, y) in &s.points {
+            if !(x.is_finite() && y.is_finite()) {
+                continue;
+            }
+            let fx = (x - x0) / (x1 - x0);
+            let fy = (y - y0) / (y1 - y0);
+            let right = fx > 0.55;
+            let left = fx < 0.45;
+            let top = fy > 0.55;
+            let bottom = fy < 0.45;
+            counts[0] += usize::from(right && top);
+            counts[1] += usize::from(left && top);
+            counts[2] += usize::from(right && bottom);
+            counts[3] += usize::from(left && bottom);
+        }
+    }
+    match (0..4).min_by_key(|&i| counts[i]).unwrap_or(0) {
+        0 => SeriesLabelPosition::UpperRight,
+        1 => SeriesLabelPosition::UpperLeft,
+        2 => SeriesLabelPosition::LowerRight,
+        _ => SeriesLabelPosition::LowerLeft,
+    }
+}
+
 /// Render `chart` to an SVG document.
 pub fn render_svg(chart: &Chart) -> Result<String, Error> {
     let mut buf = String::new();
@@ -213,7 +242,7 @@ where
         ctx.configure_series_labels()
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend_corner(chart, (x0, x1, y0, y1)))
             .draw()
             .map_err(|e| e.to_string())?;
     }

@@ -26,3 +26,12 @@ pub fn load(path: &Path, sets: &[String], seed: Option<u64>) -> Result<(Scenario
     scn.validate().map_err(|e| src.field_error(&e))?;
     Ok((scn, src))
 }
+
+/// Is the file at `path` a sweep file (`Sweep(...)`) rather than a scenario?
+pub fn is_sweep_file(path: &Path) -> Result<bool, Error> {
+    let src = Source::load(path)?;
+    Ok(match rontree::parse(src.text()) {
+        Ok(root) => matches!(root.kind, rontree::Kind::Struct { name: Some(ref n), .. } if n == "Sweep"),
+        Err(_) => false,
+    })
+}

@@ -50,9 +50,26 @@ pub struct SweepSpec {
     /// Seeds; every grid point runs once per seed.
     pub seeds: Vec<u64>,
     /// Summary fields (dotted paths into `summary.json`) for `results.csv`;
-    /// empty means the default set.
+    /// empty means the default set. Fields the plots need are added.
     #[serde(default)]
     pub columns: Vec<String>,
+    /// Charts drawn from the results: the mean over seeds of each `y`
+    /// against the grid axis `x`, one line per combination of `series`.
+    #[serde(default)]
+    pub plots: Vec<SweepPlot>,
+}
+
+/// One family of charts of a sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepPlot {
+    /// Grid axis on the x axis (its values must be numbers).
+    pub x: String,
+    /// Grid axes whose combinations make the lines.
+    #[serde(default)]
+    pub series: Vec<String>,
+    /// Summary fields, one chart each.
+    pub y: Vec<String>,
 }
 
 impl SweepSpec {
@@ -70,6 +87,26 @@ impl SweepSpec {
             }
             if a.path.trim().is_empty() {
                 return Err(FieldError::new(format!("grid[{i}].path"), "expected a field path"));
+            }
+        }
+        for (i, p) in self.plots.iter().enumerate() {
+            let axis = |name: &str| self.grid.iter().position(|a| a.path == name);
+            let Some(ax) = axis(&p.x) else {
+                return Err(FieldError::new(format!("plots[{i}].x"), format!("`{}` is not a grid axis", p.x)));
+            };
+            if let Some(bad) = self.grid[ax].values.iter().find(|v| v.trim().parse::<f64>().is_err()) {
+                return Err(FieldError::new(format!("plots[{i}].x"), format!("axis value `{bad}` is not a number")));
+            }
+            for (k, sname) in p.series.iter().enumerate() {
+                if axis(sname).is_none() || *sname == p.x {
+                    return Err(FieldError::new(
+                        format!("plots[{i}].series[{k}]"),
+                        format!("`{sname}` is not another grid axis"),
+                    ));
+                }
+            }
+            if p.y.is_empty() {
+                return Err(FieldError::new(format!("plots[{i}].y"), "expected at least one summary field"));
             }
         }
         for (i, s) in self.set.iter().enumerate() {
@@ -120,6 +157,7 @@ mod tests {
             ],
             seeds: vec![10, 20],
             columns: vec![],
+            plots: vec![],
         };
         assert_eq!(s.len(), 12);
         let p = |id| {

@@ -10,7 +10,11 @@
 //! - `results.csv`: every finished run present in the directory, sorted by
 //!   id; machine-independent, so any split of the work gives the same bytes.
 //! - `timing.csv`: wall time per run (machine-dependent, kept apart).
+//! - `summary.csv` and the sweep's charts, once every run is present: the
+//!   mean over seeds of every numeric column per grid point, and the
+//!   file's `plots` drawn from it.
 
+mod plots;
 mod runner;
 
 pub use runner::{merge, run_sweep, Manifest, RunRecord, SweepOptions};

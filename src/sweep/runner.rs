@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::output::atomic_write;
-use crate::scenario::sweep::SweepSpec;
+use crate::scenario::sweep::{SweepPlot, SweepSpec};
 use crate::scenario::{Scenario, Source};
 use crate::Error;
 
@@ -55,6 +55,9 @@ pub struct Manifest {
     pub columns: Vec<String>,
     /// Every run.
     pub runs: Vec<ManifestRun>,
+    /// Charts to draw from the results.
+    #[serde(default)]
+    pub plots: Vec<SweepPlot>,
 }
 
 /// `runs/<id>-<hash>.json`.
@@ -85,6 +88,8 @@ pub struct SweepOptions {
     pub shard: Option<(usize, usize)>,
     /// No progress bars.
     pub quiet: bool,
+    /// Extra `--set` overrides for every run (after the file's `set`).
+    pub sets: Vec<String>,
 }
 
 fn run_hash(params: &[(String, String)], seed: u64) -> String {
@@ -100,18 +105,31 @@ fn run_hash(params: &[(String, String)], seed: u64) -> String {
 }
 
 fn manifest(spec: &SweepSpec) -> Manifest {
-    let columns = if spec.columns.is_empty() {
+    let mut columns: Vec<String> = if spec.columns.is_empty() {
         DEFAULT_COLUMNS.iter().map(|s| s.to_string()).collect()
     } else {
         spec.columns.clone()
     };
+    for p in &spec.plots {
+        for y in &p.y {
+            if !columns.contains(y) {
+                columns.push(y.clone());
+            }
+        }
+    }
     let runs = (0..spec.len())
         .map(|id| {
             let (params, seed) = spec.point(id);
             ManifestRun { id, hash: run_hash(&params, seed), params, seed }
         })
         .collect();
-    Manifest { name: spec.name.clone(), axes: spec.grid.iter().map(|a| a.path.clone()).collect(), columns, runs }
+    Manifest {
+        name: spec.name.clone(),
+        axes: spec.grid.iter().map(|a| a.path.clone()).collect(),
+        columns,
+        runs,
+        plots: spec.plots.clone(),
+    }
 }
 
 /// Text of a JSON value for a CSV cell: numbers in Rust's shortest
@@ -234,13 +252,18 @@ fn write_tables(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) -> Resu
         timing.push_str(&format!("{},{},{}\n", run.id, run.hash, r.wall_time_s));
     }
     atomic_write(&dir.join("results.csv"), csv.as_bytes())?;
-    atomic_write(&dir.join("timing.csv"), timing.as_bytes())
+    atomic_write(&dir.join("timing.csv"), timing.as_bytes())?;
+    if records.iter().all(|r| r.is_some()) {
+        super::plots::write_summary(dir, m, records)?;
+    }
+    Ok(())
 }
 
 /// `mauv sweep`: run (the shard of) a sweep into a directory; returns the
 /// directory and the number of runs now present there.
 pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, usize), Error> {
-    let (spec, _) = load_spec(path)?;
+    let (mut spec, _) = load_spec(path)?;
+    spec.set.extend(opts.sets.iter().cloned());
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
     let base = Source::load(&base_path)?;
     // The base itself must be a valid scenario: a broken base is bad input,

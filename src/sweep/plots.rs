@@ -1,0 +1,137 @@
+//! Aggregates and charts of a finished sweep.
+//!
+//! `summary.csv` has one row per grid point: the axes, the number of
+//! successful runs, and the mean over those runs (the seeds) of every
+//! numeric column. Each `plots` entry draws, for every field in `y`, the
+//! mean against the numeric axis `x`, one line per combination of the
+//! `series` axes; grid axes named in neither are averaged over too.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use super::runner::{Manifest, RunRecord};
+use crate::output::atomic_write;
+use crate::output::plot::{write_svg, Chart, Series, Style};
+use crate::Error;
+
+/// Numeric value of a cell, if it is one.
+fn num(s: &str) -> Option<f64> {
+    s.trim().parse::<f64>().ok().filter(|v| v.is_finite())
+}
+
+fn file_stem(s: &str) -> String {
+    s.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect()
+}
+
+/// Mean of each column over the successful runs of each grid point, in
+/// grid order: (params, count, means).
+fn by_point(m: &Manifest, records: &[Option<RunRecord>]) -> Vec<(Vec<String>, usize, Vec<Option<f64>>)> {
+    let mut order: Vec<Vec<String>> = Vec::new();
+    let mut acc: BTreeMap<Vec<String>, (usize, Vec<(f64, usize)>)> = BTreeMap::new();
+    for (run, rec) in m.runs.iter().zip(records) {
+        let key: Vec<String> = run.params.iter().map(|(_, v)| v.clone()).collect();
+        let entry = acc.entry(key.clone()).or_insert_with(|| {
+            order.push(key.clone());
+            (0, vec![(0.0, 0); m.columns.len()])
+        });
+        let Some(r) = rec else { continue };
+        if r.status != "ok" {
+            continue;
+        }
+        entry.0 += 1;
+        for (i, v) in r.values.iter().enumerate() {
+            if let Some(x) = num(v) {
+                entry.1[i].0 += x;
+                entry.1[i].1 += 1;
+            }
+        }
+    }
+    order
+        .into_iter()
+        .map(|k| {
+            let (n, sums) = &acc[&k];
+            let means = sums.iter().map(|&(s, c)| (c > 0).then(|| s / c as f64)).collect();
+            (k, *n, means)
+        })
+        .collect()
+}
+
+/// Write `summary.csv` and the charts of `m.plots` into `dir`.
+pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
+    let points = by_point(m, records);
+    let numeric: Vec<usize> = (0..m.columns.len()).filter(|&i| points.iter().any(|p| p.2[i].is_some())).collect();
+    let mut csv = String::new();
+    for a in &m.axes {
+        csv.push_str(a);
+        csv.push(',');
+    }
+    csv.push_str("runs_ok");
+    for &i in &numeric {
+        csv.push(',');
+        csv.push_str(&m.columns[i]);
+    }
+    csv.push('\n');
+    for (params, n, means) in &points {
+        for v in params {
+            csv.push_str(v);
+            csv.push(',');
+        }
+        csv.push_str(&n.to_string());
+        for &i in &numeric {
+            csv.push(',');
+            if let Some(v) = means[i] {
+                csv.push_str(&v.to_string());
+            }
+        }
+        csv.push('\n');
+    }
+    atomic_write(&dir.join("summary.csv"), csv.as_bytes())?;
+
+    for p in &m.plots {
+        let Some(xi) = m.axes.iter().position(|a| *a == p.x) else { continue };
+        let si: Vec<usize> = p.series.iter().filter_map(|s| m.axes.iter().position(|a| a == s)).collect();
+        for y in &p.y {
+            let Some(yi) = m.columns.iter().position(|c| c == y) else { continue };
+            // series label -> x -> (sum, count), both in first-seen order.
+            let mut lines: Vec<(String, Vec<(f64, f64, usize)>)> = Vec::new();
+            for (params, _, means) in &points {
+                let (Some(x), Some(v)) = (num(&params[xi]), means[yi]) else { continue };
+                let label = si.iter().map(|&k| params[k].clone()).collect::<Vec<_>>().join(" / ");
+                let line = match lines.iter_mut().position(|(l, _)| *l == label) {
+                    Some(i) => &mut lines[i].1,
+                    None => {
+                        lines.push((label, Vec::new()));
+                        &mut lines.last_mut().expect("pushed").1
+                    }
+                };
+                match line.iter_mut().find(|(px, _, _)| *px == x) {
+                    Some(pt) => {
+                        pt.1 += v;
+                        pt.2 += 1;
+                    }
+                    None => line.push((x, v, 1)),
+                }
+            }
+            let title = if p.series.is_empty() {
+                format!("{}: {}", m.name, short(y))
+            } else {
+                format!("{}: {} by {}", m.name, short(y), p.series.join(" / "))
+            };
+            let mut chart = Chart::new(title, p.x.clone(), y.clone());
+            chart.y_from_zero = true;
+            for (label, pts) in lines {
+                let mut pts: Vec<(f64, f64)> = pts.into_iter().map(|(x, s, c)| (x, s / c as f64)).collect();
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                chart.series.push(Series::styled(label, pts, Style::LinePoints));
+            }
+            let name = format!("{}_vs_{}.svg", file_stem(short(y)), file_stem(short(&p.x)));
+            write_svg(&dir.join(name), &chart)?;
+        }
+    }
+    Ok(())
+}
+
+/// The last component of a dotted path.
+fn short(path: &str) -> &str {
+    path.rsplit('.').next().unwrap_or(path)
+}
