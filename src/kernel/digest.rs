@@ -16,7 +16,7 @@ pub struct TraceDigest {
     records: u64,
 }
 
-const FLUSH_AT: usize = 1 << 14;
+const FLUSH_AT: usize = 1 << 16;
 
 impl Default for TraceDigest {
     fn default() -> Self {
@@ -39,6 +39,22 @@ impl TraceDigest {
         }
         self.buf.push(tag);
         self.u64(time.as_nanos())
+    }
+
+    /// Append a whole record at once: tag, time, then `fields` (already
+    /// little-endian). The same bytes as [`TraceDigest::record`] followed
+    /// by the fields one by one, in one copy.
+    pub fn record_bytes(&mut self, tag: u8, time: SimTime, fields: &[u8]) {
+        self.records += 1;
+        if self.buf.len() >= FLUSH_AT {
+            self.hasher.update(&self.buf);
+            self.buf.clear();
+        }
+        let mut head = [0u8; 9];
+        head[0] = tag;
+        head[1..].copy_from_slice(&time.as_nanos().to_le_bytes());
+        self.buf.extend_from_slice(&head);
+        self.buf.extend_from_slice(fields);
     }
 
     /// Append a `u8`.
@@ -120,6 +136,11 @@ mod tests {
             flat.extend_from_slice(&(i as u32).to_le_bytes());
         }
         assert_eq!(big.hex(), blake3::hash(&flat).to_hex().to_string());
+        let mut packed = TraceDigest::new();
+        for i in 0..10_000u64 {
+            packed.record_bytes(7, SimTime(i), &(i as u32).to_le_bytes());
+        }
+        assert_eq!(packed.hex(), big.hex());
         // Known BLAKE3 value of the empty input.
         assert_eq!(TraceDigest::new().hex(), "af1349b9f5f9a1a6a0404dea36dcc9499bcb25c9adc112b7cc9a93cae41f3262");
     }

@@ -22,7 +22,9 @@ fn secs_to_ns(s: f64) -> Option<u64> {
     if !(s.is_finite() && s >= 0.0) {
         return None;
     }
-    let ns = libm::round(s * NS_PER_S);
+    // Rounding is exact in IEEE arithmetic on every platform (unlike the
+    // transcendental functions), so the fast intrinsic is safe here.
+    let ns = (s * NS_PER_S).round();
     if ns >= u64::MAX as f64 {
         None
     } else {

@@ -5,5 +5,5 @@
 mod modem;
 mod reception;
 
-pub use modem::{LinkBudget, ModemParams};
-pub use reception::{decide, needs_draw, CollisionModel, LossReason, Reception, RxOutcome, RxState};
+pub use modem::{LinkBudget, ModemParams, PerBrackets};
+pub use reception::{decide, decide_with, needs_draw, CollisionModel, LossReason, Reception, RxOutcome, RxState};

@@ -145,6 +145,73 @@ impl LinkBudget {
     }
 }
 
+/// Brackets of the packet-error curve of one frame size: `P_error` at
+/// SINRs on a fixed grid (−20 to +40 dB in 0.5 dB steps). `P_error` falls
+/// as the SINR rises, so a decision `u < P_error(γ)` is settled by the two
+/// grid entries around γ whenever `u` lies outside them, and the curve is
+/// evaluated only in the rare case that `u` falls between them. The
+/// decisions are exactly those of evaluating the curve every time.
+#[derive(Clone, Debug)]
+pub struct PerBrackets {
+    bits: u32,
+    gammas: Vec<f64>,
+    pers: Vec<f64>,
+}
+
+impl PerBrackets {
+    /// The brackets of `bits`-bit frames under `budget`.
+    pub fn new(budget: &LinkBudget, bits: u32) -> PerBrackets {
+        let gammas: Vec<f64> = (-40..=80).map(|k| from_db(k as f64 * 0.5)).collect();
+        let pers = gammas.iter().map(|&g| budget.packet_error(g, bits)).collect();
+        PerBrackets { bits, gammas, pers }
+    }
+
+    /// The first grid index `k` with `g_k ≥ gamma` (the grid's length if
+    /// none). A guess from the bits of `gamma` (the exponent and the
+    /// mantissa read as a linear fraction: log2 within 0.09) lands within
+    /// a step of the answer, and comparisons settle it exactly.
+    fn bracket(&self, gamma: f64) -> usize {
+        let n = self.gammas.len();
+        if !(gamma > self.gammas[0]) {
+            return 0;
+        }
+        if gamma > self.gammas[n - 1] {
+            return n;
+        }
+        let bits = gamma.to_bits();
+        let exp = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
+        let frac = (bits & ((1u64 << 52) - 1)) as f64 / (1u64 << 52) as f64;
+        // Grid: g_k = 10^((k − 40)/20), i.e. k = 40 + 20 log10(g) = 40 + 6.0206 log2(g).
+        let guess = 40.0 + 6.020_599_913_279_624 * (exp + frac);
+        let mut k = (guess.max(0.0) as usize).min(n - 1);
+        while k > 0 && self.gammas[k - 1] >= gamma {
+            k -= 1;
+        }
+        while k < n && self.gammas[k] < gamma {
+            k += 1;
+        }
+        k
+    }
+
+    /// Frame size the brackets are for.
+    pub fn bits(&self) -> u32 {
+        self.bits
+    }
+
+    /// Is a frame at linear SINR `gamma` lost for the uniform draw `u`,
+    /// i.e. `u < P_error(gamma)`?
+    pub fn lost(&self, budget: &LinkBudget, gamma: f64, u: f64) -> bool {
+        let k = self.bracket(gamma);
+        if k < self.gammas.len() && u < self.pers[k] {
+            return true; // gamma <= g_k, so P_error(gamma) >= P_error(g_k) > u
+        }
+        if k > 0 && u >= self.pers[k - 1] {
+            return false; // gamma > g_{k-1}, so P_error(gamma) <= P_error(g_{k-1}) <= u
+        }
+        u < budget.packet_error(gamma, self.bits)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -183,6 +250,27 @@ mod tests {
         // With B = R, Eb/N0 = SNR.
         let p = b.packet_error(10f64.powf(0.96), 1);
         assert!((p - crate::acoustic::ber(Modulation::Bpsk, 10f64.powf(0.96))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn brackets_decide_exactly_as_the_curve() {
+        use rand::{RngExt, SeedableRng};
+        let m = modem();
+        let b = LinkBudget::new(&m, &ChannelModel::default());
+        let t = PerBrackets::new(&b, 1480);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for _ in 0..200_000 {
+            let gamma = from_db(rng.random_range(-30.0..50.0));
+            let u: f64 = rng.random();
+            assert_eq!(t.lost(&b, gamma, u), u < b.packet_error(gamma, 1480), "gamma {gamma}, u {u}");
+            assert_eq!(t.bracket(gamma), t.gammas.partition_point(|&g| g < gamma));
+        }
+        // On the grid points themselves, and just around them.
+        for &g in &t.gammas.clone() {
+            for x in [g, f64::from_bits(g.to_bits() - 1), f64::from_bits(g.to_bits() + 1)] {
+                assert_eq!(t.bracket(x), t.gammas.partition_point(|&y| y < x));
+            }
+        }
     }
 
     #[test]

@@ -138,6 +138,8 @@ struct Arrival {
 pub struct RxState {
     arrivals: Vec<Arrival>,
     own_tx: Vec<(SimTime, SimTime)>,
+    /// Reused buffer of overlapping intervals.
+    scratch: Vec<(SimTime, SimTime, f64)>,
 }
 
 impl RxState {
@@ -171,45 +173,89 @@ impl RxState {
     pub fn finish(&mut self, tx: u64, now: SimTime) -> Option<Reception> {
         let j = self.arrivals.iter().position(|a| a.tx == tx && !a.decided)?;
         let (s, e, signal) = (self.arrivals[j].start, self.arrivals[j].end, self.arrivals[j].signal);
-        let mut overlapped = false;
-        let mut worst = 0.0f64;
-        if self.arrivals.len() > 1 {
-            let overlaps = |a: &Arrival| a.start < e && s < a.end;
-            // Interference at each instant where it can rise: our start and
-            // every other start inside our interval.
-            for (i, a) in self.arrivals.iter().enumerate() {
-                if i == j || !overlaps(a) {
-                    continue;
-                }
-                overlapped = true;
-                let t = if a.start > s { a.start } else { s };
-                let mut at_t = 0.0;
-                for (k, b) in self.arrivals.iter().enumerate() {
-                    if k != j && b.start <= t && t < b.end {
-                        at_t += b.signal;
-                    }
-                }
-                worst = worst.max(at_t);
+        self.arrivals[j].decided = true;
+        // One pass: the others overlapping [s, e), and the earliest start
+        // of an arrival still undecided (what the pruning must keep).
+        let mut ov = std::mem::take(&mut self.scratch);
+        ov.clear();
+        let mut horizon = now;
+        for (i, a) in self.arrivals.iter().enumerate() {
+            if i != j && a.start < e && s < a.end {
+                ov.push((a.start, a.end, a.signal));
+            }
+            if !a.decided && a.start < horizon {
+                horizon = a.start;
             }
         }
-        let half_duplex = self.own_tx.iter().any(|&(a, b)| a < e && s < b);
-        self.arrivals[j].decided = true;
-        self.prune(now);
+        // Drop what can no longer overlap an undecided or future arrival:
+        // decided arrivals over by the horizon (an arrival announced later
+        // starts no earlier than now).
+        let mut i = 0;
+        while i < self.arrivals.len() {
+            let a = &self.arrivals[i];
+            if a.decided && a.end <= horizon {
+                self.arrivals.swap_remove(i);
+            } else {
+                i += 1;
+            }
+        }
+        // Interference can only rise at our start and at the starts of
+        // the others inside our interval.
+        let worst = match ov.len() {
+            0 => 0.0,
+            1 => ov[0].2,
+            _ => {
+                let mut worst = 0.0f64;
+                for &(start, _, _) in &ov {
+                    let t = if start > s { start } else { s };
+                    let mut at_t = 0.0;
+                    for &(b0, b1, p) in &ov {
+                        if b0 <= t && t < b1 {
+                            at_t += p;
+                        }
+                    }
+                    if at_t > worst {
+                        worst = at_t;
+                    }
+                }
+                worst
+            }
+        };
+        let overlapped = !ov.is_empty();
+        self.scratch = ov;
+        let half_duplex = !self.own_tx.is_empty() && self.own_tx.iter().any(|&(a, b)| a < e && s < b);
+        if !self.own_tx.is_empty() {
+            self.own_tx.retain(|&(_, b)| b > horizon);
+        }
         Some(Reception { tx, signal, start: s, end: e, max_interference: worst, overlapped, half_duplex })
-    }
-
-    /// Drop what can no longer overlap an undecided or future arrival:
-    /// everything that ended by `now` and before the earliest undecided start.
-    fn prune(&mut self, now: SimTime) {
-        let horizon = self.arrivals.iter().filter(|a| !a.decided).map(|a| a.start).min().unwrap_or(now).min(now);
-        self.arrivals.retain(|a| !(a.decided && a.end <= horizon));
-        self.own_tx.retain(|&(_, b)| b > horizon);
     }
 }
 
 /// Decide a finished reception of `bits` bits. `u` is a uniform draw in
 /// `[0, 1)` from the receiver's stream (used only by the SINR decision).
 pub fn decide(r: &Reception, budget: &LinkBudget, model: CollisionModel, bits: u32, u: f64) -> RxOutcome {
+    decide_with(
+        r,
+        budget,
+        model,
+        u,
+        |snr| budget.packet_error(snr, bits),
+        |sinr, u| u < budget.packet_error(sinr, bits),
+    )
+}
+
+/// [`decide`] with the curve supplied by the caller: `per_noise(snr)` the
+/// noise-only packet error (a caller may cache it per link: it depends
+/// only on the received power and the frame size), and `lost(sinr, u)`
+/// deciding `u < P_error(sinr)` (see [`super::PerBrackets`]).
+pub fn decide_with(
+    r: &Reception,
+    budget: &LinkBudget,
+    model: CollisionModel,
+    u: f64,
+    per_noise: impl FnOnce(f64) -> f64,
+    lost: impl FnOnce(f64, f64) -> bool,
+) -> RxOutcome {
     if r.half_duplex {
         return RxOutcome::Lost(LossReason::HalfDuplex);
     }
@@ -217,7 +263,7 @@ pub fn decide(r: &Reception, budget: &LinkBudget, model: CollisionModel, bits: u
     if snr < budget.detect_snr {
         return RxOutcome::Lost(LossReason::BelowThreshold);
     }
-    let per_noise = budget.packet_error(snr, bits);
+    let per_noise = per_noise(snr);
     match model {
         CollisionModel::DestroyOverlaps => {
             if r.overlapped {
@@ -236,7 +282,7 @@ pub fn decide(r: &Reception, budget: &LinkBudget, model: CollisionModel, bits: u
                 return RxOutcome::Received;
             }
             let sinr = r.signal / (budget.noise_power + r.max_interference);
-            if u < budget.packet_error(sinr, bits) {
+            if lost(sinr, u) {
                 RxOutcome::Lost(LossReason::Collision)
             } else {
                 RxOutcome::Received

@@ -100,7 +100,11 @@ impl Recorder {
             RxOutcome::Received => 0u8,
             RxOutcome::Lost(r) => 1 + r.index() as u8,
         };
-        self.digest.record(2, now).u32(node).u64(uid).u8(code);
+        let mut b = [0u8; 13];
+        b[..4].copy_from_slice(&node.to_le_bytes());
+        b[4..12].copy_from_slice(&uid.to_le_bytes());
+        b[12] = code;
+        self.digest.record_bytes(2, now, &b);
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();

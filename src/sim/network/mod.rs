@@ -112,6 +112,10 @@ pub struct Network {
     candidates: Vec<NodeId>,
     /// Per ordered pair (a·n + b): last distance and its gain.
     gain_cache: Vec<(f64, f64)>,
+    /// Per ordered pair: (received power bits, frame bits, noise-only PER).
+    per_cache: Vec<(u64, u32, f64)>,
+    /// Packet-error brackets per frame size.
+    per_brackets: Vec<crate::phy::PerBrackets>,
     /// Frames decoded since the owner last drained them (when collected).
     heard: Option<Vec<Heard>>,
 }
@@ -119,7 +123,8 @@ pub struct Network {
 /// Populations up to this size cache pair gains (n² entries).
 const GAIN_CACHE_MAX_NODES: usize = 1024;
 
-/// Populations above this use the spatial grid to cull receivers.
+/// Populations above this use the spatial grid to cull receivers (when
+/// they spread over more than three cells).
 pub const GRID_MIN_NODES: usize = 48;
 
 /// Slack added to the range for the grid's cell width, m: covers motion
@@ -188,11 +193,14 @@ impl Network {
             grid: None,
             candidates: Vec::new(),
             gain_cache: if n <= GAIN_CACHE_MAX_NODES { vec![(f64::NAN, 0.0); n * n] } else { Vec::new() },
+            per_cache: if n <= GAIN_CACHE_MAX_NODES { vec![(u64::MAX, 0, 0.0); n * n] } else { Vec::new() },
+            per_brackets: Vec::new(),
             heard: None,
         };
-        if n > GRID_MIN_NODES || setup.force_grid {
-            let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
-            net.grid = Some(SpatialGrid::new(setup.modem.max_range_m + GRID_SLACK_M, &pos));
+        let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
+        let cell_m = setup.modem.max_range_m + GRID_SLACK_M;
+        if setup.force_grid || (n > GRID_MIN_NODES && spans_cells(&pos, cell_m)) {
+            net.grid = Some(SpatialGrid::new(cell_m, &pos));
         }
         for i in 0..net.sources.len() {
             let first = match net.sources[i].arrivals.clone() {
@@ -395,6 +403,16 @@ fn timer_kind(k: u8) -> TimerKind {
         6 => TimerKind::RelayTimeout,
         _ => TimerKind::SendAt2,
     }
+}
+
+/// Does the population spread over more than the 3×3 block of cells a
+/// grid query visits anyway? Only then can the grid cull anyone.
+fn spans_cells(pos: &[[f64; 3]], cell_m: f64) -> bool {
+    (0..2).any(|k| {
+        let lo = pos.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let hi = pos.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+        hi - lo > 3.0 * cell_m
+    })
 }
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {

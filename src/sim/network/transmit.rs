@@ -8,7 +8,7 @@ use super::{call_mac, distance, Event, Heard, Network, TxSlot};
 use crate::acoustic::{from_db, propagation_delay_s};
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
-use crate::phy::{decide, needs_draw, LossReason, RxOutcome};
+use crate::phy::{decide_with, needs_draw, LossReason, PerBrackets, RxOutcome};
 
 impl Network {
     /// Linear channel gain `10^(−loss/10)` over `d` metres from `a` to `b`,
@@ -152,6 +152,7 @@ impl Network {
 
     pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32) {
         self.stats.in_flight -= 1;
+        let n_nodes = self.nodes.len();
         let node = &mut self.nodes[rx as usize];
         let rec = node.rx.finish(tx as u64, now).expect("arrival announced");
         let slot = self.txs[tx as usize].as_ref().expect("live tx");
@@ -165,7 +166,35 @@ impl Network {
         let outcome = if node.silent(now) {
             RxOutcome::Lost(LossReason::HalfDuplex)
         } else {
-            decide(&rec, &self.budget, self.collision, bits, u)
+            let budget = &self.budget;
+            let pair = slot.frame.src as usize * n_nodes + rx as usize;
+            let cache = self.per_cache.get_mut(pair);
+            let brackets = match self.per_brackets.iter().position(|b| b.bits() == bits) {
+                Some(i) => &self.per_brackets[i],
+                None => {
+                    self.per_brackets.push(PerBrackets::new(budget, bits));
+                    self.per_brackets.last().expect("pushed")
+                }
+            };
+            let lost = |sinr: f64, u: f64| brackets.lost(budget, sinr, u);
+            decide_with(
+                &rec,
+                budget,
+                self.collision,
+                u,
+                |snr| match cache {
+                    // The noise-only error of a link depends on the received
+                    // power and the frame size alone: static links repeat both.
+                    Some(c) if c.0 == rec.signal.to_bits() && c.1 == bits => c.2,
+                    Some(c) => {
+                        let p = budget.packet_error(snr, bits);
+                        *c = (rec.signal.to_bits(), bits, p);
+                        p
+                    }
+                    None => budget.packet_error(snr, bits),
+                },
+                lost,
+            )
         };
         self.rec.rx(now, rx, slot.uid, &slot.frame, bits, outcome);
         match outcome {
