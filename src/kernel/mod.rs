@@ -2,11 +2,13 @@
 //! digest. It knows nothing of acoustics, vehicles or protocols.
 
 mod digest;
+mod hash;
 mod queue;
 mod rng;
 mod time;
 
 pub use digest::TraceDigest;
+pub use hash::{FastBuild, FastHasher};
 pub use queue::{EventQueue, Popped};
 pub use rng::{stream_id, stream_rng, Purpose, StreamRng};
 pub use time::{SimDuration, SimTime};

@@ -3,31 +3,44 @@
 //! within range of a point lies in the 3×3×3 block of cells around it, so
 //! a transmission visits only its neighbourhood, not the whole population.
 //!
-//! Cells are addressed by integer coordinates and stored in a `BTreeMap`;
-//! candidates are returned sorted by node id, so results never depend on
-//! the order nodes entered their cells.
+//! Cells are addressed by integer coordinates in a hash map that is only
+//! ever looked up, never iterated; candidates are returned sorted by node
+//! id, so results never depend on the order nodes entered their cells.
+//! Only the depth layers that hold nodes are visited (most scenarios have
+//! a single layer: 9 lookups, not 27).
 
-use std::collections::BTreeMap;
+use std::collections::HashMap;
 
-use crate::kernel::NodeId;
+use crate::kernel::{FastBuild, NodeId};
 
 /// Nodes bucketed by cell.
 #[derive(Clone, Debug)]
 pub struct SpatialGrid {
     cell_m: f64,
-    cells: BTreeMap<(i64, i64, i64), Vec<NodeId>>,
+    cells: HashMap<(i64, i64, i64), Vec<NodeId>, FastBuild>,
     node_cell: Vec<(i64, i64, i64)>,
+    /// Lowest and highest depth layer any node has been in.
+    z_layers: (i64, i64),
+    /// One bit per node: the candidates of a query, read back in id order.
+    marks: std::cell::RefCell<Vec<u64>>,
 }
 
 impl SpatialGrid {
     /// A grid of cells `cell_m` wide holding `positions` (node i at index i).
     pub fn new(cell_m: f64, positions: &[[f64; 3]]) -> SpatialGrid {
         assert!(cell_m > 0.0, "cell width must be positive");
-        let mut g = SpatialGrid { cell_m, cells: BTreeMap::new(), node_cell: Vec::with_capacity(positions.len()) };
+        let mut g = SpatialGrid {
+            cell_m,
+            cells: HashMap::default(),
+            node_cell: Vec::with_capacity(positions.len()),
+            z_layers: (i64::MAX, i64::MIN),
+            marks: std::cell::RefCell::new(vec![0; positions.len().div_ceil(64)]),
+        };
         for (i, p) in positions.iter().enumerate() {
             let c = g.cell_of(*p);
             g.node_cell.push(c);
             g.cells.entry(c).or_default().push(i as NodeId);
+            g.z_layers = (g.z_layers.0.min(c.2), g.z_layers.1.max(c.2));
         }
         g
     }
@@ -52,22 +65,44 @@ impl SpatialGrid {
         }
         self.cells.entry(c).or_default().push(n);
         self.node_cell[n as usize] = c;
+        self.z_layers = (self.z_layers.0.min(c.2), self.z_layers.1.max(c.2));
     }
 
     /// Every node in the 27 cells around `p`, sorted by id, into `out`.
     pub fn candidates(&self, p: [f64; 3], out: &mut Vec<NodeId>) {
         out.clear();
         let (cx, cy, cz) = self.cell_of(p);
+        let (z0, z1) = ((cz - 1).max(self.z_layers.0), (cz + 1).min(self.z_layers.1));
+        // Mark the neighbourhood's nodes in a bitset, then read the set
+        // bits back: ascending ids without a sort.
+        let mut marks = self.marks.borrow_mut();
+        let (mut lo, mut hi) = (usize::MAX, 0usize);
         for dx in -1..=1 {
             for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(v) = self.cells.get(&(cx + dx, cy + dy, cz + dz)) {
-                        out.extend_from_slice(v);
+                for z in z0..=z1 {
+                    if let Some(v) = self.cells.get(&(cx + dx, cy + dy, z)) {
+                        for &n in v {
+                            let w = n as usize / 64;
+                            marks[w] |= 1u64 << (n % 64);
+                            lo = lo.min(w);
+                            hi = hi.max(w);
+                        }
                     }
                 }
             }
         }
-        out.sort_unstable();
+        if lo == usize::MAX {
+            return;
+        }
+        for w in lo..=hi {
+            let mut bits = marks[w];
+            marks[w] = 0;
+            while bits != 0 {
+                let b = bits.trailing_zeros();
+                out.push((w * 64) as NodeId + b);
+                bits &= bits - 1;
+            }
+        }
     }
 }
 

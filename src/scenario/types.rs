@@ -292,6 +292,9 @@ pub enum Destination {
     Node(u32),
     /// A node drawn uniformly among the others, per packet.
     Random,
+    /// A node drawn uniformly among those within the modem's range of the
+    /// source when the packet is made (none in range: no packet).
+    RandomInRange,
     /// Every node (broadcast, no ACK).
     Broadcast,
 }

@@ -73,6 +73,7 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
             let dest = match t.destination {
                 Destination::Node(d) => DestRule::Node(d),
                 Destination::Random => DestRule::Random,
+                Destination::RandomInRange => DestRule::RandomInRange,
                 Destination::Broadcast => DestRule::Broadcast,
             };
             sources.push(TrafficSource {

@@ -240,11 +240,12 @@ fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput) -> Result<(), Erro
 pub fn check_file(path: &Path, sets: &[String]) -> Result<String, Error> {
     let (scn, _) = scenario::load(path, sets, None)?;
     Ok(format!(
-        "{}: ok — scenario `{}`, seed {}, {} s, {} static nodes, MAC {}, modem {} ({} bit/s)",
+        "{}: ok — scenario `{}`, seed {}, {} s, {} vehicles and {} static nodes, MAC {}, modem {} ({} bit/s)",
         path.display(),
         scn.name,
         scn.seed,
         scn.duration_s,
+        scn.vehicles.len(),
         scn.static_node_count(),
         scn.mac.kind.name(),
         scn.modem.name,

@@ -22,6 +22,7 @@
 //!   still runs (and times out), its frames reach nobody, and it is left
 //!   out of every audience.
 
+mod pairs;
 mod power;
 mod stats;
 #[cfg(test)]
@@ -110,18 +111,19 @@ pub struct Network {
     /// Receiver culling for large populations (`None`: visit everyone).
     grid: Option<SpatialGrid>,
     candidates: Vec<NodeId>,
-    /// Per ordered pair (a·n + b): last distance and its gain.
-    gain_cache: Vec<(f64, f64)>,
-    /// Per ordered pair: (received power bits, frame bits, noise-only PER).
-    per_cache: Vec<(u64, u32, f64)>,
+    /// Per link: last distance and its gain.
+    gain_cache: pairs::PairCache<(f64, f64)>,
+    /// Per link: (received power bits, frame bits, noise-only PER).
+    per_cache: pairs::PairCache<(u64, u32, f64)>,
     /// Packet-error brackets per frame size.
     per_brackets: Vec<crate::phy::PerBrackets>,
     /// Frames decoded since the owner last drained them (when collected).
     heard: Option<Vec<Heard>>,
+    /// Emptied action buffers, reused by the MAC calls.
+    action_pool: Vec<Vec<MacAction>>,
+    /// Scratch list of nodes in range (traffic to a random neighbour).
+    in_range: Vec<NodeId>,
 }
-
-/// Populations up to this size cache pair gains (n² entries).
-const GAIN_CACHE_MAX_NODES: usize = 1024;
 
 /// Populations above this use the spatial grid to cull receivers (when
 /// they spread over more than three cells).
@@ -192,10 +194,12 @@ impl Network {
             error: None,
             grid: None,
             candidates: Vec::new(),
-            gain_cache: if n <= GAIN_CACHE_MAX_NODES { vec![(f64::NAN, 0.0); n * n] } else { Vec::new() },
-            per_cache: if n <= GAIN_CACHE_MAX_NODES { vec![(u64::MAX, 0, 0.0); n * n] } else { Vec::new() },
+            gain_cache: pairs::PairCache::new(n, (f64::NAN, 0.0)),
+            per_cache: pairs::PairCache::new(n, (u64::MAX, 0, 0.0)),
             per_brackets: Vec::new(),
             heard: None,
+            action_pool: Vec::new(),
+            in_range: Vec::new(),
         };
         let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
         let cell_m = setup.modem.max_range_m + GRID_SLACK_M;
@@ -299,14 +303,17 @@ impl Network {
 
     /// Feed `input` to node `n`'s MAC and carry out its actions.
     pub fn mac_input(&mut self, now: SimTime, n: NodeId, input: MacInput) {
-        let out = call_mac(&mut self.nodes[n as usize], &self.timing, now, n, input);
+        let mut out = self.action_pool.pop().unwrap_or_default();
+        call_mac(&mut self.nodes[n as usize], &self.timing, now, n, input, &mut out);
         self.apply_all(now, n, out);
     }
 
-    fn apply_all(&mut self, now: SimTime, n: NodeId, out: Vec<MacAction>) {
-        for a in out {
+    /// Carry out `out` and keep the emptied buffer for reuse.
+    fn apply_all(&mut self, now: SimTime, n: NodeId, mut out: Vec<MacAction>) {
+        for a in out.drain(..) {
             self.apply(now, n, a);
         }
+        self.action_pool.push(out);
     }
 
     fn apply(&mut self, now: SimTime, n: NodeId, action: MacAction) {
@@ -378,13 +385,18 @@ impl Network {
     }
 }
 
-/// Feed one input to a node's MAC and collect its actions.
-fn call_mac(node: &mut NetNode, timing: &MacTiming, now: SimTime, n: NodeId, input: MacInput) -> Vec<MacAction> {
-    let mut out = Vec::new();
+/// Feed one input to a node's MAC, collecting its actions in `out`.
+fn call_mac(
+    node: &mut NetNode,
+    timing: &MacTiming,
+    now: SimTime,
+    n: NodeId,
+    input: MacInput,
+    out: &mut Vec<MacAction>,
+) {
     let kin = node.kin;
     let ctx = MacCtx { now, me: n, pos: kin.pos_at(now), vel: kin.vel, timing };
-    node.mac.handle(&ctx, input, &mut node.mac_rng, &mut out);
-    out
+    node.mac.handle(&ctx, input, &mut node.mac_rng, out);
 }
 
 fn exp_interval(rng: &mut StreamRng, rate_hz: f64) -> SimDuration {

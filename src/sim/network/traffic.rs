@@ -11,18 +11,28 @@ use crate::net::topology::select_relays;
 impl Network {
     pub(super) fn traffic(&mut self, now: SimTime, source: u32) {
         let n_nodes = self.nodes.len() as u32;
+        let mut in_range = std::mem::take(&mut self.in_range);
+        in_range.clear();
+        if let DestRule::RandomInRange = self.sources[source as usize].dest {
+            self.in_range_of(now, self.sources[source as usize].node, &mut in_range);
+        }
         let s = &mut self.sources[source as usize];
         let dst = match s.dest {
-            DestRule::Node(d) => d,
-            DestRule::Broadcast => BROADCAST,
-            DestRule::Random => {
-                let k = s.rng.random_range(0..n_nodes - 1);
-                if k >= s.node {
-                    k + 1
-                } else {
-                    k
+            DestRule::RandomInRange if in_range.is_empty() => None,
+            DestRule::RandomInRange => Some(in_range[s.rng.random_range(0..in_range.len())]),
+            _ => Some(match s.dest {
+                DestRule::Node(d) => d,
+                DestRule::Broadcast => BROADCAST,
+                DestRule::Random => {
+                    let k = s.rng.random_range(0..n_nodes - 1);
+                    if k >= s.node {
+                        k + 1
+                    } else {
+                        k
+                    }
                 }
-            }
+                DestRule::RandomInRange => unreachable!("handled above"),
+            }),
         };
         let (node, bits) = (s.node, s.payload_bits);
         let next = match s.arrivals {
@@ -35,7 +45,25 @@ impl Network {
                 self.queue.schedule(t, Event::Traffic { source });
             }
         }
-        self.generate_packet(now, node, dst, bits, None);
+        self.in_range = in_range;
+        if let Some(dst) = dst {
+            self.generate_packet(now, node, dst, bits, None);
+        }
+    }
+
+    /// Nodes within the modem's range of `node` now, ascending ids (the
+    /// spatial grid's neighbourhood when there is one).
+    fn in_range_of(&self, now: SimTime, node: NodeId, cands: &mut Vec<NodeId>) {
+        let p = self.nodes[node as usize].kin.pos_at(now);
+        match &self.grid {
+            Some(g) => g.candidates(p, cands),
+            None => cands.extend(0..self.nodes.len() as NodeId),
+        }
+        cands.retain(|&r| {
+            r != node
+                && !self.nodes[r as usize].silent(now)
+                && distance(p, self.nodes[r as usize].kin.pos_at(now)) <= self.modem.max_range_m
+        });
     }
 
     /// Hand a new packet of `payload_bits` from `node` to `dst` to the

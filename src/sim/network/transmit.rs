@@ -14,18 +14,12 @@ impl Network {
     /// Linear channel gain `10^(−loss/10)` over `d` metres from `a` to `b`,
     /// cached per pair while the distance stays bit-identical (static nodes).
     fn gain(&mut self, a: NodeId, b: NodeId, d: f64) -> f64 {
-        let n = self.nodes.len();
-        let compute = |d: f64| from_db(-self.channel.path_loss_db(d, self.modem.carrier_khz));
-        if self.gain_cache.is_empty() {
-            return compute(d);
+        let slot = self.gain_cache.slot(a, b);
+        if slot.0.to_bits() == d.to_bits() {
+            return slot.1;
         }
-        let i = a as usize * n + b as usize;
-        let (cd, cg) = self.gain_cache[i];
-        if cd.to_bits() == d.to_bits() {
-            return cg;
-        }
-        let g = compute(d);
-        self.gain_cache[i] = (d, g);
+        let g = from_db(-self.channel.path_loss_db(d, self.modem.carrier_khz));
+        *slot = (d, g);
         g
     }
 
@@ -152,7 +146,6 @@ impl Network {
 
     pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32) {
         self.stats.in_flight -= 1;
-        let n_nodes = self.nodes.len();
         let node = &mut self.nodes[rx as usize];
         let rec = node.rx.finish(tx as u64, now).expect("arrival announced");
         let slot = self.txs[tx as usize].as_ref().expect("live tx");
@@ -167,8 +160,7 @@ impl Network {
             RxOutcome::Lost(LossReason::HalfDuplex)
         } else {
             let budget = &self.budget;
-            let pair = slot.frame.src as usize * n_nodes + rx as usize;
-            let cache = self.per_cache.get_mut(pair);
+            let cache = self.per_cache.slot(slot.frame.src, rx);
             let brackets = match self.per_brackets.iter().position(|b| b.bits() == bits) {
                 Some(i) => &self.per_brackets[i],
                 None => {
@@ -182,16 +174,15 @@ impl Network {
                 budget,
                 self.collision,
                 u,
-                |snr| match cache {
+                |snr| {
                     // The noise-only error of a link depends on the received
                     // power and the frame size alone: static links repeat both.
-                    Some(c) if c.0 == rec.signal.to_bits() && c.1 == bits => c.2,
-                    Some(c) => {
-                        let p = budget.packet_error(snr, bits);
-                        *c = (rec.signal.to_bits(), bits, p);
-                        p
+                    if cache.0 == rec.signal.to_bits() && cache.1 == bits {
+                        return cache.2;
                     }
-                    None => budget.packet_error(snr, bits),
+                    let p = budget.packet_error(snr, bits);
+                    *cache = (rec.signal.to_bits(), bits, p);
+                    p
                 },
                 lost,
             )
@@ -216,7 +207,8 @@ impl Network {
                         hops: frame.hops.clone(),
                     });
                 }
-                let out = call_mac(&mut self.nodes[rx as usize], &self.timing, now, rx, MacInput::Received(frame));
+                let mut out = self.action_pool.pop().unwrap_or_default();
+                call_mac(&mut self.nodes[rx as usize], &self.timing, now, rx, MacInput::Received(frame), &mut out);
                 self.apply_all(now, rx, out);
             }
             RxOutcome::Lost(r) => {

@@ -53,6 +53,8 @@ pub enum DestRule {
     Node(NodeId),
     /// Uniform among the other nodes.
     Random,
+    /// Uniform among the nodes within range now (true positions).
+    RandomInRange,
     /// Broadcast.
     Broadcast,
 }
