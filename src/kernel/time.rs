@@ -95,6 +95,15 @@ impl SimDuration {
         secs_to_ns(s).map(SimDuration)
     }
 
+    /// From seconds known to be finite, non-negative and in range (a
+    /// propagation delay): the same rounding as [`SimDuration::from_secs_f64`]
+    /// without its checks, for hot loops.
+    #[inline]
+    pub fn from_secs_f64_trusted(s: f64) -> Self {
+        debug_assert!(s.is_finite() && s >= 0.0, "invalid duration {s} s");
+        SimDuration((s * NS_PER_S).round() as u64)
+    }
+
     /// Seconds as `f64`.
     pub fn as_secs_f64(self) -> f64 {
         self.0 as f64 / NS_PER_S

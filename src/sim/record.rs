@@ -100,10 +100,12 @@ impl Recorder {
             RxOutcome::Received => 0u8,
             RxOutcome::Lost(r) => 1 + r.index() as u8,
         };
-        let mut b = [0u8; 13];
-        b[..4].copy_from_slice(&node.to_le_bytes());
-        b[4..12].copy_from_slice(&uid.to_le_bytes());
-        b[12] = code;
+        // Node ids fit 16 bits (the wire format's), and the low 32 bits of
+        // the transmission id with the time identify the frame.
+        let mut b = [0u8; 7];
+        b[..2].copy_from_slice(&(node as u16).to_le_bytes());
+        b[2..6].copy_from_slice(&(uid as u32).to_le_bytes());
+        b[6] = code;
         self.digest.record_bytes(2, now, &b);
         if self.trace.is_some() {
             use std::fmt::Write as _;

@@ -125,7 +125,7 @@ impl Network {
             dst_reached |= r == dst;
             let gain = self.gain(n, r, d);
             let signal = self.budget.rx_power_gain(level, gain);
-            let start = now + SimDuration::from_secs_f64(tau);
+            let start = now + SimDuration::from_secs_f64_trusted(tau);
             self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
             self.queue.schedule(start + airtime, Event::ArrivalEnd { rx: r, tx: slot_id });
             self.stats.audience += 1;
