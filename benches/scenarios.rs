@@ -1,29 +1,56 @@
 //! Whole runs of shipped experiments (DESIGN.md §13), in memory, no files.
+//! The longest runs are shortened here (their full-length wall times are
+//! measured with `mauv run` and reported in the README).
 
 use std::hint::black_box;
 use std::path::Path;
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
-fn run(name: &str, sets: &[&str]) -> u64 {
+fn run(name: &str, sets: &[String]) -> u64 {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments").join(name);
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let (scn, _) = mauv::scenario::load(&path, &sets, None).expect("loads");
+    let (scn, _) = mauv::scenario::load(&path, sets, None).expect("loads");
     match mauv::sim::simulate(&scn, None, None) {
         Ok(o) => o.summary.events,
         Err((e, _)) => panic!("{e}"),
     }
 }
 
+fn s(v: &[&str]) -> Vec<String> {
+    v.iter().map(|x| x.to_string()).collect()
+}
+
 fn scenarios(c: &mut Criterion) {
     let mut g = c.benchmark_group("scenarios");
     g.sample_size(10);
-    g.bench_function("quickstart", |b| b.iter(|| black_box(run("quickstart.ron", &[]))));
-    g.bench_function("aloha_validation_G1", |b| {
-        b.iter(|| black_box(run("aloha_validation.ron", &["traffic.offered_load=1.0"])))
+    g.bench_function("quickstart_600s", |b| b.iter(|| black_box(run("quickstart.ron", &[]))));
+    g.bench_function("aloha_validation_G1_20000s", |b| {
+        b.iter(|| black_box(run("aloha_validation.ron", &s(&["traffic.offered_load=1.0"]))))
+    });
+    g.bench_function("ns3_star_aloha_10000s", |b| {
+        b.iter(|| black_box(run("ns3_star_aloha.ron", &s(&["duration_s=10000.0"]))))
+    });
+    g.bench_function("large_team_100_vehicles_100s", |b| {
+        b.iter(|| black_box(run("large_team.ron", &s(&["duration_s=100.0"]))))
     });
     g.finish();
 }
 
-criterion_group!(benches, scenarios);
+/// Cost per simulated second against the number of static nodes at
+/// constant density (experiments/scale_static.ron): 10, 100, 1000 nodes.
+fn scaling(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scaling_static_nodes");
+    g.sample_size(10);
+    for n in [10usize, 100, 1000] {
+        let radius = 2000.0 * (n as f64 / 10.0).sqrt();
+        let sets = s(&[&format!("disk=Some((count: {n}, radius_m: {radius}, center_m: (0.0, 0.0, 50.0)))")]);
+        g.throughput(Throughput::Elements(2000)); // simulated seconds per iteration
+        g.bench_with_input(BenchmarkId::from_parameter(n), &sets, |b, sets| {
+            b.iter(|| black_box(run("scale_static.ron", sets)))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, scenarios, scaling);
 criterion_main!(benches);
