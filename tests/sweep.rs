@@ -157,3 +157,42 @@ fn mac_compare_runs_as_one_command_with_table_and_plots() {
     assert_eq!(o.status.code(), Some(2));
     fs::remove_dir_all(&t).ok();
 }
+
+#[test]
+fn the_slurm_script_is_valid_and_shards_like_mauv_sweep() {
+    let script = common::root().join("experiments/slurm_array.sh");
+    let o = std::process::Command::new("bash").arg("-n").arg(&script).output().unwrap();
+    assert!(o.status.success(), "bash -n: {}", String::from_utf8_lossy(&o.stderr));
+    // Play the scheduler: three array tasks, then the merge.
+    let t = common::tempdir("slurm");
+    let spec = write_sweep(&t, "");
+    let out = t.join("o");
+    for task in 0..3 {
+        let o = std::process::Command::new("bash")
+            .arg(&script)
+            .arg(&spec)
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("OUT", &out)
+            .env("MAUV", env!("CARGO_BIN_EXE_mauv"))
+            .current_dir(common::root())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "task {task}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let shards: Vec<String> = (0..3).map(|i| out.join(format!("shard-{i}")).to_str().unwrap().to_string()).collect();
+    let merged = t.join("merged");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(|s| s.as_str()));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    let o = common::mauv(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let single = t.join("single");
+    let o = sweep(&[spec.to_str().unwrap(), "--out", single.to_str().unwrap(), "--jobs", "2"]);
+    assert!(o.status.success());
+    assert_eq!(fs::read(merged.join("results.csv")).unwrap(), fs::read(single.join("results.csv")).unwrap());
+    // Outside an array the script refuses.
+    let o = std::process::Command::new("bash").arg(&script).env_remove("SLURM_ARRAY_TASK_ID").output().unwrap();
+    assert!(!o.status.success());
+    fs::remove_dir_all(&t).ok();
+}
