@@ -11,11 +11,7 @@ use std::time::Instant;
 
 fn finite(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
     match v {
-        serde_json::Value::Number(n) => {
-            if !n.as_f64().is_some_and(f64::is_finite) {
-                bad.push(path.to_string());
-            }
-        }
+        serde_json::Value::Number(n) if !n.as_f64().is_some_and(f64::is_finite) => bad.push(path.to_string()),
         serde_json::Value::Object(m) => {
             for (k, x) in m {
                 finite(x, &format!("{path}.{k}"), bad);

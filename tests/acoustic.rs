@@ -52,7 +52,7 @@ fn mackenzie() {
     // c(0 °C, 35 ‰, 0 m) is the constant term.
     close(mackenzie_sound_speed(0.0, 35.0, 0.0), 1448.96, 1e-9);
     // 10 °C, 35 ‰, 1000 m: 1448.96 + 45.91 − 5.304 + 0.2374 + 16.30 + 0.1675 − 0.007139
-    close(mackenzie_sound_speed(10.0, 35.0, 1000.0), 1506.263_761, 1e-6);
+    close(mackenzie_sound_speed(10.0, 35.0, 1000.0), 1_506.263_761, 1e-6);
 }
 
 #[test]

@@ -61,16 +61,12 @@ pub type FastBuild = BuildHasherDefault<FastHasher>;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::hash::{BuildHasher, Hash};
+    use std::hash::BuildHasher;
 
     #[test]
     fn equal_keys_hash_equal_and_neighbours_differ() {
         let b = FastBuild::default();
-        let h = |k: (i64, i64, i64)| {
-            let mut s = b.build_hasher();
-            k.hash(&mut s);
-            s.finish()
-        };
+        let h = |k: (i64, i64, i64)| b.hash_one(k);
         assert_eq!(h((1, 2, 3)), h((1, 2, 3)));
         let mut seen = std::collections::BTreeSet::new();
         for x in -20..20 {

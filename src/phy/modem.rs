@@ -172,7 +172,8 @@ impl PerBrackets {
     /// a step of the answer, and comparisons settle it exactly.
     fn bracket(&self, gamma: f64) -> usize {
         let n = self.gammas.len();
-        if !(gamma > self.gammas[0]) {
+        // NaN and everything at or below the first grid point.
+        if gamma.partial_cmp(&self.gammas[0]) != Some(std::cmp::Ordering::Greater) {
             return 0;
         }
         if gamma > self.gammas[n - 1] {

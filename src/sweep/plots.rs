@@ -23,9 +23,16 @@ fn file_stem(s: &str) -> String {
     s.chars().map(|c| if c.is_ascii_alphanumeric() { c } else { '_' }).collect()
 }
 
+/// A grid point's parameter values, its successful runs, and the mean of
+/// each column over them (`None` where no run gave a number).
+type PointMeans = (Vec<String>, usize, Vec<Option<f64>>);
+
+/// A chart line: its label and `(x, sum, count)` per x.
+type Line = (String, Vec<(f64, f64, usize)>);
+
 /// Mean of each column over the successful runs of each grid point, in
-/// grid order: (params, count, means).
-fn by_point(m: &Manifest, records: &[Option<RunRecord>]) -> Vec<(Vec<String>, usize, Vec<Option<f64>>)> {
+/// grid order.
+fn by_point(m: &Manifest, records: &[Option<RunRecord>]) -> Vec<PointMeans> {
     let mut order: Vec<Vec<String>> = Vec::new();
     let mut acc: BTreeMap<Vec<String>, (usize, Vec<(f64, usize)>)> = BTreeMap::new();
     for (run, rec) in m.runs.iter().zip(records) {
@@ -93,7 +100,7 @@ pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) ->
         for y in &p.y {
             let Some(yi) = m.columns.iter().position(|c| c == y) else { continue };
             // series label -> x -> (sum, count), both in first-seen order.
-            let mut lines: Vec<(String, Vec<(f64, f64, usize)>)> = Vec::new();
+            let mut lines: Vec<Line> = Vec::new();
             for (params, _, means) in &points {
                 let (Some(x), Some(v)) = (num(&params[xi]), means[yi]) else { continue };
                 let label = si.iter().map(|&k| params[k].clone()).collect::<Vec<_>>().join(" / ");
