@@ -27,6 +27,9 @@ fn file_stem(s: &str) -> String {
 /// each column over them (`None` where no run gave a number).
 type PointMeans = (Vec<String>, usize, Vec<Option<f64>>);
 
+/// Per grid point: successful runs and `(sum, count)` per column.
+type Sums = (usize, Vec<(f64, usize)>);
+
 /// A chart line: its label and `(x, sum, count)` per x.
 type Line = (String, Vec<(f64, f64, usize)>);
 
@@ -34,7 +37,7 @@ type Line = (String, Vec<(f64, f64, usize)>);
 /// grid order.
 fn by_point(m: &Manifest, records: &[Option<RunRecord>]) -> Vec<PointMeans> {
     let mut order: Vec<Vec<String>> = Vec::new();
-    let mut acc: BTreeMap<Vec<String>, (usize, Vec<(f64, usize)>)> = BTreeMap::new();
+    let mut acc: BTreeMap<Vec<String>, Sums> = BTreeMap::new();
     for (run, rec) in m.runs.iter().zip(records) {
         let key: Vec<String> = run.params.iter().map(|(_, v)| v.clone()).collect();
         let entry = acc.entry(key.clone()).or_insert_with(|| {
