@@ -64,6 +64,23 @@ pub enum TimerKind {
     SendAt2 = 7,
 }
 
+impl TimerKind {
+    /// The kind with discriminant `k` (timer keys carry it); unknown
+    /// values map to the last kind.
+    pub fn from_index(k: u8) -> TimerKind {
+        match k {
+            0 => TimerKind::Backoff,
+            1 => TimerKind::CtsTimeout,
+            2 => TimerKind::AckTimeout,
+            3 => TimerKind::DataTimeout,
+            4 => TimerKind::SendAt,
+            5 => TimerKind::DeferEnd,
+            6 => TimerKind::RelayTimeout,
+            _ => TimerKind::SendAt2,
+        }
+    }
+}
+
 /// Number of timer kinds (timer keys are `node * TIMER_KINDS + kind`).
 pub const TIMER_KINDS: u64 = 8;
 
@@ -271,5 +288,17 @@ pub fn build(cfg: &MacConfig, me: NodeId) -> Box<dyn Mac> {
         MacKind::RtsCts => Box::new(rts_cts::new(me, cfg)),
         MacKind::Contending => Box::new(contending::new(me, cfg)),
         MacKind::Linear => Box::new(linear::new(me, cfg)),
+    }
+}
+
+#[cfg(test)]
+mod timer_tests {
+    use super::*;
+
+    #[test]
+    fn timer_kinds_round_trip_through_their_index() {
+        for k in 0..TIMER_KINDS as u8 {
+            assert_eq!(TimerKind::from_index(k) as u8, k);
+        }
     }
 }

@@ -297,7 +297,7 @@ impl Network {
     /// Handle a fired timer key.
     pub fn handle_timer(&mut self, now: SimTime, key: u64) {
         let node = (key / TIMER_KINDS) as NodeId;
-        let kind = timer_kind((key % TIMER_KINDS) as u8);
+        let kind = TimerKind::from_index((key % TIMER_KINDS) as u8);
         self.mac_input(now, node, MacInput::Timer(kind));
     }
 
@@ -404,17 +404,6 @@ fn exp_interval(rng: &mut StreamRng, rate_hz: f64) -> SimDuration {
     SimDuration::from_secs_f64(-libm::log1p(-u) / rate_hz)
 }
 
-fn timer_kind(k: u8) -> TimerKind {
-    match k {
-        0 => TimerKind::Backoff,
-        1 => TimerKind::CtsTimeout,
-        2 => TimerKind::AckTimeout,
-        3 => TimerKind::DataTimeout,
-        4 => TimerKind::SendAt,
-        5 => TimerKind::DeferEnd,
-        6 => TimerKind::RelayTimeout,
-        _ => TimerKind::SendAt2,
-    }
 }
 
 /// Does the population spread over more than the 3×3 block of cells a
