@@ -404,8 +404,6 @@ fn exp_interval(rng: &mut StreamRng, rate_hz: f64) -> SimDuration {
     SimDuration::from_secs_f64(-libm::log1p(-u) / rate_hz)
 }
 
-}
-
 /// Does the population spread over more than the 3×3 block of cells a
 /// grid query visits anyway? Only then can the grid cull anyone.
 fn spans_cells(pos: &[[f64; 3]], cell_m: f64) -> bool {
