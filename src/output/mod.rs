@@ -3,6 +3,7 @@
 //! Every file is written under a temporary name and renamed into place, so
 //! an interrupted or failed run never leaves a file that looks complete.
 
+pub mod formation;
 pub mod netseries;
 pub mod plot;
 pub mod summary;

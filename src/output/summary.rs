@@ -133,24 +133,110 @@ pub struct NetworkSummary {
     pub frame_bits: FrameBits,
 }
 
-/// Formation results (DESIGN.md §12); `None` fields without vehicles.
+/// Formation results (DESIGN.md §12); `None` fields without vehicles
+/// (the fields after `min_separation_m` only with a formation team).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct FormationSummary {
-    /// Mean distance to the desired region after convergence, m.
+    /// Mean distance to the desired region after convergence, m (over
+    /// members and samples).
     pub mean_region_error_m: Option<f64>,
     /// Maximum of the same, m.
     pub max_region_error_m: Option<f64>,
     /// Smallest true distance between two vehicles over the run, m.
     pub min_separation_m: Option<f64>,
+    /// The stated convergence time the region figures count from, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub convergence_s: Option<f64>,
+    /// Fraction of (member, sample) pairs after convergence inside the
+    /// desired region.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub time_in_region_fraction: Option<f64>,
+    /// Mean shape error after convergence, m: over member pairs,
+    /// ‖(p_i − p_j) − (c_i − c_j)‖ with true positions p and slots c.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_shape_error_m: Option<f64>,
+    /// Maximum of the same, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_shape_error_m: Option<f64>,
+    /// The innermost collision radius between vehicles, m (the separation
+    /// to keep).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub innermost_collision_radius_m: Option<f64>,
+    /// Smallest true distance of a member to an obstacle over the run, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_obstacle_distance_m: Option<f64>,
+    /// The innermost collision radius against obstacles, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacle_innermost_radius_m: Option<f64>,
+    /// Number of shape switches.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape_switches: Option<u64>,
+    /// The same figures per member.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub per_vehicle: Vec<VehicleFormationSummary>,
+}
+
+/// Formation figures of one member (after convergence).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct VehicleFormationSummary {
+    /// Vehicle name.
+    pub name: String,
+    /// Mean region error, m.
+    pub mean_region_error_m: Option<f64>,
+    /// Maximum region error, m.
+    pub max_region_error_m: Option<f64>,
+    /// Fraction of samples inside the region.
+    pub time_in_region_fraction: Option<f64>,
 }
 
 /// Localization results; `None` without vehicles.
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct LocalizationSummary {
-    /// Mean ‖estimate − truth‖ over neighbour-table pairs and samples, m.
+    /// Mean ‖estimate − truth‖ over neighbour-table pairs and samples, m:
+    /// the estimate the controller uses (with the RBF term when on).
     pub mean_error_m: Option<f64>,
     /// Maximum of the same, m.
     pub max_error_m: Option<f64>,
+    /// Whether the RBF compensation was on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rbf_compensation: Option<bool>,
+    /// Mean error of the plain dead-reckoned estimates of the same pairs
+    /// and samples, m (equal to `mean_error_m` without compensation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uncompensated_mean_error_m: Option<f64>,
+    /// Mean age of the estimates sampled, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_age_s: Option<f64>,
+    /// Number of (pair, sample) values averaged.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub samples: Option<u64>,
+}
+
+/// The second run of a with/without comparison (`compare` in the
+/// scenario): its key figures next to this run's.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct ComparisonSummary {
+    /// Label of the second run.
+    pub label: String,
+    /// The overrides that made it.
+    pub set: Vec<String>,
+    /// Its digest.
+    pub digest: String,
+    /// Its `localization.mean_error_m`, m.
+    pub localization_mean_error_m: Option<f64>,
+    /// `100 · (1 − this run's / the second run's)` localization error, %:
+    /// how much lower this run's error is.
+    pub localization_reduction_pct: Option<f64>,
+    /// Its `formation.mean_region_error_m`, m.
+    pub mean_region_error_m: Option<f64>,
+    /// Its `formation.time_in_region_fraction`.
+    pub time_in_region_fraction: Option<f64>,
+    /// Its `formation.mean_shape_error_m`, m.
+    pub mean_shape_error_m: Option<f64>,
+    /// Its `formation.min_separation_m`, m.
+    pub min_separation_m: Option<f64>,
+    /// Its `network.delivery_ratio`.
+    pub delivery_ratio: f64,
 }
 
 /// The whole summary.
@@ -176,6 +262,9 @@ pub struct Summary {
     pub formation: FormationSummary,
     /// Localization results.
     pub localization: LocalizationSummary,
+    /// The with/without comparison, when the scenario asks for one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub comparison: Option<ComparisonSummary>,
     /// Why the run stopped early, if it did.
     pub error: Option<String>,
 }

@@ -19,21 +19,77 @@ pub struct SampleRow {
     pub nu: [f64; 6],
     /// Actuators: rpm, rudder, stern (rad).
     pub actuators: [f64; 3],
+    /// Formation columns (members of a team).
+    pub formation: Option<FormationCols>,
 }
+
+/// The formation columns of a member's row: its slot, references and
+/// forces at the sample (the controller step of that tick).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FormationCols {
+    /// Slot position, m (NED).
+    pub slot_m: [f64; 3],
+    /// Distance to the desired region, m (zero inside).
+    pub region_error_m: f64,
+    /// Surge reference, m/s.
+    pub u_d_mps: f64,
+    /// Heading reference, rad.
+    pub psi_d_rad: f64,
+    /// Pitch reference, rad.
+    pub theta_d_rad: f64,
+    /// Surge force, pitch moment, yaw moment (N, N·m, N·m).
+    pub tau: [f64; 3],
+    /// ‖Δε‖, m/s.
+    pub delta_epsilon_mps: f64,
+    /// Mean error of this vehicle's estimates of its neighbours, m.
+    pub est_error_m: f64,
+}
+
+/// Extra header of `timeseries.csv` when a team runs.
+pub const FORMATION_HEADER: &str = "slot_x_m,slot_y_m,slot_z_m,region_error_m,u_d_mps,psi_d_rad,theta_d_rad,tau_surge_n,tau_pitch_nm,tau_yaw_nm,delta_epsilon_mps,est_error_m";
 
 /// Header of `timeseries.csv`.
 pub const TIMESERIES_HEADER: &str =
     "t_s,vehicle,x_m,y_m,z_m,phi_rad,theta_rad,psi_rad,u_mps,v_mps,w_mps,p_radps,q_radps,r_radps,rpm,rudder_rad,stern_rad";
 
-/// Write `timeseries.csv`: one row per vehicle and sample.
+/// Write `timeseries.csv`: one row per vehicle and sample; with a team,
+/// the formation columns follow (empty for non-members).
 pub fn write_timeseries(path: &Path, samples: &[SampleRow], names: &[String]) -> Result<(), Error> {
-    let mut s = String::with_capacity(64 + samples.len() * 200);
+    let team = samples.iter().any(|r| r.formation.is_some());
+    let mut s = String::with_capacity(64 + samples.len() * 300);
     s.push_str(TIMESERIES_HEADER);
+    if team {
+        s.push(',');
+        s.push_str(FORMATION_HEADER);
+    }
     s.push('\n');
     for r in samples {
         s.push_str(&format!("{},{}", r.t_s, names[r.vehicle]));
         for x in r.eta.iter().chain(r.nu.iter()).chain(r.actuators.iter()) {
             s.push_str(&format!(",{x}"));
+        }
+        match (&r.formation, team) {
+            (Some(f), _) => {
+                let v = [
+                    f.slot_m[0],
+                    f.slot_m[1],
+                    f.slot_m[2],
+                    f.region_error_m,
+                    f.u_d_mps,
+                    f.psi_d_rad,
+                    f.theta_d_rad,
+                    f.tau[0],
+                    f.tau[1],
+                    f.tau[2],
+                    f.delta_epsilon_mps,
+                    f.est_error_m,
+                ];
+                for x in v {
+                    s.push_str(&format!(",{x}"));
+                }
+            }
+            (None, true) => s.push_str(&",".repeat(12)),
+            (None, false) => {}
         }
         s.push('\n');
     }

@@ -3,9 +3,14 @@
 pub mod rontree;
 mod source;
 pub mod sweep;
+pub mod team;
 mod types;
 
 pub use source::Source;
+pub use team::{
+    CompareSpec, Coupling, CurrentEstimate, Fault, FilterSpec, LocalizationSpec, ReportPattern, ReportSpec,
+    ReportVelocity, ShapeSpec, TeamSpec,
+};
 pub use types::*;
 
 use std::path::Path;

@@ -14,6 +14,9 @@ use crate::net::topology::TopologyConfig;
 use crate::phy::{CollisionModel, ModemParams};
 use crate::vehicle::{Integrator, VehicleParams};
 
+use super::team::{CompareSpec, Fault, LocalizationSpec, TeamSpec};
+use crate::formation::ControllerParams;
+
 /// A scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -70,6 +73,23 @@ pub struct Scenario {
     /// What to write.
     #[serde(default)]
     pub output: OutputConfig,
+    /// The formation team of the vehicles with `control: formation`.
+    #[serde(default)]
+    pub team: Option<TeamSpec>,
+    /// Cooperative localization (neighbour tables, RBF compensation).
+    #[serde(default)]
+    pub localization: LocalizationSpec,
+    /// The adaptive formation controller (gains written for the REMUS 100;
+    /// see `team.scale_controller_to_model`).
+    #[serde(default)]
+    pub controller: ControllerParams,
+    /// Faults: silenced modems, lost vehicles.
+    #[serde(default)]
+    pub faults: Vec<Fault>,
+    /// A second run on the same seed with overrides, compared with this one
+    /// in the outputs (e.g. without RBF compensation).
+    #[serde(default)]
+    pub compare: Option<CompareSpec>,
 }
 
 /// Transmit-power control policies.
@@ -122,6 +142,9 @@ pub struct VehicleSpec {
 pub enum ControlSpec {
     /// Open loop: each step holds from its time until the next one.
     Scripted(Vec<ScriptStep>),
+    /// A member of the scenario's `team`, steered by the formation
+    /// controller.
+    Formation,
 }
 
 impl Default for ControlSpec {
@@ -463,8 +486,17 @@ impl Scenario {
                         check::finite(&format!("{p}.stern_deg"), st.stern_deg)?;
                     }
                 }
+                ControlSpec::Formation => {
+                    if self.team.is_none() {
+                        return Err(FieldError::new(
+                            format!("{at}.control"),
+                            "a formation vehicle needs a `team` (path, shape, regions)",
+                        ));
+                    }
+                }
             }
         }
+        self.validate_team()?;
         let n = self.node_count() as u32;
         if n > u16::MAX as u32 - 1 {
             return Err(FieldError::new("nodes", "at most 65534 nodes (16-bit addresses)"));

@@ -3,16 +3,28 @@
 //! Every vehicle ticks at `k · dt` (integer nanoseconds, never a sum of
 //! floats). At its tick a vehicle (1) publishes its state at that instant
 //! to the network — between ticks the network extrapolates its position
-//! with that velocity —, (2) is sampled for `timeseries.csv` on the sample
-//! stride, (3) computes its command, and (4) is integrated to the next
-//! tick. Every tick's state goes into the digest.
+//! with that velocity —, (2) computes its command (open-loop script, or the
+//! formation controller of the team, see `sim::team`), and (3) is
+//! integrated to the next tick. Every tick's state goes into the digest.
+//!
+//! The vehicles of one tick time run in index order, so the first vehicle
+//! still in the water ticks before any other has moved on: that tick takes
+//! the snapshot of the whole fleet at `k · dt` — the `timeseries.csv` rows
+//! on the sample stride, the minimum separation, and, with a team, the
+//! frames decoded since the last tick (fed to the neighbour tables), the
+//! shared shape update and the formation and localization metrics.
+//!
+//! Faults (`faults` in the scenario): a silenced modem is the network's
+//! (`Network::silence`); a lost vehicle also leaves the water at its time —
+//! it is no longer ticked, sampled or counted in the separation.
 
 use nalgebra::Vector3;
 
 use super::network::{Event, Kinematics, Network};
+use super::team::Team;
 use crate::kernel::{NodeId, SimDuration, SimTime};
-use crate::output::vehicles::SampleRow;
-use crate::scenario::{ControlSpec, Scenario};
+use crate::output::vehicles::{FormationCols, SampleRow};
+use crate::scenario::{ControlSpec, Fault, ReportVelocity, Scenario};
 use crate::vehicle::{check_state, ned_velocity_mps, step, Command, Current, Integrator, VehicleModel, VehicleState};
 use crate::Error;
 
@@ -21,17 +33,24 @@ pub fn tick_code(v: usize) -> u32 {
     v as u32
 }
 
+enum Control {
+    Scripted(Vec<(SimTime, Command)>),
+    Formation,
+}
+
 struct Vehicle {
     name: String,
     node: NodeId,
-    model: VehicleModel,
     state: VehicleState,
-    script: Vec<(SimTime, Command)>,
+    control: Control,
+    lost_at: Option<SimTime>,
+    gone: bool,
 }
 
 /// All vehicles of a run.
 pub struct Fleet {
     vehicles: Vec<Vehicle>,
+    models: Vec<VehicleModel>,
     dt: SimDuration,
     dt_s: f64,
     integrator: Integrator,
@@ -43,34 +62,67 @@ pub struct Fleet {
     /// Smallest true distance between two vehicles seen on the tick grid, m.
     pub min_separation_m: Option<f64>,
     error: Option<Error>,
+    team: Option<Team>,
+    report_water_velocity: bool,
+    snapshot_k: Option<u64>,
+    /// Index of the first sample row of the last snapshot.
+    snapshot_row: usize,
+    /// Mean localization error per vehicle at the last sampled snapshot.
+    snapshot_loc: Option<Vec<f64>>,
 }
 
 impl Fleet {
-    /// The fleet of `scn` (vehicles are nodes `0..n`); schedules every first tick.
+    /// The fleet of `scn` (vehicles are nodes `0..n`); schedules every first
+    /// tick, applies the faults to the network, builds the team if any.
     pub fn new(scn: &Scenario, net: &mut Network) -> Result<Fleet, Error> {
         let mut vehicles = Vec::with_capacity(scn.vehicles.len());
+        let mut models = Vec::with_capacity(scn.vehicles.len());
         for (i, v) in scn.vehicles.iter().enumerate() {
             let model = VehicleModel::new(&v.model).map_err(|e| Error::Input(format!("vehicles[{i}].model: {e}")))?;
             let p = Vector3::new(v.position_m[0], v.position_m[1], v.position_m[2]);
             let mut state = VehicleState::at_rest_at(p, v.heading_deg.to_radians());
             state.nu[0] = v.speed_mps;
-            let script = match &v.control {
-                ControlSpec::Scripted(steps) => steps
-                    .iter()
-                    .map(|s| {
-                        (
-                            SimTime::from_secs_f64(s.t_s),
-                            Command {
-                                rpm: s.rpm,
-                                rudder_rad: s.rudder_deg.to_radians(),
-                                stern_rad: s.stern_deg.to_radians(),
-                            },
-                        )
-                    })
-                    .collect(),
+            let control = match &v.control {
+                ControlSpec::Scripted(steps) => Control::Scripted(
+                    steps
+                        .iter()
+                        .map(|s| {
+                            (
+                                SimTime::from_secs_f64(s.t_s),
+                                Command {
+                                    rpm: s.rpm,
+                                    rudder_rad: s.rudder_deg.to_radians(),
+                                    stern_rad: s.stern_deg.to_radians(),
+                                },
+                            )
+                        })
+                        .collect(),
+                ),
+                ControlSpec::Formation => Control::Formation,
             };
-            vehicles.push(Vehicle { name: v.name.clone(), node: i as NodeId, model, state, script });
+            vehicles.push(Vehicle {
+                name: v.name.clone(),
+                node: i as NodeId,
+                state,
+                control,
+                lost_at: None,
+                gone: false,
+            });
+            models.push(model);
         }
+        for f in &scn.faults {
+            let Some(i) = vehicles.iter().position(|v| v.name == f.vehicle()) else { continue };
+            let at = SimTime::from_secs_f64(f.at_s());
+            net.silence(vehicles[i].node, at);
+            if let Fault::Lost { .. } = f {
+                let l = &mut vehicles[i].lost_at;
+                *l = Some(l.map_or(at, |t| t.min(at)));
+            }
+        }
+        let team = match &scn.team {
+            Some(_) => Some(Team::new(scn, &models, net)?),
+            None => None,
+        };
         let dt = SimDuration::from_secs_f64(scn.physics.dt_s);
         let sample_every = (libm::round(scn.physics.sample_s / scn.physics.dt_s) as u64).max(1);
         for v in 0..vehicles.len() {
@@ -78,6 +130,7 @@ impl Fleet {
         }
         Ok(Fleet {
             vehicles,
+            models,
             dt,
             dt_s: dt.as_secs_f64(),
             integrator: scn.physics.integrator,
@@ -87,6 +140,11 @@ impl Fleet {
             samples: Vec::new(),
             min_separation_m: None,
             error: None,
+            report_water_velocity: team.is_some() && scn.localization.report_velocity == ReportVelocity::Water,
+            team,
+            snapshot_k: None,
+            snapshot_row: 0,
+            snapshot_loc: None,
         })
     }
 
@@ -110,24 +168,41 @@ impl Fleet {
         self.vehicles.iter().map(|v| v.name.clone()).collect()
     }
 
-    fn command(&self, v: usize, now: SimTime) -> Command {
-        let s = &self.vehicles[v].script;
-        match s.iter().rposition(|(t, _)| *t <= now) {
-            Some(i) => s[i].1,
+    /// The team, if the scenario has one.
+    pub fn team(&self) -> Option<&Team> {
+        self.team.as_ref()
+    }
+
+    /// Take the team out at the end of the run.
+    pub fn take_team(&mut self) -> Option<Team> {
+        self.team.take()
+    }
+
+    fn scripted(script: &[(SimTime, Command)], now: SimTime) -> Command {
+        match script.iter().rposition(|(t, _)| *t <= now) {
+            Some(i) => script[i].1,
             None => Command::default(),
         }
     }
 
     /// Vehicle `v`'s tick at `now` (a multiple of the tick).
     pub fn tick(&mut self, net: &mut Network, now: SimTime, v: usize) {
-        if self.error.is_some() {
+        if self.error.is_some() || self.vehicles[v].gone {
+            return;
+        }
+        if self.vehicles[v].lost_at.is_some_and(|t| now >= t) {
+            self.vehicles[v].gone = true;
+            net.rec.digest_mut().record(12, now).u32(v as u32);
             return;
         }
         let k = now.as_nanos() / self.dt.as_nanos();
         let (node, pos, vel) = {
             let veh = &self.vehicles[v];
             let p = veh.state.position_m();
-            let vel = ned_velocity_mps(&veh.state);
+            let mut vel = ned_velocity_mps(&veh.state);
+            if self.report_water_velocity {
+                vel -= self.current.ned_velocity_mps();
+            }
             (veh.node, [p.x, p.y, p.z], [vel.x, vel.y, vel.z])
         };
         net.set_kinematics(node, Kinematics { pos, vel, t_ref: now });
@@ -142,25 +217,26 @@ impl Fleet {
                 d.f64(veh.state.nu[i]);
             }
         }
-        if k % self.sample_every == 0 {
-            let s = &self.vehicles[v].state;
-            let a = s.actuators;
-            self.samples.push(SampleRow {
-                t_s: now.as_secs_f64(),
-                vehicle: v,
-                eta: s.eta.into(),
-                nu: s.nu.into(),
-                actuators: [a.rpm, a.rudder_rad, a.stern_rad],
-            });
+        if self.snapshot_k != Some(k) {
+            self.snapshot_k = Some(k);
+            self.snapshot(net, now, k);
         }
-        if v + 1 == self.vehicles.len() {
-            self.update_separation();
-        }
-        let cmd = self.command(v, now);
+        let cmd = match &self.vehicles[v].control {
+            Control::Scripted(s) => Self::scripted(s, now),
+            Control::Formation => {
+                let team = self.team.as_mut().expect("formation vehicles have a team");
+                let veh = &self.vehicles[v];
+                let c = team.control(net, now, k, v, &veh.state, &self.models[v], &self.current);
+                if k % self.sample_every == 0 {
+                    self.fill_formation_row(v);
+                }
+                c
+            }
+        };
         let veh = &mut self.vehicles[v];
-        let next = step(&veh.model, &veh.state, &cmd, &self.current, self.dt_s, self.integrator);
+        let next = step(&self.models[v], &veh.state, &cmd, &self.current, self.dt_s, self.integrator);
         let t_next = SimTime::from_nanos((k + 1) * self.dt.as_nanos());
-        if let Err(e) = check_state(&veh.model, &next, &veh.name, t_next.as_secs_f64()) {
+        if let Err(e) = check_state(&self.models[v], &next, &veh.name, t_next.as_secs_f64()) {
             self.error = Some(e.into());
             return;
         }
@@ -170,31 +246,57 @@ impl Fleet {
         }
     }
 
-    /// Smallest pairwise distance now, by a sweep along x.
-    fn update_separation(&mut self) {
-        if self.vehicles.len() < 2 {
-            return;
+    /// The fleet at `k · dt`, before any vehicle has moved on (module docs).
+    fn snapshot(&mut self, net: &mut Network, now: SimTime, k: u64) {
+        let states: Vec<Option<&VehicleState>> =
+            self.vehicles.iter().map(|v| if v.gone { None } else { Some(&v.state) }).collect();
+        let alive: Vec<Vector3<f64>> = states.iter().flatten().map(|s| s.position_m()).collect();
+        if let Some(d) = crate::formation::min_separation_m(&alive) {
+            self.min_separation_m = Some(self.min_separation_m.map_or(d, |m| m.min(d)));
         }
-        let mut p: Vec<[f64; 3]> = self
-            .vehicles
-            .iter()
-            .map(|v| {
-                let q = v.state.position_m();
-                [q.x, q.y, q.z]
-            })
-            .collect();
-        p.sort_by(|a, b| a[0].total_cmp(&b[0]));
-        let mut best = f64::INFINITY;
-        for i in 0..p.len() {
-            for j in i + 1..p.len() {
-                let dx = p[j][0] - p[i][0];
-                if dx >= best {
-                    break;
-                }
-                let d = (dx * dx + (p[j][1] - p[i][1]).powi(2) + (p[j][2] - p[i][2]).powi(2)).sqrt();
-                best = best.min(d);
+        let mut loc = None;
+        if let Some(team) = self.team.as_mut() {
+            team.ingest(net.drain_heard(), &states);
+            team.update_shape(now, net);
+            loc = team.sample(now, k, &states);
+        }
+        if loc.is_some() {
+            self.snapshot_loc = loc;
+        }
+        if k % self.sample_every == 0 {
+            self.snapshot_row = self.samples.len();
+            for (i, s) in states.iter().enumerate() {
+                let Some(s) = s else { continue };
+                let a = s.actuators;
+                self.samples.push(SampleRow {
+                    t_s: now.as_secs_f64(),
+                    vehicle: i,
+                    eta: s.eta.into(),
+                    nu: s.nu.into(),
+                    actuators: [a.rpm, a.rudder_rad, a.stern_rad],
+                    formation: None,
+                });
             }
         }
-        self.min_separation_m = Some(self.min_separation_m.map_or(best, |m| m.min(best)));
+    }
+
+    /// Formation columns of vehicle `v`'s row of the current snapshot.
+    fn fill_formation_row(&mut self, v: usize) {
+        let Some(rec) = self.team.as_ref().and_then(|t| t.record(v)) else { return };
+        let Some(row) = self.samples[self.snapshot_row..].iter_mut().find(|r| r.vehicle == v) else { return };
+        let p = Vector3::new(row.eta[0], row.eta[1], row.eta[2]);
+        let slot = Vector3::from(rec.slot_m);
+        let est = self.snapshot_loc.as_ref().map_or(f64::NAN, |l| l[v]);
+        let region = self.team.as_ref().map_or(f64::NAN, |t| t.region_error_m(v, p - slot));
+        row.formation = Some(FormationCols {
+            slot_m: rec.slot_m,
+            region_error_m: region,
+            u_d_mps: rec.u_d_mps,
+            psi_d_rad: rec.psi_d_rad,
+            theta_d_rad: rec.theta_d_rad,
+            tau: rec.tau,
+            delta_epsilon_mps: rec.delta_epsilon_mps,
+            est_error_m: est,
+        });
     }
 }

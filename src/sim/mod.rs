@@ -7,5 +7,6 @@ pub mod maneuver;
 pub mod network;
 pub mod record;
 mod run;
+pub mod team;
 
 pub use run::{check_file, run_file, run_to_dir, simulate, RunOptions, RunOutput};

@@ -12,8 +12,9 @@ use super::fleet::Fleet;
 use super::network::Network;
 use super::record::Recorder;
 use crate::kernel::SimTime;
+use crate::output::formation::{self as team_out, TeamResults};
 use crate::output::netseries::{self, NetBin};
-use crate::output::summary::Summary;
+use crate::output::summary::{ComparisonSummary, Summary};
 use crate::output::vehicles::{self, SampleRow};
 use crate::output::{atomic_write, temp_path};
 use crate::scenario::{self, Scenario};
@@ -31,6 +32,8 @@ pub struct RunOutput {
     pub samples: Vec<SampleRow>,
     /// Vehicle names, by index.
     pub vehicle_names: Vec<String>,
+    /// Formation and localization results of a team run.
+    pub team: Option<TeamResults>,
 }
 
 /// Simulate `scn`; the text trace goes to `trace` if given. A failure
@@ -66,6 +69,7 @@ fn simulate_with(
                 bin_s,
                 samples: Vec::new(),
                 vehicle_names: Vec::new(),
+                team: None,
             };
             return Err((e, Box::new(out)));
         }
@@ -92,8 +96,15 @@ fn simulate_with(
         network: net.summary(t_end, scn.mac.kind.name(), payload),
         formation: Default::default(),
         localization: Default::default(),
+        comparison: None,
         error: failed.clone(),
     };
+    let names = fleet.names();
+    let team = fleet.take_team().map(|t| t.finish(&names));
+    if let Some(t) = &team {
+        summary.formation = t.formation.clone();
+        summary.localization = t.localization.clone();
+    }
     summary.formation.min_separation_m = fleet.min_separation_m;
     summary.wall_time_s = started.elapsed().as_secs_f64();
     let out = RunOutput {
@@ -101,7 +112,8 @@ fn simulate_with(
         bins: net.bins().to_vec(),
         bin_s,
         samples: std::mem::take(&mut fleet.samples),
-        vehicle_names: fleet.names(),
+        vehicle_names: names,
+        team,
     };
     if let Some(e) = fleet_error {
         return Err((e, Box::new(out)));
@@ -150,7 +162,7 @@ pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
 }
 
 /// Files a run writes; removed before a new run in the same directory.
-const STALE_OUTPUTS: [&str; 15] = [
+const STALE_OUTPUTS: [&str; 23] = [
     "summary.json",
     "trace.tr",
     "trace.tr.incomplete",
@@ -166,10 +178,42 @@ const STALE_OUTPUTS: [&str; 15] = [
     "localization_error.svg",
     "region_error.svg",
     "comparison.svg",
+    "localization.csv",
+    "separation.svg",
+    "channel_width.svg",
+    "shape.svg",
+    "localization_comparison.svg",
+    "formation_comparison.svg",
+    "compare/summary.json",
+    "localization.csv.incomplete",
 ];
 
-/// Simulate `scn` and write every output into `dir`.
+/// The second run of a comparison: its label, overrides and output.
+struct Compared {
+    label: String,
+    primary_label: String,
+    set: Vec<String>,
+    out: RunOutput,
+}
+
+/// Simulate `scn` and write every output into `dir`. With `compare`, the
+/// compared run goes first, into `dir/compare/` (without a trace), and this
+/// run's summary and plots then include the comparison; if the compared
+/// run fails, the command fails with its error.
 pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Error> {
+    let compared = match scn.compare_scenario().map_err(|e| Error::Input(format!("{}: {e}", scn.name)))? {
+        Some(mut other) => {
+            other.output.trace = false;
+            let c = scn.compare.as_ref().expect("compare");
+            let out = run_once(&other, &dir.join("compare"), quiet, None)?;
+            Some(Compared { label: c.label.clone(), primary_label: c.primary_label.clone(), set: c.set.clone(), out })
+        }
+        None => None,
+    };
+    run_once(scn, dir, quiet, compared.as_ref()).map(|o| o.summary)
+}
+
+fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>) -> Result<RunOutput, Error> {
     fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
     // Outputs of an earlier run must not pass for this run's.
     for stale in STALE_OUTPUTS {
@@ -192,8 +236,11 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
         p.finish_and_clear();
     }
     match result {
-        Ok(out) => {
-            write_outputs(dir, scn, &out)?;
+        Ok(mut out) => {
+            if let Some(c) = compared {
+                out.summary.comparison = Some(comparison(&out.summary, c));
+            }
+            write_outputs(dir, scn, &out, compared)?;
             if scn.output.trace {
                 fs::rename(&trace_tmp, &trace_path)
                     .map_err(|e| Error::io(format!("renaming {}", trace_tmp.display()), e))?;
@@ -201,7 +248,7 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
                 // A trace from an earlier run would not match this summary.
                 fs::remove_file(&trace_path).ok();
             }
-            Ok(out.summary)
+            Ok(out)
         }
         Err((e, out)) => {
             // Keep what was computed, clearly marked incomplete.
@@ -215,21 +262,59 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
             if !out.vehicle_names.is_empty() {
                 vehicles::write_timeseries(&dir.join("timeseries.csv.incomplete"), &out.samples, &out.vehicle_names)?;
             }
+            if let Some(t) = &out.team {
+                team_out::write_localization_csv(
+                    &dir.join("localization.csv.incomplete"),
+                    &t.loc_rows,
+                    &out.vehicle_names,
+                )?;
+            }
             Err(e)
         }
     }
 }
 
-fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput) -> Result<(), Error> {
+/// The comparison section of this run's summary.
+fn comparison(this: &Summary, c: &Compared) -> ComparisonSummary {
+    let o = &c.out.summary;
+    let reduction = match (this.localization.mean_error_m, o.localization.mean_error_m) {
+        (Some(a), Some(b)) if b > 0.0 => Some(100.0 * (1.0 - a / b)),
+        _ => None,
+    };
+    ComparisonSummary {
+        label: c.label.clone(),
+        set: c.set.clone(),
+        digest: o.digest.clone(),
+        localization_mean_error_m: o.localization.mean_error_m,
+        localization_reduction_pct: reduction,
+        mean_region_error_m: o.formation.mean_region_error_m,
+        time_in_region_fraction: o.formation.time_in_region_fraction,
+        mean_shape_error_m: o.formation.mean_shape_error_m,
+        min_separation_m: o.formation.min_separation_m,
+        delivery_ratio: o.network.delivery_ratio,
+    }
+}
+
+fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput, compared: Option<&Compared>) -> Result<(), Error> {
     let t_end = out.summary.sim_time_s;
     netseries::write_csv(&dir.join("network_timeseries.csv"), &out.bins, out.bin_s, t_end)?;
     if !out.vehicle_names.is_empty() {
         vehicles::write_timeseries(&dir.join("timeseries.csv"), &out.samples, &out.vehicle_names)?;
     }
+    if let Some(t) = &out.team {
+        team_out::write_localization_csv(&dir.join("localization.csv"), &t.loc_rows, &out.vehicle_names)?;
+    }
     if scn.output.plots {
         netseries::write_plots(dir, &scn.name, &out.bins, out.bin_s, t_end)?;
         if !out.vehicle_names.is_empty() {
-            vehicles::write_plots(dir, &scn.name, &out.samples, &out.vehicle_names, Vec::new())?;
+            let refs = out.team.as_ref().map(team_out::track_references).unwrap_or_default();
+            vehicles::write_plots(dir, &scn.name, &out.samples, &out.vehicle_names, refs)?;
+        }
+        if let Some(t) = &out.team {
+            team_out::write_plots(dir, &scn.name, t)?;
+            if let (Some(c), Some(ct)) = (compared, compared.and_then(|c| c.out.team.as_ref())) {
+                team_out::write_comparison_plots(dir, &scn.name, t, &c.primary_label, ct, &c.label)?;
+            }
         }
     }
     // The summary goes last: its presence means the run is complete.

@@ -1,0 +1,273 @@
+//! Team outputs (DESIGN.md §12): `localization.csv` and the formation
+//! plots — region and shape error over time, localization error over time,
+//! separation against the innermost collision radius, channel width and
+//! shape — and the with/without comparison plots.
+
+use std::path::Path;
+
+use super::atomic_write;
+use super::plot::{write_svg, Chart, Series, Style};
+use crate::formation::ShapeKind;
+use crate::output::summary::{FormationSummary, LocalizationSummary};
+use crate::Error;
+
+/// One localization sample of one pair (`localization.csv`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LocRow {
+    /// Time, s.
+    pub t_s: f64,
+    /// The member holding the estimate (vehicle index).
+    pub vehicle: usize,
+    /// The neighbour estimated (vehicle index).
+    pub neighbour: usize,
+    /// The estimate the controller uses, m (NED).
+    pub estimate_m: [f64; 3],
+    /// The neighbour's true position, m.
+    pub truth_m: [f64; 3],
+    /// ‖estimate − truth‖, m.
+    pub error_m: f64,
+    /// ‖dead reckoning − truth‖, m.
+    pub raw_error_m: f64,
+    /// Age of the estimate, s.
+    pub age_s: f64,
+}
+
+/// Time series of the formation metrics.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FormationSeries {
+    /// Sample times, s.
+    pub t_s: Vec<f64>,
+    /// Region error per member per sample, m (NaN when gone).
+    pub region_error_m: Vec<Vec<f64>>,
+    /// Mean shape error per sample, m (NaN with fewer than two members).
+    pub shape_error_m: Vec<f64>,
+    /// Smallest true distance between members per sample, m.
+    pub separation_m: Vec<f64>,
+    /// Shape per sample.
+    pub shape: Vec<ShapeKind>,
+}
+
+/// Everything a team run hands to the outputs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TeamResults {
+    /// Summary figures.
+    pub formation: FormationSummary,
+    /// Summary figures.
+    pub localization: LocalizationSummary,
+    /// Formation series.
+    pub series: FormationSeries,
+    /// Localization series: (t, mean used error, mean dead-reckoning
+    /// error), m.
+    pub loc_series: Vec<(f64, f64, f64)>,
+    /// Every localization sample.
+    pub loc_rows: Vec<LocRow>,
+    /// Channel width at the virtual leader and the shape, per check.
+    pub width_series: Vec<(f64, f64, ShapeKind)>,
+    /// The desired path, (east, north) m.
+    pub path: Vec<(f64, f64)>,
+    /// Walls, (east, north) m.
+    pub walls: Vec<Vec<(f64, f64)>>,
+    /// Member names, by member index.
+    pub member_names: Vec<String>,
+    /// The innermost vehicle collision radius, m.
+    pub innermost_radius_m: f64,
+    /// Shape switching thresholds (to line, to triangle), m.
+    pub width_thresholds_m: Option<(f64, f64)>,
+}
+
+/// Header of `localization.csv`.
+pub const LOCALIZATION_HEADER: &str =
+    "t_s,vehicle,neighbour,est_x_m,est_y_m,est_z_m,true_x_m,true_y_m,true_z_m,error_m,dead_reckoning_error_m,age_s";
+
+/// Write `localization.csv`: one row per (member, neighbour) pair and sample.
+pub fn write_localization_csv(path: &Path, rows: &[LocRow], names: &[String]) -> Result<(), Error> {
+    let mut s = String::with_capacity(64 + rows.len() * 160);
+    s.push_str(LOCALIZATION_HEADER);
+    s.push('\n');
+    for r in rows {
+        s.push_str(&format!("{},{},{}", r.t_s, names[r.vehicle], names[r.neighbour]));
+        for x in r.estimate_m.iter().chain(r.truth_m.iter()) {
+            s.push_str(&format!(",{x}"));
+        }
+        s.push_str(&format!(",{},{},{}\n", r.error_m, r.raw_error_m, r.age_s));
+    }
+    atomic_write(path, s.as_bytes())
+}
+
+/// Means of `(t, y)` points over consecutive windows of `window_s`
+/// (NaN values skipped), at the window centres.
+pub fn window_means(points: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    let (mut k0, mut sum, mut n) = (None::<i64>, 0.0, 0usize);
+    for &(t, y) in points {
+        let k = libm::floor(t / window_s) as i64;
+        if k0 != Some(k) {
+            if let (Some(k), true) = (k0, n > 0) {
+                out.push(((k as f64 + 0.5) * window_s, sum / n as f64));
+            }
+            k0 = Some(k);
+            sum = 0.0;
+            n = 0;
+        }
+        if y.is_finite() {
+            sum += y;
+            n += 1;
+        }
+    }
+    if let (Some(k), true) = (k0, n > 0) {
+        out.push(((k as f64 + 0.5) * window_s, sum / n as f64));
+    }
+    out
+}
+
+/// Window of the smoothed time-series plots, s.
+pub const PLOT_WINDOW_S: f64 = 5.0;
+
+/// The desired path and the walls as reference series of the track plot.
+pub fn track_references(r: &TeamResults) -> Vec<Series> {
+    let mut v = vec![Series::styled("desired path", r.path.clone(), Style::Dashed)];
+    for (i, w) in r.walls.iter().enumerate() {
+        v.push(Series::styled(if i == 0 { "walls" } else { "" }, w.clone(), Style::Line));
+    }
+    v
+}
+
+fn mean_region_series(r: &TeamResults) -> Vec<(f64, f64)> {
+    let s = &r.series;
+    s.t_s
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| {
+            let vals: Vec<f64> = s.region_error_m.iter().map(|m| m[i]).filter(|x| x.is_finite()).collect();
+            (t, if vals.is_empty() { f64::NAN } else { vals.iter().sum::<f64>() / vals.len() as f64 })
+        })
+        .collect()
+}
+
+fn zip_t(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    t.iter().copied().zip(y.iter().copied()).collect()
+}
+
+/// Write the team plots of one run into `dir`: `region_error.svg`,
+/// `localization_error.svg`, `separation.svg`, and with shape switching
+/// `channel_width.svg` and `shape.svg`.
+pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error> {
+    let s = &r.series;
+    let mut c = Chart::new(format!("{title}: formation error ({PLOT_WINDOW_S} s means)"), "time [s]", "error [m]");
+    c.y_from_zero = true;
+    for (k, name) in r.member_names.iter().enumerate() {
+        let pts = window_means(&zip_t(&s.t_s, &s.region_error_m[k]), PLOT_WINDOW_S);
+        c.series.push(Series::line(format!("{name}: region error"), pts));
+    }
+    c.series.push(Series::styled(
+        "shape error (pairs)",
+        window_means(&zip_t(&s.t_s, &s.shape_error_m), PLOT_WINDOW_S),
+        Style::Dashed,
+    ));
+    write_svg(&dir.join("region_error.svg"), &c)?;
+
+    let mut l = Chart::new(
+        format!("{title}: cooperative localization error ({PLOT_WINDOW_S} s means)"),
+        "time [s]",
+        "error [m]",
+    );
+    l.y_from_zero = true;
+    let used: Vec<(f64, f64)> = r.loc_series.iter().map(|&(t, u, _)| (t, u)).collect();
+    let raw: Vec<(f64, f64)> = r.loc_series.iter().map(|&(t, _, d)| (t, d)).collect();
+    let compensated = r.localization.rbf_compensation == Some(true);
+    l.series.push(Series::line(
+        if compensated { "estimate used (with RBF compensation)" } else { "estimate used (dead reckoning)" },
+        window_means(&used, PLOT_WINDOW_S),
+    ));
+    if compensated {
+        l.series.push(Series::styled("dead reckoning alone", window_means(&raw, PLOT_WINDOW_S), Style::Dashed));
+    }
+    write_svg(&dir.join("localization_error.svg"), &l)?;
+
+    let mut sep = Chart::new(format!("{title}: smallest separation"), "time [s]", "distance [m]");
+    sep.y_from_zero = true;
+    sep.series.push(Series::line("min distance between vehicles", zip_t(&s.t_s, &s.separation_m)));
+    if let (Some(&t0), Some(&t1)) = (s.t_s.first(), s.t_s.last()) {
+        sep.series.push(Series::styled(
+            "innermost collision radius",
+            vec![(t0, r.innermost_radius_m), (t1, r.innermost_radius_m)],
+            Style::Dashed,
+        ));
+    }
+    write_svg(&dir.join("separation.svg"), &sep)?;
+
+    if !r.width_series.is_empty() {
+        let mut w = Chart::new(format!("{title}: channel width ahead and shape"), "time [s]", "width [m]");
+        w.y_from_zero = true;
+        let pts: Vec<(f64, f64)> =
+            r.width_series.iter().map(|&(t, w, _)| (t, if w.is_finite() { w } else { f64::NAN })).collect();
+        w.series.push(Series::line("narrowest width ahead", pts));
+        if let (Some((lo, hi)), Some(a), Some(b)) =
+            (r.width_thresholds_m, r.width_series.first(), r.width_series.last())
+        {
+            w.series.push(Series::styled("to line at", vec![(a.0, lo), (b.0, lo)], Style::Dashed));
+            w.series.push(Series::styled("to triangle at", vec![(a.0, hi), (b.0, hi)], Style::Dashed));
+        }
+        write_svg(&dir.join("channel_width.svg"), &w)?;
+        let mut sh = Chart::new(
+            format!("{title}: shape and topology (0 line / linear relay, 1 triangle / one-to-many)"),
+            "time [s]",
+            "shape",
+        );
+        sh.y_from_zero = true;
+        let pts =
+            s.t_s.iter().zip(&s.shape).map(|(&t, &k)| (t, if k == ShapeKind::Triangle { 1.0 } else { 0.0 })).collect();
+        sh.series.push(Series::line("shape", pts));
+        write_svg(&dir.join("shape.svg"), &sh)?;
+    }
+    Ok(())
+}
+
+/// Write the comparison plots of run `a` (label `la`) against run `b`
+/// (label `lb`): `localization_comparison.svg` and
+/// `formation_comparison.svg`.
+pub fn write_comparison_plots(
+    dir: &Path,
+    title: &str,
+    a: &TeamResults,
+    la: &str,
+    b: &TeamResults,
+    lb: &str,
+) -> Result<(), Error> {
+    let mut l = Chart::new(
+        format!("{title}: localization error, same seed ({PLOT_WINDOW_S} s means)"),
+        "time [s]",
+        "error [m]",
+    );
+    l.y_from_zero = true;
+    for (r, label) in [(a, la), (b, lb)] {
+        let pts: Vec<(f64, f64)> = r.loc_series.iter().map(|&(t, u, _)| (t, u)).collect();
+        let mean = r.localization.mean_error_m.unwrap_or(f64::NAN);
+        l.series.push(Series::line(format!("{label} (mean {mean:.3} m)"), window_means(&pts, PLOT_WINDOW_S)));
+    }
+    write_svg(&dir.join("localization_comparison.svg"), &l)?;
+    let mut f =
+        Chart::new(format!("{title}: formation error, same seed ({PLOT_WINDOW_S} s means)"), "time [s]", "error [m]");
+    f.y_from_zero = true;
+    for (r, label) in [(a, la), (b, lb)] {
+        let shape = window_means(&zip_t(&r.series.t_s, &r.series.shape_error_m), PLOT_WINDOW_S);
+        f.series.push(Series::line(format!("{label}: shape error"), shape));
+    }
+    for (r, label) in [(a, la), (b, lb)] {
+        let region = window_means(&mean_region_series(r), PLOT_WINDOW_S);
+        f.series.push(Series::styled(format!("{label}: mean region error"), region, Style::Dashed));
+    }
+    write_svg(&dir.join("formation_comparison.svg"), &f)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_means_average_each_window() {
+        let pts = [(0.0, 1.0), (1.0, 3.0), (5.0, 10.0), (6.0, f64::NAN), (12.0, 4.0)];
+        assert_eq!(window_means(&pts, 5.0), vec![(2.5, 2.0), (7.5, 10.0), (12.5, 4.0)]);
+        assert!(window_means(&[], 5.0).is_empty());
+    }
+}

@@ -1,0 +1,818 @@
+//! The formation team in the co-simulation (DESIGN.md §6, §7, §10, §11):
+//! neighbour tables fed from the network, RBF compensation of the
+//! localization error, navigation reports, shapes and their switching,
+//! and the formation controller that turns all of it into actuator
+//! commands.
+//!
+//! # What a vehicle knows
+//!
+//! - Its own state (position, attitude, velocities): its own navigation
+//!   is taken as perfect.
+//! - The mission plan, shared before the dive: the path, the virtual
+//!   leader's schedule `s(t) = s₀ + U t` (clocks are synchronised, as the
+//!   MAC protocols assume), the shape and the switching rule, the map of
+//!   obstacles. So every member computes the same slots and the same
+//!   shape at the same time without talking.
+//! - Its neighbours only through its [`NeighborTable`]: every frame it
+//!   decodes (addressed or overheard) and every hop record of an
+//!   aggregated CTS/ACK. The controller never reads a neighbour's true
+//!   state; only the metrics do.
+//!
+//! # Reports and what they carry
+//!
+//! The vehicle publishes its position and its *reported* velocity to the
+//! network at every tick (`localization.report_velocity`: through the
+//! water by default, DVL water track rotated to NED, so the current makes
+//! dead reckoning drift by about current × age, DESIGN.md §7); the network
+//! stamps both on every frame the vehicle sends. Between ticks the network
+//! extrapolates the sender's position with that same velocity — off by at
+//! most current × tick (2 mm at 0.1 m/s and 20 ms), negligible for the
+//! propagation delay. Every `reports.period_s` each member also sends a
+//! navigation report packet (leader → followers, followers → leader by
+//! default) through the MAC.
+//!
+//! Hop records of the linear protocol carry no time stamp of their own:
+//! the record of the far hop in the relay's aggregated CTS/ACK was made
+//! when that hop sent its own CTS/ACK, exactly one slot earlier on the
+//! protocol's fixed schedule (`s3 − s2 = T_CTS¹ + CML + turnaround`, see
+//! `mac::linear`), so its stamp is taken as the relay's stamp minus that.
+//!
+//! # Topology follows the shape (interpretation of DESIGN.md §6)
+//!
+//! With `team.topology_follows_shape` and the `linear` MAC, every report
+//! picks its relays by the shape: in line shape the relay candidates are
+//! chosen by `net::topology::select_relays` in `ForceLinear` mode from the
+//! sender's neighbour table (the vehicle in between relays), in triangle
+//! shape the report goes direct (the one-to-many topology: the same slotted
+//! handshake with CML guards, without BTS frames). The MAC kind itself is
+//! fixed for a run: swapping MAC state machines mid-exchange would need a
+//! network hook that does not exist; per-packet relay choice realises the
+//! linear ↔ one-to-many switch with the `linear` MAC. With any other MAC
+//! the reports go direct.
+//!
+//! # Control law (per member i, every `team.control_period_s`)
+//!
+//! ```text
+//! c_i, ċ_i   slot of i on the path of the virtual leader (shape offsets,
+//!            moving linearly to the new shape's over transition_s)
+//! Δξ_i       Σ_layers ∂P/∂p at p_i − c_i (region + inner regions)
+//! Δσ_i       k_c / N Σ_j [(p_i − p̂_j) − (c_i − c_j)]   (virtual springs to
+//!            the N fresh neighbours it is coupled to, `team.coupling`:
+//!            the multibody coupling of paper §2.1; leader–follower by
+//!            default, since a symmetric spring cancels a bias common to
+//!            all estimates in the relative coordinates)
+//! Δρ_i       Σ_j ∂Q/∂p(p_i − p̂_j) + Σ_obstacles ∂Q/∂p(p_i − o)
+//! Δε_i       α (Δξ_i + Δσ_i) + γ Δρ_i   (capped)
+//! ṗ_ci       ċ_i − Δε_i
+//! u_d, χ_d, θ_d   guidance::attitude_references(ṗ_ci, v̂_c); ψ_d = χ_d − β
+//!            (sideslip β from the DVL, `team.sideslip_compensation`)
+//!            → second-order reference filters (rates for the controller)
+//! τ          FormationController (adaptive, RBF term switchable)
+//! command    vehicle::allocate_in_current
+//! ```
+//!
+//! p̂_j is the dead-reckoned estimate, plus the RBF network's predicted
+//! error when `localization.rbf_compensation` is on. The current estimate
+//! v̂_c is the vehicle's own (bottom track minus water track, low-passed) or
+//! zero (`team.current_estimate`). The allocator works on the velocity
+//! through the water, which the vehicle's DVL measures.
+//!
+//! # Controller scaling (interpretation)
+//!
+//! `controller` is written for a reference vehicle whose effective inertia
+//! per channel is `lambda_init[0]` (the REMUS 100 defaults). With
+//! `team.scale_controller_to_model`, every gain, parameter, bound and RBF
+//! gain of a channel is multiplied by the vehicle's own effective inertia
+//! (`VehicleModel::mass_diagonal`: surge, pitch, yaw) over that reference,
+//! so a heavier vehicle gets the same closed-loop bandwidth; the pitch
+//! restoring parameter starts at the model's own `W · BG_z`.
+
+mod metrics;
+
+pub use crate::output::formation::{LocRow, TeamResults};
+
+use nalgebra::Vector3;
+
+use super::network::{Heard, Network};
+use crate::error::FieldError;
+use crate::formation::collision::{obstacle_repulsion, vehicle_repulsion};
+use crate::formation::controller::{AttitudeInputs, ControllerInputs, SurgeInputs};
+use crate::formation::guidance::{attitude_references, body_x_axis, delta_epsilon, reference_velocity};
+use crate::formation::shape::{lateral_clearance_m, offsets};
+use crate::formation::wrap_angle_rad;
+use crate::formation::{
+    CollisionLayers, ControllerParams, FormationController, GuidanceParams, Obstacle, Path, ReferenceModel,
+    ReferenceState, RegionParams, ShapeKind, ShapeSwitcher, SlotFrame, Topology,
+};
+use crate::kernel::{NodeId, SimDuration, SimTime};
+use crate::learning::rbf::LocalizationRbf;
+use crate::mac::{Frame, FrameKind, HopInfo, MacKind};
+use crate::net::neighbors::{NeighborTable, TableParams};
+use crate::net::topology::{select_relays, TopologyConfig, TopologyMode};
+use crate::scenario::{Coupling, CurrentEstimate, LocalizationSpec, ReportPattern, Scenario, ShapeSpec};
+use crate::vehicle::dynamics::{current_in_body, Attitude};
+use crate::vehicle::{allocate_in_current, ned_velocity_mps, Command, Current, VehicleModel, VehicleState};
+use crate::Error;
+use metrics::Metrics;
+
+/// What the controller of one member did at its last step (for the time
+/// series).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControlRecord {
+    /// Slot position, m (NED).
+    pub slot_m: [f64; 3],
+    /// Surge reference (filtered), m/s.
+    pub u_d_mps: f64,
+    /// Heading reference (filtered), rad.
+    pub psi_d_rad: f64,
+    /// Pitch reference (filtered), rad.
+    pub theta_d_rad: f64,
+    /// Surge force, pitch and yaw moments, N, N·m, N·m.
+    pub tau: [f64; 3],
+    /// ‖Δε‖, m/s.
+    pub delta_epsilon_mps: f64,
+}
+
+/// Heading reference filter with rate feedforward (interpretation): the
+/// critically damped second-order model `ẍ = ω² wrap(x_t − x) + 2ω (ẋ_t − ẋ)`
+/// tracks a target turning at the path's yaw rate `ẋ_t` without the ramp
+/// lag `2ẋ_t/ω` of the plain model (which would put every vehicle outside a
+/// circle by a steady crab angle); `ẋ` is rate-limited.
+#[derive(Clone, Copy, Debug)]
+struct HeadingFilter {
+    omega: f64,
+    max_rate: f64,
+    x: f64,
+    v: f64,
+}
+
+impl HeadingFilter {
+    fn step(&mut self, target: f64, target_rate: f64, dt: f64) -> (f64, f64, f64) {
+        let w = self.omega;
+        let a = w * w * wrap_angle_rad(target - self.x) + 2.0 * w * (target_rate - self.v);
+        let v = (self.v + dt * a).clamp(-self.max_rate, self.max_rate);
+        let a = (v - self.v) / dt;
+        self.v = v;
+        self.x = wrap_angle_rad(self.x + dt * v);
+        (self.x, self.v, a)
+    }
+}
+
+struct Agent {
+    vehicle: usize,
+    node: NodeId,
+    table: NeighborTable,
+    rbf: LocalizationRbf,
+    ctrl: FormationController,
+    psi_f: HeadingFilter,
+    couples_to: Vec<usize>,
+    theta_f: ReferenceModel,
+    u_f: ReferenceModel,
+    filters_ready: bool,
+    current_est: Vector3<f64>,
+    next_report: SimTime,
+    report_to: Vec<usize>,
+    tau: [f64; 3],
+    last: ControlRecord,
+}
+
+/// Shape state shared by the team (every member computes the same).
+struct ShapeState {
+    current: ShapeKind,
+    switcher: Option<ShapeSwitcher>,
+    from: Vec<Vector3<f64>>,
+    to: Vec<Vector3<f64>>,
+    since_s: f64,
+    next_check: SimTime,
+    switches: u64,
+}
+
+/// The team: every formation member's agent and the shared plan.
+pub struct Team {
+    path: Path,
+    speed: f64,
+    s0: f64,
+    slot_frame: SlotFrame,
+    shape_spec: ShapeSpec,
+    shape: ShapeState,
+    members: Vec<usize>,
+    member_of: Vec<Option<usize>>,
+    regions: Vec<RegionParams>,
+    collision: CollisionLayers,
+    obstacle_layers: CollisionLayers,
+    obstacles: Vec<Obstacle>,
+    walls: Vec<Obstacle>,
+    guidance: GuidanceParams,
+    coupling: f64,
+    report_period: SimDuration,
+    report_bits: u32,
+    follow_shape: bool,
+    topology: TopologyConfig,
+    mac_kind: MacKind,
+    current_tc: Option<f64>,
+    sideslip: bool,
+    control_every: u64,
+    control_dt_s: f64,
+    loc: LocalizationSpec,
+    hop_back: [SimDuration; 2],
+    agents: Vec<Agent>,
+    metrics: Metrics,
+    n_vehicles: usize,
+}
+
+/// The controller parameters of `base` scaled to `model` (module docs).
+pub fn scaled_controller(base: &ControllerParams, model: &VehicleModel) -> ControllerParams {
+    let m = model.mass_diagonal();
+    let scale = |ch: &mut crate::formation::controller::ChannelParams, nominal: f64| -> f64 {
+        let f = nominal / ch.lambda_init[0];
+        ch.k_s *= f;
+        ch.k_p *= f;
+        for v in [&mut ch.lambda_init, &mut ch.lambda_min, &mut ch.lambda_max, &mut ch.adapt_gain] {
+            v.iter_mut().for_each(|x| *x *= f);
+        }
+        ch.tau_max = ch.tau_max.map(|t| t * f);
+        f
+    };
+    let mut p = base.clone();
+    let fs = scale(&mut p.surge, m[0]);
+    let fp = scale(&mut p.pitch, m[4]);
+    let fy = scale(&mut p.yaw, m[5]);
+    let hull = &model.params().hull;
+    let restoring = model.weight_n() * (hull.cg_m[2] - hull.cb_m[2]);
+    if restoring > 0.0 {
+        let ch = &mut p.pitch;
+        ch.lambda_init[3] = restoring;
+        ch.lambda_min[3] = ch.lambda_min[3].min(0.25 * restoring);
+        ch.lambda_max[3] = ch.lambda_max[3].max(4.0 * restoring);
+    }
+    p.rbf_network.gain = [p.rbf_network.gain[0] * fs, p.rbf_network.gain[1] * fp, p.rbf_network.gain[2] * fy];
+    p
+}
+
+fn frame_bits(kind: FrameKind, hops: usize, data_bits: u32) -> u32 {
+    let mut f = Frame::new(kind, 0, 1);
+    f.data_bits = data_bits;
+    f.hops = vec![HopInfo { node: 0, pos: [0.0; 3], vel: [0.0; 3] }; hops];
+    f.bits()
+}
+
+fn v3(a: [f32; 3]) -> Vector3<f64> {
+    Vector3::new(a[0] as f64, a[1] as f64, a[2] as f64)
+}
+
+fn secs(t: SimTime) -> f64 {
+    t.as_secs_f64()
+}
+
+/// Own state a member reads at a tick.
+struct Own {
+    p: Vector3<f64>,
+    v_ground: Vector3<f64>,
+    speed: f64,
+}
+
+fn own(state: &VehicleState) -> Own {
+    let v = ned_velocity_mps(state);
+    Own { p: state.position_m(), v_ground: v, speed: v.norm() }
+}
+
+impl Team {
+    /// The team of `scn` (which must have one) over the fleet's models;
+    /// silences nothing (faults are the fleet's).
+    pub fn new(scn: &Scenario, models: &[VehicleModel], net: &mut Network) -> Result<Team, Error> {
+        let spec = scn.team.as_ref().expect("team");
+        let field = |e: FieldError, at: &str| Error::Input(format!("{at}: {e}"));
+        let path = Path::new(&spec.path).map_err(|e| field(e, "team.path"))?;
+        let members = scn.team_members();
+        let n_vehicles = scn.vehicles.len();
+        let mut member_of = vec![None; n_vehicles];
+        for (k, &v) in members.iter().enumerate() {
+            member_of[v] = Some(k);
+        }
+        let shape0 = spec.shape.initial;
+        let o0 = offsets(shape0, members.len(), &shape_params(&spec.shape));
+        let switcher = match &spec.shape.switching {
+            Some(p) => Some(ShapeSwitcher::new(p.clone(), shape0, 0.0).map_err(|e| field(e, "team.shape.switching"))?),
+            None => None,
+        };
+        let dt = SimDuration::from_secs_f64(scn.physics.dt_s);
+        let control_every = (libm::round(spec.control_period_s / scn.physics.dt_s) as u64).max(1);
+        let timing = net.timing().clone();
+        let guard = timing.cml() + timing.turnaround;
+        let hop_back = [
+            timing.airtime(frame_bits(FrameKind::Cts, 1, 0)) + guard,
+            timing.airtime(frame_bits(FrameKind::Ack, 1, 0)) + guard,
+        ];
+        let tparams = TableParams {
+            stale_after_s: scn.localization.stale_after_s,
+            rate_window_s: scn.localization.rate_window_s,
+            loss_weight: scn.localization.loss_weight,
+        };
+        let n_nodes = net.node_count();
+        let period = SimDuration::from_secs_f64(spec.reports.period_s);
+        let mut agents = Vec::with_capacity(members.len());
+        for (k, &v) in members.iter().enumerate() {
+            let cp = if spec.scale_controller_to_model {
+                scaled_controller(&scn.controller, &models[v])
+            } else {
+                scn.controller.clone()
+            };
+            let ctrl = FormationController::new(cp).map_err(|e| field(e, &format!("controller (vehicle {v})")))?;
+            let rbf = LocalizationRbf::new(&scn.localization.rbf).map_err(|e| field(e, "localization.rbf"))?;
+            let report_to = match spec.reports.pattern {
+                ReportPattern::LeaderFollowers if k == 0 => (1..members.len()).collect(),
+                ReportPattern::LeaderFollowers => vec![0],
+                ReportPattern::AllPairs => (0..members.len()).filter(|&j| j != k).collect(),
+            };
+            // Members take turns: member k first reports at k·period/n.
+            let phase = SimDuration::from_nanos(period.as_nanos() * k as u64 / members.len() as u64);
+            let f = &spec.filters;
+            agents.push(Agent {
+                vehicle: v,
+                node: v as NodeId,
+                table: NeighborTable::new(v as NodeId, n_nodes, tparams),
+                rbf,
+                ctrl,
+                psi_f: HeadingFilter {
+                    omega: f.heading_omega_rad_s,
+                    max_rate: f.heading_max_rate_rad_s,
+                    x: 0.0,
+                    v: 0.0,
+                },
+                couples_to: match spec.coupling {
+                    Coupling::Leader if k > 0 => vec![0],
+                    Coupling::Predecessor if k > 0 => vec![k - 1],
+                    Coupling::All => (0..members.len()).filter(|&j| j != k).collect(),
+                    _ => Vec::new(),
+                },
+                theta_f: ReferenceModel::new(f.pitch_omega_rad_s, 1.0, 0.0, true, Some(f.pitch_max_rate_rad_s)),
+                u_f: ReferenceModel::new(f.surge_omega_rad_s, 1.0, 0.0, false, None),
+                filters_ready: false,
+                current_est: Vector3::zeros(),
+                next_report: SimTime::ZERO + phase,
+                report_to,
+                tau: [0.0; 3],
+                last: ControlRecord::default(),
+            });
+        }
+        let mut regions = vec![spec.region.clone()];
+        regions.extend(spec.inner_regions.iter().cloned());
+        let walls = spec.obstacles.iter().filter(|o| matches!(o, Obstacle::Wall { .. })).cloned().collect();
+        net.collect_heard();
+        let metrics = Metrics::new(
+            members.len(),
+            SimTime::from_secs_f64(spec.convergence_s),
+            (libm::round(spec.metrics_every_s / scn.physics.dt_s) as u64).max(1),
+            (libm::round(scn.localization.sample_s / scn.physics.dt_s) as u64).max(1),
+            dt,
+        );
+        Ok(Team {
+            path,
+            speed: spec.leader_speed_mps,
+            s0: spec.path_start_m,
+            slot_frame: spec.slot_frame,
+            shape_spec: spec.shape.clone(),
+            shape: ShapeState {
+                current: shape0,
+                switcher,
+                from: o0.clone(),
+                to: o0,
+                since_s: 0.0,
+                next_check: SimTime::ZERO,
+                switches: 0,
+            },
+            members,
+            member_of,
+            regions,
+            collision: spec.collision.clone(),
+            obstacle_layers: spec.obstacle_collision.clone().unwrap_or_else(|| spec.collision.clone()),
+            obstacles: spec.obstacles.clone(),
+            walls,
+            guidance: spec.guidance.clone(),
+            coupling: spec.coupling_gain_1ps,
+            report_period: period,
+            report_bits: spec.reports.payload_bits,
+            follow_shape: spec.topology_follows_shape,
+            topology: scn.topology.clone(),
+            mac_kind: scn.mac.kind,
+            current_tc: match spec.current_estimate {
+                CurrentEstimate::Unknown => None,
+                CurrentEstimate::Own { time_constant_s } => Some(time_constant_s),
+            },
+            sideslip: spec.sideslip_compensation,
+            control_every,
+            control_dt_s: control_every as f64 * dt.as_secs_f64(),
+            loc: scn.localization.clone(),
+            hop_back,
+            agents,
+            metrics,
+            n_vehicles,
+        })
+    }
+
+    /// Is vehicle `v` a member?
+    pub fn is_member(&self, v: usize) -> bool {
+        self.member_of.get(v).is_some_and(|m| m.is_some())
+    }
+
+    /// The current shape.
+    pub fn shape(&self) -> ShapeKind {
+        self.shape.current
+    }
+
+    /// Slot offsets of every member at `t_s` (moving to a new shape's).
+    fn offset_at(&self, k: usize, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let (a, b) = (self.shape.from[k], self.shape.to[k]);
+        let tr = self.shape_spec.transition_s;
+        if tr <= 0.0 || t_s - self.shape.since_s >= tr {
+            return (b, Vector3::zeros());
+        }
+        let frac = ((t_s - self.shape.since_s) / tr).clamp(0.0, 1.0);
+        (a + (b - a) * frac, (b - a) / tr)
+    }
+
+    /// The reference state of member k's slot at `t_s`.
+    pub fn slot(&self, k: usize, t_s: f64) -> ReferenceState {
+        let s = self.s0 + self.speed * t_s;
+        let (o, rate) = self.offset_at(k, t_s);
+        let mut r = self.path.slot_reference(s, self.speed, o, self.slot_frame);
+        if rate != Vector3::zeros() {
+            // The slot also moves with its offset: d c/d o · ȯ, by a central
+            // difference over ±0.5 s of offset motion.
+            let h = 0.5;
+            let a = self.path.slot_reference(s, self.speed, o + rate * h, self.slot_frame).position_m;
+            let b = self.path.slot_reference(s, self.speed, o - rate * h, self.slot_frame).position_m;
+            r.velocity_mps += (a - b) / (2.0 * h);
+        }
+        r
+    }
+
+    /// The narrowest channel width across the path from the rearmost slot
+    /// to `width_lookahead_m` ahead of the virtual leader, m (∞ in open
+    /// water).
+    fn width_ahead(&self, t_s: f64) -> f64 {
+        if self.walls.is_empty() {
+            return f64::INFINITY;
+        }
+        let s = self.s0 + self.speed * t_s;
+        let n = self.members.len();
+        let p = shape_params(&self.shape_spec);
+        let rear = [ShapeKind::Line, ShapeKind::Triangle]
+            .iter()
+            .flat_map(|&k| offsets(k, n, &p))
+            .map(|o| o.x)
+            .fold(0.0, f64::min);
+        let (lo, hi) = (s + rear, s + self.shape_spec.width_lookahead_m);
+        let steps = (libm::ceil((hi - lo) / self.shape_spec.width_step_m) as usize).max(1);
+        let mut w = f64::INFINITY;
+        for i in 0..=steps {
+            let pt = self.path.point(lo + (hi - lo) * i as f64 / steps as f64);
+            let (port, stbd) = lateral_clearance_m(pt.position_m, pt.heading_rad, &self.walls);
+            w = w.min(port.unwrap_or(f64::INFINITY) + stbd.unwrap_or(f64::INFINITY));
+        }
+        w
+    }
+
+    /// Shared shape update at `now` (called once per tick time, before any
+    /// member's control); records a switch in the digest.
+    pub fn update_shape(&mut self, now: SimTime, net: &mut Network) {
+        if self.shape.switcher.is_none() || now < self.shape.next_check {
+            return;
+        }
+        self.shape.next_check = now + SimDuration::from_secs_f64(self.shape_spec.check_every_s);
+        let t = secs(now);
+        let w = self.width_ahead(t);
+        let next = self.shape.switcher.as_mut().expect("switcher").update(w, t);
+        self.metrics.record_width(t, w, next);
+        if next != self.shape.current {
+            let n = self.members.len();
+            let from: Vec<Vector3<f64>> = (0..n).map(|k| self.offset_at(k, t).0).collect();
+            self.shape.from = from;
+            self.shape.to = offsets(next, n, &shape_params(&self.shape_spec));
+            self.shape.since_s = t;
+            self.shape.current = next;
+            self.shape.switches += 1;
+            net.rec.digest_mut().record(11, now).u8(next as u8).f64(w);
+        }
+    }
+
+    /// Feed every decoded frame to the receiving member's table and
+    /// learner. `states[v]` is vehicle v's state at `now` (`None` when gone).
+    pub fn ingest(&mut self, heard: Vec<Heard>, states: &[Option<&VehicleState>]) {
+        for h in heard {
+            let Some(k) = self.member_of.get(h.rx as usize).copied().flatten() else { continue };
+            if h.src as usize >= self.n_vehicles {
+                continue;
+            }
+            let Some(st) = states[h.rx as usize] else { continue };
+            let me = own(st);
+            let data = if h.kind == FrameKind::Data { self.report_bits } else { 0 };
+            let bits = frame_bits(h.kind, h.hops.len(), data);
+            let back = match h.kind {
+                FrameKind::Cts => Some(self.hop_back[0]),
+                FrameKind::Ack => Some(self.hop_back[1]),
+                _ => None,
+            };
+            let comp = &mut self.agents[k];
+            comp.table.count_bits(h.src, h.at, bits);
+            let mut reports = vec![(h.src, v3(h.pos), v3(h.vel), SimTime::from_nanos(h.stamp_ns))];
+            if let Some(back) = back {
+                for hop in h.hops.iter().filter(|x| x.node != h.src && x.node != h.rx) {
+                    if (hop.node as usize) < self.n_vehicles && h.stamp_ns >= back.as_nanos() {
+                        let stamp = SimTime::from_nanos(h.stamp_ns - back.as_nanos());
+                        reports.push((hop.node, v3(hop.pos), v3(hop.vel), stamp));
+                    }
+                }
+            }
+            for (node, p, v, stamp) in reports {
+                if let Some(fr) = comp.table.report(node, p, v, stamp, h.at, me.p, me.speed) {
+                    if let Some(e) = fr.observed_error_m {
+                        comp.rbf.learn(&fr.features, e, 1.0);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The estimate member `k` holds of node `j` at `now`: (used by the
+    /// controller, raw dead reckoning); `None` when unknown or stale.
+    fn estimate(&self, k: usize, j: NodeId, now: SimTime, me: &Own) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let a = &self.agents[k];
+        if !a.table.is_fresh(j, now) {
+            return None;
+        }
+        let raw = a.table.predict(j, now)?;
+        if !self.loc.rbf_compensation {
+            return Some((raw, raw));
+        }
+        let f = a.table.features(j, now, me.p, me.speed)?;
+        Some((raw + a.rbf.correction_m(&f), raw))
+    }
+
+    /// Relay candidates for a report from member k to member `dst`.
+    fn relays_for(&self, k: usize, dst: usize, now: SimTime, me: &Own) -> Vec<NodeId> {
+        if self.mac_kind != MacKind::Linear {
+            return Vec::new();
+        }
+        let cfg = if self.follow_shape {
+            if self.shape.current.topology() == Topology::OneToManyContending {
+                return Vec::new();
+            }
+            TopologyConfig { mode: TopologyMode::ForceLinear, ..self.topology.clone() }
+        } else {
+            self.topology.clone()
+        };
+        let dnode = self.members[dst] as NodeId;
+        let Some((dpos, _)) = self.estimate(k, dnode, now, me) else { return Vec::new() };
+        let others: Vec<(NodeId, [f64; 3])> = (0..self.members.len())
+            .filter(|&j| j != k && j != dst)
+            .filter_map(|j| {
+                let n = self.members[j] as NodeId;
+                self.estimate(k, n, now, me).map(|(p, _)| (n, [p.x, p.y, p.z]))
+            })
+            .collect();
+        select_relays(&cfg, [me.p.x, me.p.y, me.p.z], [dpos.x, dpos.y, dpos.z], &others)
+    }
+
+    /// Member vehicle `v`'s command at tick `k_tick` (`now`): sends its
+    /// navigation reports when due, runs the controller every control
+    /// period and allocates the held forces at the present speed.
+    #[allow(clippy::too_many_arguments)]
+    pub fn control(
+        &mut self,
+        net: &mut Network,
+        now: SimTime,
+        k_tick: u64,
+        v: usize,
+        state: &VehicleState,
+        model: &VehicleModel,
+        current: &Current,
+    ) -> Command {
+        let k = self.member_of[v].expect("member");
+        let me = own(state);
+        if now >= self.agents[k].next_report {
+            let targets = self.agents[k].report_to.clone();
+            for dst in targets {
+                let relays = self.relays_for(k, dst, now, &me);
+                let (src, dnode) = (self.agents[k].node, self.members[dst] as NodeId);
+                net.generate_packet(now, src, dnode, self.report_bits, Some(relays));
+            }
+            let a = &mut self.agents[k];
+            a.table.close_period();
+            while a.next_report <= now {
+                a.next_report = a.next_report + self.report_period;
+            }
+        }
+        if k_tick % self.control_every == 0 {
+            self.control_step(k, now, state, &me, current);
+        }
+        let t = self.agents[k].tau;
+        allocate_in_current(model, state, current, t[0], t[1], t[2])
+    }
+
+    fn control_step(&mut self, k: usize, now: SimTime, state: &VehicleState, me: &Own, current: &Current) {
+        let t = secs(now);
+        let dt = self.control_dt_s;
+        let slot = self.slot(k, t);
+        let psi = state.eta[5];
+        let theta = state.eta[4];
+        let dp = me.p - slot.position_m;
+        let dpsi = psi - slot.heading_rad;
+        let mut xi: Vector3<f64> = self.regions.iter().map(|r| r.gradient(dp, dpsi).position).sum();
+        let mut rho = Vector3::zeros();
+        let mut spring = Vector3::zeros();
+        let mut springs = 0usize;
+        for j in 0..self.n_vehicles {
+            if j == self.members[k] {
+                continue;
+            }
+            let Some((pj, _)) = self.estimate(k, j as NodeId, now, me) else { continue };
+            rho += vehicle_repulsion(&self.collision, me.p, pj);
+            let coupled = self.member_of[j].filter(|mj| self.coupling > 0.0 && self.agents[k].couples_to.contains(mj));
+            if let Some(mj) = coupled {
+                let cj = self.slot(mj, t).position_m;
+                spring += (me.p - pj) - (slot.position_m - cj);
+                springs += 1;
+            }
+        }
+        if springs > 0 {
+            xi += spring * (self.coupling / springs as f64);
+        }
+        for o in &self.obstacles {
+            rho += obstacle_repulsion(&self.obstacle_layers, me.p, o);
+        }
+        let de = delta_epsilon(&self.guidance, xi, rho);
+        let v_ref = reference_velocity(slot.velocity_mps, de);
+        let water_ned = me.v_ground - current.ned_velocity_mps();
+        let agent = &mut self.agents[k];
+        if let Some(tc) = self.current_tc {
+            // Own estimate: bottom track minus water track, low-passed.
+            let measured = me.v_ground - water_ned;
+            agent.current_est += (measured - agent.current_est) * (dt / tc).min(1.0);
+        }
+        let refs = attitude_references(&self.guidance, v_ref, agent.current_est, psi, Some(slot.heading_rad));
+        let nu_r = state.nu - current_in_body(&Attitude::of(&state.eta), current);
+        let u_r = nu_r[0];
+        if !agent.filters_ready {
+            agent.psi_f.x = psi;
+            agent.psi_f.v = state.nu[5];
+            agent.theta_f.reset(theta);
+            agent.u_f.reset(u_r);
+            agent.filters_ready = true;
+        }
+        let beta = if self.sideslip && u_r > 0.1 { libm::atan2(nu_r[1], u_r) } else { 0.0 };
+        let (psi_d, r_d, rdot_d) = agent.psi_f.step(wrap_angle_rad(refs.psi_d_rad - beta), slot.yaw_rate_rad_s, dt);
+        let (theta_d, q_d, qdot_d) = agent.theta_f.step(refs.theta_d_rad, dt);
+        let (u_d, udot_d, _) = agent.u_f.step(refs.u_d_mps, dt);
+        let inputs = ControllerInputs {
+            surge: SurgeInputs {
+                u_mps: u_r,
+                u_d_mps: u_d,
+                u_d_dot_mps2: udot_d,
+                delta_epsilon_mps: de.dot(&body_x_axis(psi, theta)),
+            },
+            pitch: AttitudeInputs {
+                angle_rad: theta,
+                rate_rad_s: state.nu[4],
+                angle_d_rad: theta_d,
+                rate_d_rad_s: q_d,
+                accel_d_rad_s2: qdot_d,
+            },
+            yaw: AttitudeInputs {
+                angle_rad: psi,
+                rate_rad_s: state.nu[5],
+                angle_d_rad: psi_d,
+                rate_d_rad_s: r_d,
+                accel_d_rad_s2: rdot_d,
+            },
+        };
+        let out = agent.ctrl.step(&inputs, dt);
+        agent.tau = [out.tau_surge_n, out.tau_pitch_nm, out.tau_yaw_nm];
+        agent.last = ControlRecord {
+            slot_m: slot.position_m.into(),
+            u_d_mps: u_d,
+            psi_d_rad: psi_d,
+            theta_d_rad: theta_d,
+            tau: agent.tau,
+            delta_epsilon_mps: de.norm(),
+        };
+    }
+
+    /// Region error of an offset `dp_m` from a slot, m (zero inside).
+    pub fn region_error_m(&self, _v: usize, dp_m: Vector3<f64>) -> f64 {
+        self.regions[0].region_error_m(dp_m)
+    }
+
+    /// The last control record of vehicle `v` (a member).
+    pub fn record(&self, v: usize) -> Option<ControlRecord> {
+        self.member_of.get(v).copied().flatten().map(|k| self.agents[k].last)
+    }
+
+    /// Metrics at tick `k_tick` (`now`), on every vehicle's state at `now`
+    /// (`None`: gone). Returns the mean localization error of each
+    /// vehicle's estimates when sampled this tick.
+    pub fn sample(&mut self, now: SimTime, k_tick: u64, states: &[Option<&VehicleState>]) -> Option<Vec<f64>> {
+        let t = secs(now);
+        let pos: Vec<Option<Vector3<f64>>> = states.iter().map(|s| s.map(|s| s.position_m())).collect();
+        if self.metrics.formation_due(k_tick) {
+            let n = self.members.len();
+            let slots: Vec<ReferenceState> = (0..n).map(|k| self.slot(k, t)).collect();
+            let member_pos: Vec<Option<Vector3<f64>>> = self.members.iter().map(|&v| pos[v]).collect();
+            let region_err: Vec<Option<f64>> = (0..n)
+                .map(|k| member_pos[k].map(|p| self.regions[0].region_error_m(p - slots[k].position_m)))
+                .collect();
+            let obstacle_d = member_pos
+                .iter()
+                .flatten()
+                .flat_map(|p| self.obstacles.iter().map(move |o| o.distance_m(*p)))
+                .fold(f64::INFINITY, f64::min);
+            let slot_pos: Vec<Vector3<f64>> = slots.iter().map(|s| s.position_m).collect();
+            self.metrics.formation(now, &member_pos, &slot_pos, &region_err, obstacle_d, self.shape.current);
+        }
+        if !self.metrics.localization_due(k_tick) {
+            return None;
+        }
+        let mut per_vehicle = vec![f64::NAN; self.n_vehicles];
+        for k in 0..self.agents.len() {
+            let v = self.agents[k].vehicle;
+            let Some(st) = states[v] else { continue };
+            let me = own(st);
+            let (mut sum, mut n) = (0.0, 0usize);
+            for j in 0..self.n_vehicles {
+                if j == v {
+                    continue;
+                }
+                let (Some(truth), Some((used, raw))) = (pos[j], self.estimate(k, j as NodeId, now, &me)) else {
+                    continue;
+                };
+                let age = self.agents[k].table.age_s(j as NodeId, now).unwrap_or(0.0);
+                let e = (used - truth).norm();
+                self.metrics.localization(LocRow {
+                    t_s: t,
+                    vehicle: v,
+                    neighbour: j,
+                    estimate_m: used.into(),
+                    truth_m: truth.into(),
+                    error_m: e,
+                    raw_error_m: (raw - truth).norm(),
+                    age_s: age,
+                });
+                sum += e;
+                n += 1;
+            }
+            if n > 0 {
+                per_vehicle[v] = sum / n as f64;
+            }
+        }
+        self.metrics.close_localization_sample(t);
+        Some(per_vehicle)
+    }
+
+    /// Everything the outputs need, at the end of the run.
+    pub fn finish(self, names: &[String]) -> TeamResults {
+        let path_pts = path_polyline(&self.path, self.s0, self.speed, self.metrics.last_t_s());
+        let walls: Vec<Vec<(f64, f64)>> = self
+            .walls
+            .iter()
+            .map(|w| match w {
+                Obstacle::Wall { vertices_m } => vertices_m.iter().map(|v| (v[1], v[0])).collect(),
+                Obstacle::Point { .. } => Vec::new(),
+            })
+            .collect();
+        let member_names = self.members.iter().map(|&v| names[v].clone()).collect();
+        let thresholds = self.shape_spec.switching.as_ref().map(|s| (s.to_line_width_m, s.to_triangle_width_m));
+        self.metrics.finish(
+            member_names,
+            self.collision.inner_radius_m(),
+            if self.obstacles.is_empty() { None } else { Some(self.obstacle_layers.inner_radius_m()) },
+            self.shape.switches,
+            self.loc.rbf_compensation,
+            path_pts,
+            walls,
+            thresholds,
+        )
+    }
+}
+
+fn shape_params(s: &ShapeSpec) -> crate::formation::ShapeParams {
+    crate::formation::ShapeParams { spacing_m: s.spacing_m, anchor: s.anchor }
+}
+
+/// The desired path as (east, north) points for the track plot: one
+/// period of a periodic path, else from the rearmost start to where the
+/// virtual leader ends.
+fn path_polyline(path: &Path, s0: f64, speed: f64, t_end_s: f64) -> Vec<(f64, f64)> {
+    let (lo, hi) = if path.is_periodic() {
+        (0.0, path.length_m())
+    } else {
+        let end = s0 + speed * t_end_s;
+        (s0.min(0.0) - 50.0, end.max(s0) + 10.0)
+    };
+    let n = (libm::ceil((hi - lo) / 2.0) as usize).clamp(2, 20_000);
+    (0..=n)
+        .map(|i| {
+            let p = path.point(lo + (hi - lo) * i as f64 / n as f64).position_m;
+            (p.y, p.x)
+        })
+        .collect()
+}
