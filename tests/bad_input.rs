@@ -118,7 +118,9 @@ fn error_in_an_included_model_points_into_it() {
 
 #[test]
 fn bad_override_is_named() {
-    assert_bad("set-path", |s| s.to_string(), &["--set", "nope.x=1"], &["--set nope.x=1", "no field `nope`"]);
+    // A missing struct on the way is created by `--set`, so an unknown one is
+    // refused by the deserializer, still located at the `--set` argument.
+    assert_bad("set-path", |s| s.to_string(), &["--set", "nope.x=1"], &["--set nope.x=1", "`nope`"]);
     assert_bad("set-value", |s| s.to_string(), &["--set", "duration_s=-1"], &["--set duration_s=-1", "duration_s"]);
 }
 

@@ -412,8 +412,11 @@ pub fn parse_path(path: &str) -> Result<Vec<Step>, String> {
 pub enum Found {
     /// The value's span.
     Value(usize, usize),
-    /// The last field is absent from its struct: insert before `close`;
+    /// A field is absent from its struct: insert before `close`;
     /// `needs_comma` when the struct has fields and no trailing comma.
+    /// When the path goes on into the missing field through more fields
+    /// only, `nested` names them: the value is inserted wrapped in one
+    /// struct per name (`field: (a: (b: value))`).
     Missing {
         /// Offset of the struct's `)`.
         close: usize,
@@ -421,6 +424,8 @@ pub enum Found {
         needs_comma: bool,
         /// The missing field's name.
         field: String,
+        /// Fields of the rest of the path, outermost first.
+        nested: Vec<String>,
     },
 }
 
@@ -443,12 +448,19 @@ pub fn find(text: &str, root: &Node, steps: &[Step]) -> Result<Found, String> {
         match (step, &inner.kind) {
             (Step::Field(f), Kind::Struct { fields, close, .. }) => match fields.iter().find(|(n, _)| n == f) {
                 Some((_, v)) => node = v,
-                None if last => {
+                None if last || steps[i + 1..].iter().all(|s| matches!(s, Step::Field(_))) => {
                     let needs_comma = match fields.last() {
                         Some((_, v)) => !text[v.end..*close].contains(','),
                         None => false,
                     };
-                    return Ok(Found::Missing { close: *close, needs_comma, field: f.clone() });
+                    let nested = steps[i + 1..]
+                        .iter()
+                        .filter_map(|s| match s {
+                            Step::Field(n) => Some(n.clone()),
+                            Step::Index(_) => None,
+                        })
+                        .collect();
+                    return Ok(Found::Missing { close: *close, needs_comma, field: f.clone(), nested });
                 }
                 None => return Err(format!("no field `{f}` at `{}`", display(&walked))),
             },
@@ -534,15 +546,24 @@ Scenario(
     #[test]
     fn missing_last_field_gives_insertion_point() {
         match at("mac.retries") {
-            Found::Missing { close, needs_comma, field } => {
+            Found::Missing { close, needs_comma, field, nested } => {
                 assert_eq!(&DOC[close..close + 1], ")");
                 assert!(needs_comma);
                 assert_eq!(field, "retries");
+                assert!(nested.is_empty());
             }
             f => panic!("{f:?}"),
         }
         match at("nodes[1].name") {
             Found::Missing { needs_comma, .. } => assert!(!needs_comma),
+            f => panic!("{f:?}"),
+        }
+        // A missing struct on the way: the rest of the path nests inside it.
+        match at("mac.backoff.max_s") {
+            Found::Missing { field, nested, .. } => {
+                assert_eq!(field, "backoff");
+                assert_eq!(nested, vec!["max_s".to_string()]);
+            }
             f => panic!("{f:?}"),
         }
     }
@@ -554,7 +575,7 @@ Scenario(
         assert!(e.contains("mac.kind"), "{e}");
         let e = find(DOC, &root, &parse_path("nodes[5]").unwrap()).unwrap_err();
         assert!(e.contains("out of range"), "{e}");
-        let e = find(DOC, &root, &parse_path("nope.x").unwrap()).unwrap_err();
+        let e = find(DOC, &root, &parse_path("nope[0].x").unwrap()).unwrap_err();
         assert!(e.contains("no field `nope`"), "{e}");
         assert!(parse_path("a..b").is_err());
         assert!(parse_path("a[x]").is_err());

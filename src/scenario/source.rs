@@ -213,8 +213,12 @@ impl Source {
         };
         match found {
             Found::Value(a, b) => self.splice(a..b, set(value.to_string())),
-            Found::Missing { close, needs_comma, field } => {
-                let t = format!("{}{field}: {value}", if needs_comma { ", " } else { "" });
+            Found::Missing { close, needs_comma, field, nested } => {
+                let mut v = value.to_string();
+                for n in nested.iter().rev() {
+                    v = format!("({n}: {v})");
+                }
+                let t = format!("{}{field}: {v}", if needs_comma { ", " } else { "" });
                 self.splice(close..close, set(t));
             }
         }

@@ -26,6 +26,9 @@ fn d_along() -> SlotFrame {
 fn d_coupling() -> f64 {
     0.05
 }
+fn d_coupling_age() -> f64 {
+    8.0
+}
 fn d_control_period() -> f64 {
     0.1
 }
@@ -83,6 +86,11 @@ pub struct TeamSpec {
     /// the leader).
     #[serde(default)]
     pub coupling: Coupling,
+    /// A spring holds only while the neighbour's estimate is at most this
+    /// old, s (default 8): a vehicle flies its slot on the path alone
+    /// rather than follow a dead-reckoned guess metres off.
+    #[serde(default = "d_coupling_age")]
+    pub coupling_max_age_s: f64,
     /// Navigation reports.
     #[serde(default)]
     pub reports: ReportSpec,
@@ -355,9 +363,25 @@ pub struct LocalizationSpec {
     /// The localization-error network (features, centres, Γ, τ).
     #[serde(default)]
     pub rbf: RbfParams,
+    /// Add a second network of the same shape whose output is expressed in
+    /// the receiver's own heading frame (forward, starboard, down): the
+    /// compensated estimate is `p̂ + Ŵᵀσ(s) + R(ψ_own) Ŵ_bᵀσ(s)`, both
+    /// fitted jointly to each observed error (default false). The NED
+    /// network learns what is fixed on the map (the current's drift); the
+    /// heading-frame one what turns with the formation (a neighbour on the
+    /// same curve drifts off its tangent toward the inside of the turn).
+    #[serde(default)]
+    pub heading_frame_term: bool,
     /// The velocity the vehicles report (default through the water).
     #[serde(default)]
     pub report_velocity: ReportVelocity,
+    /// Navigation noise of a vehicle's own position fix, standard deviation
+    /// per axis, m (default 0): every tick's published position (what its
+    /// frames carry until the next tick) adds independent Gaussian noise
+    /// drawn from the vehicle's own `Noise` stream. The vehicle's control
+    /// still uses its true state.
+    #[serde(default)]
+    pub report_noise_m: f64,
     /// A neighbour not heard from for this long drops out of the control
     /// loop and the metrics, s (default 60).
     #[serde(default = "d_stale")]
@@ -379,7 +403,9 @@ impl Default for LocalizationSpec {
         LocalizationSpec {
             rbf_compensation: true,
             rbf: RbfParams::default(),
+            heading_frame_term: false,
             report_velocity: ReportVelocity::Water,
+            report_noise_m: 0.0,
             stale_after_s: d_stale(),
             rate_window_s: d_window(),
             loss_weight: d_loss_w(),
@@ -534,6 +560,7 @@ impl TeamSpec {
         }
         self.guidance.validate().map_err(|e| e.prefixed("guidance"))?;
         check::non_negative("coupling_gain_1ps", self.coupling_gain_1ps)?;
+        check::positive("coupling_max_age_s", self.coupling_max_age_s)?;
         check::positive("reports.period_s", self.reports.period_s)?;
         if self.reports.payload_bits == 0 {
             return Err(FieldError::new("reports.payload_bits", "expected at least 1 bit"));
@@ -552,6 +579,7 @@ impl LocalizationSpec {
     /// Reject meaningless values (paths relative to `localization`).
     pub fn validate(&self, dt_s: f64) -> Result<(), FieldError> {
         self.rbf.validate().map_err(|e| e.prefixed("rbf"))?;
+        check::in_range("report_noise_m", self.report_noise_m, 0.0, 100.0)?;
         check::positive("stale_after_s", self.stale_after_s)?;
         check::positive("rate_window_s", self.rate_window_s)?;
         check::in_range("loss_weight", self.loss_weight, 0.0, 1.0)?;

@@ -14,6 +14,10 @@
 //! frames decoded since the last tick (fed to the neighbour tables), the
 //! shared shape update and the formation and localization metrics.
 //!
+//! With a team, the published position carries the vehicle's navigation
+//! noise (`localization.report_noise_m`) and the published velocity is the
+//! one the vehicles report (`localization.report_velocity`).
+//!
 //! Faults (`faults` in the scenario): a silenced modem is the network's
 //! (`Network::silence`); a lost vehicle also leaves the water at its time —
 //! it is no longer ticked, sampled or counted in the separation.
@@ -22,11 +26,20 @@ use nalgebra::Vector3;
 
 use super::network::{Event, Kinematics, Network};
 use super::team::Team;
-use crate::kernel::{NodeId, SimDuration, SimTime};
+use rand::RngExt;
+
+use crate::kernel::{stream_rng, NodeId, Purpose, SimDuration, SimTime, StreamRng};
 use crate::output::vehicles::{FormationCols, SampleRow};
 use crate::scenario::{ControlSpec, Fault, ReportVelocity, Scenario};
 use crate::vehicle::{check_state, ned_velocity_mps, step, Command, Current, Integrator, VehicleModel, VehicleState};
 use crate::Error;
+
+/// A standard normal draw (Box–Muller, libm).
+fn normal(rng: &mut StreamRng) -> f64 {
+    let u1: f64 = 1.0 - rng.random::<f64>();
+    let u2: f64 = rng.random::<f64>();
+    libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
+}
 
 /// External event code of vehicle `v`'s tick.
 pub fn tick_code(v: usize) -> u32 {
@@ -64,6 +77,8 @@ pub struct Fleet {
     error: Option<Error>,
     team: Option<Team>,
     report_water_velocity: bool,
+    /// Navigation noise of published positions, m, with each vehicle's stream.
+    report_noise: Option<(f64, Vec<StreamRng>)>,
     snapshot_k: Option<u64>,
     /// Index of the first sample row of the last snapshot.
     snapshot_row: usize,
@@ -141,6 +156,10 @@ impl Fleet {
             min_separation_m: None,
             error: None,
             report_water_velocity: team.is_some() && scn.localization.report_velocity == ReportVelocity::Water,
+            report_noise: (team.is_some() && scn.localization.report_noise_m > 0.0).then(|| {
+                let rngs = (0..scn.vehicles.len()).map(|i| stream_rng(scn.seed, i as u64, Purpose::Noise)).collect();
+                (scn.localization.report_noise_m, rngs)
+            }),
             team,
             snapshot_k: None,
             snapshot_row: 0,
@@ -203,7 +222,13 @@ impl Fleet {
             if self.report_water_velocity {
                 vel -= self.current.ned_velocity_mps();
             }
-            (veh.node, [p.x, p.y, p.z], [vel.x, vel.y, vel.z])
+            let mut pos = [p.x, p.y, p.z];
+            if let Some((sd, rngs)) = self.report_noise.as_mut() {
+                for x in pos.iter_mut() {
+                    *x += *sd * normal(&mut rngs[v]);
+                }
+            }
+            (veh.node, pos, [vel.x, vel.y, vel.z])
         };
         net.set_kinematics(node, Kinematics { pos, vel, t_ref: now });
         {

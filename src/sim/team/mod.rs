@@ -57,7 +57,8 @@
 //!            moving linearly to the new shape's over transition_s)
 //! Δξ_i       Σ_layers ∂P/∂p at p_i − c_i (region + inner regions)
 //! Δσ_i       k_c / N Σ_j [(p_i − p̂_j) − (c_i − c_j)]   (virtual springs to
-//!            the N fresh neighbours it is coupled to, `team.coupling`:
+//!            the N neighbours it is coupled to (`team.coupling`) whose
+//!            estimate is at most `coupling_max_age_s` old:
 //!            the multibody coupling of paper §2.1; leader–follower by
 //!            default, since a symmetric spring cancels a bias common to
 //!            all estimates in the relative coordinates)
@@ -99,7 +100,7 @@ use crate::formation::collision::{obstacle_repulsion, vehicle_repulsion};
 use crate::formation::controller::{AttitudeInputs, ControllerInputs, SurgeInputs};
 use crate::formation::guidance::{attitude_references, body_x_axis, delta_epsilon, reference_velocity};
 use crate::formation::shape::{lateral_clearance_m, offsets};
-use crate::formation::wrap_angle_rad;
+use crate::formation::{rot_z, wrap_angle_rad};
 use crate::formation::{
     CollisionLayers, ControllerParams, FormationController, GuidanceParams, Obstacle, Path, ReferenceModel,
     ReferenceState, RegionParams, ShapeKind, ShapeSwitcher, SlotFrame, Topology,
@@ -163,6 +164,7 @@ struct Agent {
     node: NodeId,
     table: NeighborTable,
     rbf: LocalizationRbf,
+    rbf_heading: Option<LocalizationRbf>,
     ctrl: FormationController,
     psi_f: HeadingFilter,
     couples_to: Vec<usize>,
@@ -204,6 +206,7 @@ pub struct Team {
     walls: Vec<Obstacle>,
     guidance: GuidanceParams,
     coupling: f64,
+    coupling_max_age_s: f64,
     report_period: SimDuration,
     report_bits: u32,
     follow_shape: bool,
@@ -267,13 +270,14 @@ fn secs(t: SimTime) -> f64 {
 /// Own state a member reads at a tick.
 struct Own {
     p: Vector3<f64>,
+    psi: f64,
     v_ground: Vector3<f64>,
     speed: f64,
 }
 
 fn own(state: &VehicleState) -> Own {
     let v = ned_velocity_mps(state);
-    Own { p: state.position_m(), v_ground: v, speed: v.norm() }
+    Own { p: state.position_m(), psi: state.eta[5], v_ground: v, speed: v.norm() }
 }
 
 impl Team {
@@ -331,6 +335,7 @@ impl Team {
                 vehicle: v,
                 node: v as NodeId,
                 table: NeighborTable::new(v as NodeId, n_nodes, tparams),
+                rbf_heading: if scn.localization.heading_frame_term { Some(rbf.clone()) } else { None },
                 rbf,
                 ctrl,
                 psi_f: HeadingFilter {
@@ -390,6 +395,7 @@ impl Team {
             walls,
             guidance: spec.guidance.clone(),
             coupling: spec.coupling_gain_1ps,
+            coupling_max_age_s: spec.coupling_max_age_s,
             report_period: period,
             report_bits: spec.reports.payload_bits,
             follow_shape: spec.topology_follows_shape,
@@ -527,7 +533,21 @@ impl Team {
             for (node, p, v, stamp) in reports {
                 if let Some(fr) = comp.table.report(node, p, v, stamp, h.at, me.p, me.speed) {
                     if let Some(e) = fr.observed_error_m {
-                        comp.rbf.learn(&fr.features, e, 1.0);
+                        match comp.rbf_heading.as_mut() {
+                            None => {
+                                comp.rbf.learn(&fr.features, e, 1.0);
+                            }
+                            Some(hb) => {
+                                // Joint fit, one block at a time: the NED
+                                // network on what the heading-frame one
+                                // leaves, then the other way round.
+                                let r = rot_z(st.eta[5]);
+                                let b = r * hb.correction_m(&fr.features);
+                                comp.rbf.learn(&fr.features, e - b, 1.0);
+                                let a = comp.rbf.correction_m(&fr.features);
+                                hb.learn(&fr.features, r.transpose() * (e - a), 1.0);
+                            }
+                        }
                     }
                 }
             }
@@ -546,7 +566,11 @@ impl Team {
             return Some((raw, raw));
         }
         let f = a.table.features(j, now, me.p, me.speed)?;
-        Some((raw + a.rbf.correction_m(&f), raw))
+        let mut c = a.rbf.correction_m(&f);
+        if let Some(hb) = &a.rbf_heading {
+            c += rot_z(me.psi) * hb.correction_m(&f);
+        }
+        Some((raw + c, raw))
     }
 
     /// Relay candidates for a report from member k to member `dst`.
@@ -628,7 +652,9 @@ impl Team {
             }
             let Some((pj, _)) = self.estimate(k, j as NodeId, now, me) else { continue };
             rho += vehicle_repulsion(&self.collision, me.p, pj);
-            let coupled = self.member_of[j].filter(|mj| self.coupling > 0.0 && self.agents[k].couples_to.contains(mj));
+            let young = self.agents[k].table.age_s(j as NodeId, now).is_some_and(|a| a <= self.coupling_max_age_s);
+            let coupled =
+                self.member_of[j].filter(|mj| young && self.coupling > 0.0 && self.agents[k].couples_to.contains(mj));
             if let Some(mj) = coupled {
                 let cj = self.slot(mj, t).position_m;
                 spring += (me.p - pj) - (slot.position_m - cj);
