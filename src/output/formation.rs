@@ -73,6 +73,12 @@ pub struct TeamResults {
     pub innermost_radius_m: f64,
     /// Shape switching thresholds (to line, to triangle), m.
     pub width_thresholds_m: Option<(f64, f64)>,
+    /// Per member: (arc length of the nearest path point, cross-track
+    /// offset to starboard), m, every formation sample.
+    pub along_path: Vec<Vec<(f64, f64)>>,
+    /// The walls across the path: (s, −port clearance) and (s, starboard
+    /// clearance), m; empty without walls.
+    pub wall_profile: (Vec<(f64, f64)>, Vec<(f64, f64)>),
 }
 
 /// Header of `localization.csv`.
@@ -149,8 +155,8 @@ fn zip_t(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 }
 
 /// Write the team plots of one run into `dir`: `region_error.svg`,
-/// `localization_error.svg`, `separation.svg`, and with shape switching
-/// `channel_width.svg` and `shape.svg`.
+/// `localization_error.svg`, `separation.svg`, with shape switching
+/// `channel_width.svg` and `shape.svg`, with walls `tracks_along_path.svg`.
 pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error> {
     let s = &r.series;
     let mut c = Chart::new(format!("{title}: formation error ({PLOT_WINDOW_S} s means)"), "time [s]", "error [m]");
@@ -219,6 +225,19 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
             s.t_s.iter().zip(&s.shape).map(|(&t, &k)| (t, if k == ShapeKind::Triangle { 1.0 } else { 0.0 })).collect();
         sh.series.push(Series::line("shape", pts));
         write_svg(&dir.join("shape.svg"), &sh)?;
+    }
+    if !r.wall_profile.0.is_empty() {
+        let mut a = Chart::new(
+            format!("{title}: tracks along the path (channel straightened)"),
+            "along-track s [m]",
+            "cross-track, starboard + [m]",
+        );
+        a.series.push(Series::styled("port wall", r.wall_profile.0.clone(), Style::Line));
+        a.series.push(Series::styled("starboard wall", r.wall_profile.1.clone(), Style::Line));
+        for (k, name) in r.member_names.iter().enumerate() {
+            a.series.push(Series::line(name.clone(), r.along_path[k].clone()));
+        }
+        write_svg(&dir.join("tracks_along_path.svg"), &a)?;
     }
     Ok(())
 }

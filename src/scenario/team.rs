@@ -280,7 +280,7 @@ fn d_h_omega() -> f64 {
     0.5
 }
 fn d_h_rate() -> f64 {
-    0.15
+    0.06
 }
 fn d_p_omega() -> f64 {
     1.0
@@ -300,7 +300,9 @@ pub struct FilterSpec {
     /// Heading filter natural frequency, rad/s (default 0.5).
     #[serde(default = "d_h_omega")]
     pub heading_omega_rad_s: f64,
-    /// Heading reference rate limit, rad/s (default 0.15).
+    /// Heading reference rate limit, rad/s (default 0.06: below what a
+    /// REMUS 100 turns at full rudder near 1.5 m/s, ≈ 0.077 rad/s, so the
+    /// reference never outruns the vehicle into a saturated limit cycle).
     #[serde(default = "d_h_rate")]
     pub heading_max_rate_rad_s: f64,
     /// Pitch filter natural frequency, rad/s (default 1).

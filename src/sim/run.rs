@@ -162,7 +162,7 @@ pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
 }
 
 /// Files a run writes; removed before a new run in the same directory.
-const STALE_OUTPUTS: [&str; 23] = [
+const STALE_OUTPUTS: [&str; 24] = [
     "summary.json",
     "trace.tr",
     "trace.tr.incomplete",
@@ -186,6 +186,7 @@ const STALE_OUTPUTS: [&str; 23] = [
     "formation_comparison.svg",
     "compare/summary.json",
     "localization.csv.incomplete",
+    "tracks_along_path.svg",
 ];
 
 /// The second run of a comparison: its label, overrides and output.

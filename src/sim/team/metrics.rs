@@ -69,6 +69,7 @@ pub(super) struct Metrics {
     loc_series: Vec<(f64, f64, f64)>,
     loc_rows: Vec<LocRow>,
     width_series: Vec<(f64, f64, ShapeKind)>,
+    pub(super) along_path: Vec<Vec<(f64, f64)>>,
     last_t_s: f64,
 }
 
@@ -99,6 +100,7 @@ impl Metrics {
             loc_series: Vec::new(),
             loc_rows: Vec::new(),
             width_series: Vec::new(),
+            along_path: vec![Vec::new(); members],
             last_t_s: 0.0,
         }
     }
@@ -190,6 +192,7 @@ impl Metrics {
         path: Vec<(f64, f64)>,
         walls: Vec<Vec<(f64, f64)>>,
         width_thresholds_m: Option<(f64, f64)>,
+        wall_profile: (Vec<(f64, f64)>, Vec<(f64, f64)>),
     ) -> TeamResults {
         let per_vehicle = member_names
             .iter()
@@ -237,6 +240,8 @@ impl Metrics {
             member_names,
             innermost_radius_m,
             width_thresholds_m,
+            along_path: self.along_path,
+            wall_profile,
         }
     }
 }

@@ -753,6 +753,15 @@ impl Team {
                 .flat_map(|p| self.obstacles.iter().map(move |o| o.distance_m(*p)))
                 .fold(f64::INFINITY, f64::min);
             let slot_pos: Vec<Vector3<f64>> = slots.iter().map(|s| s.position_m).collect();
+            if !self.walls.is_empty() {
+                let s_lead = self.s0 + self.speed * t;
+                for (k, p) in member_pos.iter().enumerate() {
+                    if let Some(p) = p {
+                        let pr = self.path.nearest(*p, Some((s_lead + self.offset_at(k, t).0.x, 50.0)));
+                        self.metrics.along_path[k].push((pr.s_m, pr.cross_track_m));
+                    }
+                }
+            }
             self.metrics.formation(now, &member_pos, &slot_pos, &region_err, obstacle_d, self.shape.current);
         }
         if !self.metrics.localization_due(k_tick) {
@@ -807,6 +816,19 @@ impl Team {
             .collect();
         let member_names = self.members.iter().map(|&v| names[v].clone()).collect();
         let thresholds = self.shape_spec.switching.as_ref().map(|s| (s.to_line_width_m, s.to_triangle_width_m));
+        let mut profile = (Vec::new(), Vec::new());
+        if !self.walls.is_empty() {
+            let end = self.s0 + self.speed * self.metrics.last_t_s();
+            let (lo, hi) = (self.s0 - 40.0, end + 10.0);
+            let n = (libm::ceil((hi - lo) / 2.0) as usize).clamp(2, 20_000);
+            for i in 0..=n {
+                let s = lo + (hi - lo) * i as f64 / n as f64;
+                let pt = self.path.point(s);
+                let (port, stbd) = lateral_clearance_m(pt.position_m, pt.heading_rad, &self.walls);
+                profile.0.push((s, port.map_or(f64::NAN, |x| -x)));
+                profile.1.push((s, stbd.unwrap_or(f64::NAN)));
+            }
+        }
         self.metrics.finish(
             member_names,
             self.collision.inner_radius_m(),
@@ -816,6 +838,7 @@ impl Team {
             path_pts,
             walls,
             thresholds,
+            profile,
         )
     }
 }
