@@ -4,6 +4,7 @@
 //! an interrupted or failed run never leaves a file that looks complete.
 
 pub mod formation;
+pub mod matrix;
 pub mod netseries;
 pub mod plot;
 pub mod summary;

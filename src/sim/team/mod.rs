@@ -521,15 +521,7 @@ impl Team {
             };
             let comp = &mut self.agents[k];
             comp.table.count_bits(h.src, h.at, bits);
-            let mut reports = vec![(h.src, v3(h.pos), v3(h.vel), SimTime::from_nanos(h.stamp_ns))];
-            if let Some(back) = back {
-                for hop in h.hops.iter().filter(|x| x.node != h.src && x.node != h.rx) {
-                    if (hop.node as usize) < self.n_vehicles && h.stamp_ns >= back.as_nanos() {
-                        let stamp = SimTime::from_nanos(h.stamp_ns - back.as_nanos());
-                        reports.push((hop.node, v3(hop.pos), v3(hop.vel), stamp));
-                    }
-                }
-            }
+            let reports = reports_of(&h, back, self.n_vehicles);
             for (node, p, v, stamp) in reports {
                 if let Some(fr) = comp.table.report(node, p, v, stamp, h.at, me.p, me.speed) {
                     if let Some(e) = fr.observed_error_m {
@@ -843,6 +835,29 @@ impl Team {
     }
 }
 
+/// The reports a decoded frame carries: its sender's (position, velocity,
+/// send time), then every hop record of another vehicle (not the sender,
+/// not the receiver) with its send time one slot before the frame's,
+/// `back` = `T_CTS¹ + CML + turnaround` (or the ACK's) on the linear
+/// protocol's schedule (module docs). Hop records are read only when
+/// `back` is given (CTS and ACK).
+pub fn reports_of(
+    h: &Heard,
+    back: Option<SimDuration>,
+    n_vehicles: usize,
+) -> Vec<(NodeId, Vector3<f64>, Vector3<f64>, SimTime)> {
+    let mut out = vec![(h.src, v3(h.pos), v3(h.vel), SimTime::from_nanos(h.stamp_ns))];
+    if let Some(back) = back {
+        for hop in h.hops.iter().filter(|x| x.node != h.src && x.node != h.rx) {
+            if (hop.node as usize) < n_vehicles && h.stamp_ns >= back.as_nanos() {
+                let stamp = SimTime::from_nanos(h.stamp_ns - back.as_nanos());
+                out.push((hop.node, v3(hop.pos), v3(hop.vel), stamp));
+            }
+        }
+    }
+    out
+}
+
 fn shape_params(s: &ShapeSpec) -> crate::formation::ShapeParams {
     crate::formation::ShapeParams { spacing_m: s.spacing_m, anchor: s.anchor }
 }
@@ -864,4 +879,67 @@ fn path_polyline(path: &Path, s0: f64, speed: f64, t_end_s: f64) -> Vec<(f64, f6
             (p.y, p.x)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn heard(kind: FrameKind, hops: Vec<HopInfo>) -> Heard {
+        Heard {
+            at: SimTime::from_secs_f64(10.5),
+            rx: 0,
+            kind,
+            src: 1,
+            origin: 0,
+            pos: [1.0, 2.0, 3.0],
+            vel: [0.5, 0.0, 0.0],
+            stamp_ns: 10_000_000_000,
+            hops,
+        }
+    }
+
+    /// The relay's aggregated CTS at the source: the relay's own record is
+    /// the frame itself; the far hop's record is one slot older.
+    #[test]
+    fn hop_records_are_reports_one_slot_older() {
+        let hops = vec![
+            HopInfo { node: 1, pos: [1.0, 2.0, 3.0], vel: [0.5, 0.0, 0.0] },
+            HopInfo { node: 2, pos: [9.0, 8.0, 7.0], vel: [0.0, 1.5, 0.0] },
+        ];
+        let back = SimDuration::from_nanos(364_062_500);
+        let r = reports_of(&heard(FrameKind::Cts, hops.clone()), Some(back), 3);
+        assert_eq!(r.len(), 2);
+        assert_eq!(
+            r[0],
+            (1, Vector3::new(1.0, 2.0, 3.0), Vector3::new(0.5, 0.0, 0.0), SimTime::from_nanos(10_000_000_000))
+        );
+        assert_eq!(r[1].0, 2);
+        assert_eq!(r[1].1, Vector3::new(9.0, 8.0, 7.0));
+        assert_eq!(r[1].3, SimTime::from_nanos(10_000_000_000 - 364_062_500));
+        // Without a schedule (not CTS/ACK), or naming a static node: the
+        // sender only.
+        assert_eq!(reports_of(&heard(FrameKind::Data, hops.clone()), None, 3).len(), 1);
+        assert_eq!(reports_of(&heard(FrameKind::Cts, hops), Some(back), 2).len(), 1);
+    }
+
+    /// The slot of a heavier vehicle's controller scales with its inertia.
+    #[test]
+    fn controller_scales_with_inertia() {
+        let remus: crate::vehicle::VehicleParams = ron::from_str(include_str!("../../../models/remus100.ron")).unwrap();
+        let heavy: crate::vehicle::VehicleParams =
+            ron::from_str(include_str!("../../../models/heavy_auv.ron")).unwrap();
+        let base = ControllerParams::default();
+        let r = scaled_controller(&base, &VehicleModel::new(&remus).unwrap());
+        let h = scaled_controller(&base, &VehicleModel::new(&heavy).unwrap());
+        let mr = VehicleModel::new(&remus).unwrap().mass_diagonal();
+        let mh = VehicleModel::new(&heavy).unwrap().mass_diagonal();
+        // The surge inertia estimate starts at the model's own.
+        assert!((r.surge.lambda_init[0] - mr[0]).abs() < 1e-9);
+        assert!((h.surge.lambda_init[0] - mh[0]).abs() < 1e-9);
+        // Gains keep their ratio to inertia: same bandwidth.
+        assert!((h.surge.k_s / h.surge.lambda_init[0] - r.surge.k_s / r.surge.lambda_init[0]).abs() < 1e-12);
+        assert!((h.yaw.k_p / mh[5] - r.yaw.k_p / mr[5]).abs() < 1e-12);
+        assert!(h.validate().is_ok() && r.validate().is_ok());
+    }
 }
