@@ -341,7 +341,13 @@ mod tests {
         let mut s = Source::from_text("t.ron", TEXT).unwrap();
         s.apply_set("name=\"a much longer name than before\"").unwrap();
         assert_eq!(s.locate_path("list[1].retries"), "t.ron:4:40");
-        assert!(Source::from_text("t.ron", TEXT).unwrap().apply_set("nope.x=1").is_err());
+        assert!(Source::from_text("t.ron", TEXT).unwrap().apply_set("nope[0].x=1").is_err());
+        // A missing struct on the way is created; an unknown one is then
+        // refused by the deserializer, located at the override.
+        let mut s = Source::from_text("t.ron", TEXT).unwrap();
+        s.apply_set("nope.x=1").unwrap();
+        let e = s.deserialize::<Doc>().unwrap_err().to_string();
+        assert!(e.contains("--set nope.x=1") && e.contains("nope"), "{e}");
         assert!(Source::from_text("t.ron", TEXT).unwrap().apply_set("inner.rate").is_err());
     }
 

@@ -162,7 +162,7 @@ pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
 }
 
 /// Files a run writes; removed before a new run in the same directory.
-const STALE_OUTPUTS: [&str; 24] = [
+const STALE_OUTPUTS: [&str; 23] = [
     "summary.json",
     "trace.tr",
     "trace.tr.incomplete",
@@ -184,7 +184,6 @@ const STALE_OUTPUTS: [&str; 24] = [
     "shape.svg",
     "localization_comparison.svg",
     "formation_comparison.svg",
-    "compare/summary.json",
     "localization.csv.incomplete",
     "tracks_along_path.svg",
 ];
@@ -202,6 +201,11 @@ struct Compared {
 /// run's summary and plots then include the comparison; if the compared
 /// run fails, the command fails with its error.
 pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Error> {
+    // A comparison of an earlier run must not pass for this run's.
+    let old = dir.join("compare").join("summary.json");
+    if old.exists() {
+        fs::remove_file(&old).map_err(|e| Error::io(format!("removing {}", old.display()), e))?;
+    }
     let compared = match scn.compare_scenario().map_err(|e| Error::Input(format!("{}: {e}", scn.name)))? {
         Some(mut other) => {
             other.output.trace = false;

@@ -1,0 +1,87 @@
+//! Faults (issue 5 item 8): a vehicle whose modem dies, and a vehicle that
+//! is lost. The others keep formation with what they still hear, the
+//! silent vehicle's estimates age and then drop out, and nothing panics.
+
+mod common;
+
+use std::io::Write;
+
+use mauv::output::formation::TeamResults;
+use mauv::output::summary::Summary;
+
+#[derive(Clone, Default)]
+struct Shared(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+fn run(fault: &str) -> (Summary, TeamResults, Vec<mauv::output::vehicles::SampleRow>, String) {
+    let sets = vec!["compare=None".to_string(), "duration_s=300.0".to_string(), format!("faults=[{fault}]")];
+    let (scn, _) = mauv::scenario::load(&common::experiment("round_curve.ron"), &sets, None).expect("loads");
+    let buf = Shared::default();
+    match mauv::sim::simulate(&scn, Some(Box::new(buf.clone())), None) {
+        Ok(out) => {
+            let trace = String::from_utf8(buf.0.lock().unwrap().clone()).unwrap();
+            (out.summary, out.team.expect("team"), out.samples, trace)
+        }
+        Err((e, _)) => panic!("run failed: {e}"),
+    }
+}
+
+fn time_of(line: &str) -> f64 {
+    line.split_whitespace().nth(1).unwrap().parse().unwrap()
+}
+
+/// follower1's modem dies at 120 s: nobody decodes a frame from it any
+/// more, the others' estimates of it only age (dead reckoning on the last
+/// report) until they go stale after 60 s and leave the tables; everybody
+/// keeps to the regions, follower1 included (it flies its slot on the
+/// virtual leader with what it knew).
+#[test]
+fn a_silenced_modem() {
+    let (s, r, _, trace) = run(r#"ModemSilenced(vehicle: "follower1", at_s: 120.0)"#);
+    assert!(s.complete, "{:?}", s.error);
+    for l in trace.lines().filter(|l| l.starts_with("r ") && l.contains(" MAC ") && l.contains("[1 -> ")) {
+        assert!(time_of(l) <= 120.0 + 1.0, "decoded from the dead modem: {l}");
+    }
+    for holder in [0, 2] {
+        let rows: Vec<_> =
+            r.loc_rows.iter().filter(|x| x.vehicle == holder && x.neighbour == 1 && x.t_s > 121.0).collect();
+        assert!(!rows.is_empty());
+        for w in rows.windows(2) {
+            assert!(w[1].age_s > w[0].age_s, "the estimate of a silent neighbour only ages");
+        }
+        let last = rows.last().unwrap();
+        assert!(last.age_s <= 60.0 + 1e-9 && last.t_s < 120.0 + 62.0, "stale after 60 s: {last:?}");
+    }
+    for v in &s.formation.per_vehicle {
+        assert!(v.time_in_region_fraction.unwrap() > 0.9, "{v:?}");
+    }
+    assert!(s.formation.min_separation_m.unwrap() > s.formation.innermost_collision_radius_m.unwrap());
+    assert!(s.network.drops.silenced + s.network.drops.retry_limit > 0);
+}
+
+/// The leader is lost at 150 s: it leaves the water — no more samples,
+/// no more estimates of it in the metrics — and the followers, which fly
+/// their slots on the shared virtual leader, keep the formation.
+#[test]
+fn a_lost_vehicle() {
+    let (s, r, samples, _) = run(r#"Lost(vehicle: "leader", at_s: 150.0)"#);
+    assert!(s.complete, "{:?}", s.error);
+    assert!(samples.iter().any(|x| x.vehicle == 0 && x.t_s < 150.0));
+    assert!(samples.iter().all(|x| x.vehicle != 0 || x.t_s < 150.0), "the lost vehicle is still sampled");
+    assert!(samples.iter().any(|x| x.vehicle == 1 && x.t_s > 290.0));
+    assert!(r.loc_rows.iter().all(|x| x.neighbour != 0 || x.t_s < 150.0));
+    assert!(r.series.region_error_m[0].iter().zip(&r.series.t_s).all(|(e, t)| *t < 150.0 || e.is_nan()));
+    for v in &s.formation.per_vehicle[1..] {
+        assert!(v.time_in_region_fraction.unwrap() > 0.9, "{v:?}");
+    }
+    assert!(s.formation.min_separation_m.unwrap() > s.formation.innermost_collision_radius_m.unwrap());
+}
