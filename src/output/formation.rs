@@ -78,8 +78,12 @@ pub struct TeamResults {
     pub along_path: Vec<Vec<(f64, f64)>>,
     /// The walls across the path: (s, −port clearance) and (s, starboard
     /// clearance), m; empty without walls.
-    pub wall_profile: (Vec<(f64, f64)>, Vec<(f64, f64)>),
+    pub wall_profile: WallProfile,
 }
+
+/// The walls across a path: (s, −port clearance) and (s, starboard
+/// clearance) points, m.
+pub type WallProfile = (Vec<(f64, f64)>, Vec<(f64, f64)>);
 
 /// Header of `localization.csv`.
 pub const LOCALIZATION_HEADER: &str =

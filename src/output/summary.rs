@@ -151,6 +151,10 @@ pub struct FormationSummary {
     /// desired region.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time_in_region_fraction: Option<f64>,
+    /// Mean distance of a member to its slot (the region's centre) after
+    /// convergence, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_slot_distance_m: Option<f64>,
     /// Mean shape error after convergence, m: over member pairs,
     /// ‖(p_i − p_j) − (c_i − c_j)‖ with true positions p and slots c.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -243,11 +243,22 @@ pub struct ReportSpec {
     /// Who reports to whom.
     #[serde(default)]
     pub pattern: ReportPattern,
+    /// Each report goes out a uniform random delay in `[0, jitter_s)` after
+    /// its nominal time, from the member's own stream (default 0): the
+    /// members' report clocks are not phase-locked, so exchanges can
+    /// overlap and frames collide.
+    #[serde(default)]
+    pub jitter_s: f64,
 }
 
 impl Default for ReportSpec {
     fn default() -> Self {
-        ReportSpec { period_s: d_period(), payload_bits: d_payload(), pattern: ReportPattern::LeaderFollowers }
+        ReportSpec {
+            period_s: d_period(),
+            payload_bits: d_payload(),
+            pattern: ReportPattern::LeaderFollowers,
+            jitter_s: 0.0,
+        }
     }
 }
 
@@ -564,6 +575,10 @@ impl TeamSpec {
         check::non_negative("coupling_gain_1ps", self.coupling_gain_1ps)?;
         check::positive("coupling_max_age_s", self.coupling_max_age_s)?;
         check::positive("reports.period_s", self.reports.period_s)?;
+        check::non_negative("reports.jitter_s", self.reports.jitter_s)?;
+        if self.reports.jitter_s >= self.reports.period_s {
+            return Err(FieldError::new("reports.jitter_s", "expected a jitter below reports.period_s"));
+        }
         if self.reports.payload_bits == 0 {
             return Err(FieldError::new("reports.payload_bits", "expected at least 1 bit"));
         }

@@ -19,7 +19,7 @@ use nalgebra::Vector3;
 
 use crate::formation::ShapeKind;
 use crate::kernel::{SimDuration, SimTime};
-use crate::output::formation::{FormationSeries, LocRow, TeamResults};
+use crate::output::formation::{FormationSeries, LocRow, TeamResults, WallProfile};
 use crate::output::summary::{FormationSummary, LocalizationSummary, VehicleFormationSummary};
 
 #[derive(Clone, Copy, Default)]
@@ -58,6 +58,7 @@ pub(super) struct Metrics {
     region: Acc,
     per_member: Vec<Acc>,
     shape_err: Acc,
+    slot_dist: Acc,
     min_obstacle_m: f64,
     series: FormationSeries,
     loc: Acc,
@@ -89,6 +90,7 @@ impl Metrics {
             region: Acc::default(),
             per_member: vec![Acc::default(); members],
             shape_err: Acc::default(),
+            slot_dist: Acc::default(),
             min_obstacle_m: f64::INFINITY,
             series: FormationSeries { region_error_m: vec![Vec::new(); members], ..FormationSeries::default() },
             loc: Acc::default(),
@@ -139,6 +141,9 @@ impl Metrics {
             if let (Some(e), true) = (e, after) {
                 self.region.add(*e);
                 self.per_member[k].add(*e);
+            }
+            if let (Some(p), true) = (pos[k], after) {
+                self.slot_dist.add((p - slots[k]).norm());
             }
         }
         let (mut sum, mut n, mut sep) = (0.0, 0usize, f64::INFINITY);
@@ -192,7 +197,7 @@ impl Metrics {
         path: Vec<(f64, f64)>,
         walls: Vec<Vec<(f64, f64)>>,
         width_thresholds_m: Option<(f64, f64)>,
-        wall_profile: (Vec<(f64, f64)>, Vec<(f64, f64)>),
+        wall_profile: WallProfile,
     ) -> TeamResults {
         let per_vehicle = member_names
             .iter()
@@ -211,6 +216,7 @@ impl Metrics {
             min_separation_m: None,
             convergence_s: Some(self.convergence.as_secs_f64()),
             time_in_region_fraction: self.region.inside(),
+            mean_slot_distance_m: self.slot_dist.mean(),
             mean_shape_error_m: self.shape_err.mean(),
             max_shape_error_m: self.shape_err.max(),
             innermost_collision_radius_m: Some(innermost_radius_m),

@@ -31,6 +31,10 @@
 //! navigation report packet (leader → followers, followers → leader by
 //! default) through the MAC.
 //!
+//! With `reports.jitter_s > 0` each report leaves a uniform random delay
+//! after its nominal time (each member's own stream), as unsynchronised
+//! report clocks would.
+//!
 //! Hop records of the linear protocol carry no time stamp of their own:
 //! the record of the far hop in the relay's aggregated CTS/ACK was made
 //! when that hop sent its own CTS/ACK, exactly one slot earlier on the
@@ -63,7 +67,8 @@
 //!            default, since a symmetric spring cancels a bias common to
 //!            all estimates in the relative coordinates)
 //! Δρ_i       Σ_j ∂Q/∂p(p_i − p̂_j) + Σ_obstacles ∂Q/∂p(p_i − o)
-//! Δε_i       α (Δξ_i + Δσ_i) + γ Δρ_i   (capped)
+//! Δε_i       cap(α (Δξ_i + Δσ_i)) + cap(γ Δρ_i)   (each part capped at
+//!            guidance.max_correction_mps, so the repulsion keeps its weight)
 //! ṗ_ci       ċ_i − Δε_i
 //! u_d, χ_d, θ_d   guidance::attitude_references(ṗ_ci, v̂_c); ψ_d = χ_d − β
 //!            (sideslip β from the DVL, `team.sideslip_compensation`)
@@ -105,7 +110,9 @@ use crate::formation::{
     CollisionLayers, ControllerParams, FormationController, GuidanceParams, Obstacle, Path, ReferenceModel,
     ReferenceState, RegionParams, ShapeKind, ShapeSwitcher, SlotFrame, Topology,
 };
-use crate::kernel::{NodeId, SimDuration, SimTime};
+use rand::RngExt;
+
+use crate::kernel::{stream_rng, NodeId, Purpose, SimDuration, SimTime, StreamRng};
 use crate::learning::rbf::LocalizationRbf;
 use crate::mac::{Frame, FrameKind, HopInfo, MacKind};
 use crate::net::neighbors::{NeighborTable, TableParams};
@@ -115,6 +122,11 @@ use crate::vehicle::dynamics::{current_in_body, Attitude};
 use crate::vehicle::{allocate_in_current, ned_velocity_mps, Command, Current, VehicleModel, VehicleState};
 use crate::Error;
 use metrics::Metrics;
+
+/// Entity bit of the report-jitter streams (`Purpose::Traffic`): the
+/// vehicle index below it, so they never coincide with a network traffic
+/// source's stream (entity = node id < 2¹⁶).
+const REPORT_STREAM_ENTITY: u64 = 1 << 40;
 
 /// What the controller of one member did at its last step (for the time
 /// series).
@@ -172,7 +184,10 @@ struct Agent {
     u_f: ReferenceModel,
     filters_ready: bool,
     current_est: Vector3<f64>,
+    /// Nominal time of the next report (the jittered one is `report_at`).
     next_report: SimTime,
+    report_at: SimTime,
+    report_rng: StreamRng,
     report_to: Vec<usize>,
     tau: [f64; 3],
     last: ControlRecord,
@@ -209,6 +224,7 @@ pub struct Team {
     coupling_max_age_s: f64,
     report_period: SimDuration,
     report_bits: u32,
+    report_jitter_s: f64,
     follow_shape: bool,
     topology: TopologyConfig,
     mac_kind: MacKind,
@@ -355,6 +371,8 @@ impl Team {
                 filters_ready: false,
                 current_est: Vector3::zeros(),
                 next_report: SimTime::ZERO + phase,
+                report_at: SimTime::ZERO + phase,
+                report_rng: stream_rng(scn.seed, REPORT_STREAM_ENTITY | v as u64, Purpose::Traffic),
                 report_to,
                 tau: [0.0; 3],
                 last: ControlRecord::default(),
@@ -398,6 +416,7 @@ impl Team {
             coupling_max_age_s: spec.coupling_max_age_s,
             report_period: period,
             report_bits: spec.reports.payload_bits,
+            report_jitter_s: spec.reports.jitter_s,
             follow_shape: spec.topology_follows_shape,
             topology: scn.topology.clone(),
             mac_kind: scn.mac.kind,
@@ -606,7 +625,7 @@ impl Team {
     ) -> Command {
         let k = self.member_of[v].expect("member");
         let me = own(state);
-        if now >= self.agents[k].next_report {
+        if now >= self.agents[k].report_at {
             let targets = self.agents[k].report_to.clone();
             for dst in targets {
                 let relays = self.relays_for(k, dst, now, &me);
@@ -616,8 +635,11 @@ impl Team {
             let a = &mut self.agents[k];
             a.table.close_period();
             while a.next_report <= now {
-                a.next_report = a.next_report + self.report_period;
+                a.next_report += self.report_period;
             }
+            let jitter =
+                if self.report_jitter_s > 0.0 { a.report_rng.random::<f64>() * self.report_jitter_s } else { 0.0 };
+            a.report_at = a.next_report + SimDuration::from_secs_f64(jitter);
         }
         if k_tick % self.control_every == 0 {
             self.control_step(k, now, state, &me, current);
@@ -659,7 +681,11 @@ impl Team {
         for o in &self.obstacles {
             rho += obstacle_repulsion(&self.obstacle_layers, me.p, o);
         }
-        let de = delta_epsilon(&self.guidance, xi, rho);
+        // The formation terms and the collision terms are capped each on
+        // its own (interpretation): a region pull that saturates the cap
+        // must not scale the repulsion down.
+        let de =
+            delta_epsilon(&self.guidance, xi, Vector3::zeros()) + delta_epsilon(&self.guidance, Vector3::zeros(), rho);
         let v_ref = reference_velocity(slot.velocity_mps, de);
         let water_ned = me.v_ground - current.ned_velocity_mps();
         let agent = &mut self.agents[k];
@@ -765,11 +791,11 @@ impl Team {
             let Some(st) = states[v] else { continue };
             let me = own(st);
             let (mut sum, mut n) = (0.0, 0usize);
-            for j in 0..self.n_vehicles {
+            for (j, truth) in pos.iter().enumerate() {
                 if j == v {
                     continue;
                 }
-                let (Some(truth), Some((used, raw))) = (pos[j], self.estimate(k, j as NodeId, now, &me)) else {
+                let (Some(truth), Some((used, raw))) = (*truth, self.estimate(k, j as NodeId, now, &me)) else {
                     continue;
                 };
                 let age = self.agents[k].table.age_s(j as NodeId, now).unwrap_or(0.0);
