@@ -133,6 +133,23 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
                     n.throughput_bps,
                     s.digest
                 );
+                let (f, l) = (&s.formation, &s.localization);
+                if let (Some(e), Some(r)) = (l.mean_error_m, f.mean_region_error_m) {
+                    let cmp = s.comparison.as_ref().map_or(String::new(), |c| {
+                        format!(
+                            " ({} m {}, {:+.1} %)",
+                            c.localization_mean_error_m.map_or("-".into(), |x| format!("{x:.3}")),
+                            c.label,
+                            -c.localization_reduction_pct.unwrap_or(f64::NAN)
+                        )
+                    });
+                    println!(
+                        "  localization error {e:.3} m{cmp}; region error {r:.3} m, in region {:.1} %, shape error {:.3} m, min separation {:.2} m",
+                        100.0 * f.time_in_region_fraction.unwrap_or(f64::NAN),
+                        f.mean_shape_error_m.unwrap_or(f64::NAN),
+                        f.min_separation_m.unwrap_or(f64::NAN)
+                    );
+                }
             }
             Ok(())
         }
