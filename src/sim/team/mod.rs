@@ -31,8 +31,8 @@
 //! navigation report packet (leader → followers, followers → leader by
 //! default) through the MAC.
 //!
-//! With `reports.jitter_s > 0` each report leaves a uniform random delay
-//! after its nominal time (each member's own stream), as unsynchronised
+//! With `reports.jitter_s > 0` each report (the first too) leaves a
+//! uniform random delay after its nominal time (each member's own stream), as unsynchronised
 //! report clocks would.
 //!
 //! Hop records of the linear protocol carry no time stamp of their own:
@@ -82,6 +82,20 @@
 //! v̂_c is the vehicle's own (bottom track minus water track, low-passed) or
 //! zero (`team.current_estimate`). The allocator works on the velocity
 //! through the water, which the vehicle's DVL measures.
+//!
+//! # Localization learner (interpretation)
+//!
+//! One network per member, shared by all its neighbours (the current's
+//! drift is the same for all of them). Every report fresher than the one
+//! held gives one learning step with `dt = 1` (Γ of `localization.rbf`
+//! read as a per-report step size) on the observed error and the features
+//! of the estimate it corrects (`net::neighbors`). With
+//! `localization.heading_frame_term` a second network of the same shape,
+//! whose output is expressed in the receiver's heading frame, is fitted
+//! jointly (one block after the other on each report) and added rotated to
+//! NED. The networks learn whether or not compensation is on; only their
+//! use differs. The estimate is `None` (unknown to the controller and the
+//! metrics) once older than `localization.stale_after_s`.
 //!
 //! # Controller scaling (interpretation)
 //!
@@ -275,6 +289,15 @@ fn frame_bits(kind: FrameKind, hops: usize, data_bits: u32) -> u32 {
     f.bits()
 }
 
+/// A uniform delay in `[0, max_s)` (none, and no draw, for `max_s = 0`).
+fn jitter(rng: &mut StreamRng, max_s: f64) -> SimDuration {
+    if max_s > 0.0 {
+        SimDuration::from_secs_f64(rng.random::<f64>() * max_s)
+    } else {
+        SimDuration::ZERO
+    }
+}
+
 fn v3(a: [f32; 3]) -> Vector3<f64> {
     Vector3::new(a[0] as f64, a[1] as f64, a[2] as f64)
 }
@@ -345,6 +368,7 @@ impl Team {
                 ReportPattern::AllPairs => (0..members.len()).filter(|&j| j != k).collect(),
             };
             // Members take turns: member k first reports at k·period/n.
+            let mut report_rng = stream_rng(scn.seed, REPORT_STREAM_ENTITY | v as u64, Purpose::Traffic);
             let phase = SimDuration::from_nanos(period.as_nanos() * k as u64 / members.len() as u64);
             let f = &spec.filters;
             agents.push(Agent {
@@ -371,8 +395,8 @@ impl Team {
                 filters_ready: false,
                 current_est: Vector3::zeros(),
                 next_report: SimTime::ZERO + phase,
-                report_at: SimTime::ZERO + phase,
-                report_rng: stream_rng(scn.seed, REPORT_STREAM_ENTITY | v as u64, Purpose::Traffic),
+                report_at: SimTime::ZERO + phase + jitter(&mut report_rng, spec.reports.jitter_s),
+                report_rng,
                 report_to,
                 tau: [0.0; 3],
                 last: ControlRecord::default(),
@@ -637,9 +661,7 @@ impl Team {
             while a.next_report <= now {
                 a.next_report += self.report_period;
             }
-            let jitter =
-                if self.report_jitter_s > 0.0 { a.report_rng.random::<f64>() * self.report_jitter_s } else { 0.0 };
-            a.report_at = a.next_report + SimDuration::from_secs_f64(jitter);
+            a.report_at = a.next_report + jitter(&mut a.report_rng, self.report_jitter_s);
         }
         if k_tick % self.control_every == 0 {
             self.control_step(k, now, state, &me, current);
