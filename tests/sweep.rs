@@ -119,3 +119,80 @@ fn bad_sweep_files_exit_2() {
     assert_eq!(o.status.code(), Some(2));
     fs::remove_dir_all(&t).ok();
 }
+
+#[test]
+fn mac_compare_runs_as_one_command_with_table_and_plots() {
+    let t = common::tempdir("mac-compare");
+    let out = t.join("o");
+    // Shortened runs; the grid is the shipped one.
+    let o = common::mauv(&[
+        "run",
+        "experiments/mac_compare.ron",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "duration_s=200.0",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = fs::read_to_string(out.join("summary.csv")).unwrap();
+    let rows: Vec<&str> = summary.lines().collect();
+    assert!(rows[0].starts_with("mac.kind,power_control.kind,traffic.offered_load,runs_ok,"));
+    assert_eq!(rows.len(), 1 + 4 * 2 * 5);
+    assert!(rows[1..].iter().all(|r| r.split(',').nth(3) == Some("3")), "every point has its 3 seeds");
+    for f in [
+        "throughput_bps_vs_offered_load.svg",
+        "delivery_ratio_vs_offered_load.svg",
+        "mean_latency_s_vs_offered_load.svg",
+        "energy_per_bit_j_vs_offered_load.svg",
+    ] {
+        let svg = fs::read_to_string(out.join(f)).unwrap();
+        for mac in ["aloha", "rts_cts", "contending", "linear"] {
+            assert!(svg.contains(&format!("{mac} / fixed_max")), "{f} lacks {mac}");
+        }
+    }
+    assert_eq!(fs::read_to_string(out.join("results.csv")).unwrap().lines().count(), 1 + 120);
+    // A scenario's --seed does not apply to a sweep.
+    let o = common::mauv(&["run", "experiments/mac_compare.ron", "--seed", "3", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    fs::remove_dir_all(&t).ok();
+}
+
+#[test]
+fn the_slurm_script_is_valid_and_shards_like_mauv_sweep() {
+    let script = common::root().join("experiments/slurm_array.sh");
+    let o = std::process::Command::new("bash").arg("-n").arg(&script).output().unwrap();
+    assert!(o.status.success(), "bash -n: {}", String::from_utf8_lossy(&o.stderr));
+    // Play the scheduler: three array tasks, then the merge.
+    let t = common::tempdir("slurm");
+    let spec = write_sweep(&t, "");
+    let out = t.join("o");
+    for task in 0..3 {
+        let o = std::process::Command::new("bash")
+            .arg(&script)
+            .arg(&spec)
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "3")
+            .env("OUT", &out)
+            .env("MAUV", env!("CARGO_BIN_EXE_mauv"))
+            .current_dir(common::root())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "task {task}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let shards: Vec<String> = (0..3).map(|i| out.join(format!("shard-{i}")).to_str().unwrap().to_string()).collect();
+    let merged = t.join("merged");
+    let mut args = vec!["merge"];
+    args.extend(shards.iter().map(|s| s.as_str()));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    let o = common::mauv(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let single = t.join("single");
+    let o = sweep(&[spec.to_str().unwrap(), "--out", single.to_str().unwrap(), "--jobs", "2"]);
+    assert!(o.status.success());
+    assert_eq!(fs::read(merged.join("results.csv")).unwrap(), fs::read(single.join("results.csv")).unwrap());
+    // Outside an array the script refuses.
+    let o = std::process::Command::new("bash").arg(&script).env_remove("SLURM_ARRAY_TASK_ID").output().unwrap();
+    assert!(!o.status.success());
+    fs::remove_dir_all(&t).ok();
+}

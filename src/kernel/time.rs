@@ -22,7 +22,9 @@ fn secs_to_ns(s: f64) -> Option<u64> {
     if !(s.is_finite() && s >= 0.0) {
         return None;
     }
-    let ns = libm::round(s * NS_PER_S);
+    // Rounding is exact in IEEE arithmetic on every platform (unlike the
+    // transcendental functions), so the fast intrinsic is safe here.
+    let ns = (s * NS_PER_S).round();
     if ns >= u64::MAX as f64 {
         None
     } else {
@@ -91,6 +93,15 @@ impl SimDuration {
     /// From seconds, `None` when negative or not finite.
     pub fn try_from_secs_f64(s: f64) -> Option<Self> {
         secs_to_ns(s).map(SimDuration)
+    }
+
+    /// From seconds known to be finite, non-negative and in range (a
+    /// propagation delay): the same rounding as [`SimDuration::from_secs_f64`]
+    /// without its checks, for hot loops.
+    #[inline]
+    pub fn from_secs_f64_trusted(s: f64) -> Self {
+        debug_assert!(s.is_finite() && s >= 0.0, "invalid duration {s} s");
+        SimDuration((s * NS_PER_S).round() as u64)
     }
 
     /// Seconds as `f64`.

@@ -100,7 +100,13 @@ impl Recorder {
             RxOutcome::Received => 0u8,
             RxOutcome::Lost(r) => 1 + r.index() as u8,
         };
-        self.digest.record(2, now).u32(node).u64(uid).u8(code);
+        // Node ids fit 16 bits (the wire format's), and the low 32 bits of
+        // the transmission id with the time identify the frame.
+        let mut b = [0u8; 7];
+        b[..2].copy_from_slice(&(node as u16).to_le_bytes());
+        b[2..6].copy_from_slice(&(uid as u32).to_le_bytes());
+        b[6] = code;
+        self.digest.record_bytes(2, now, &b);
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();

@@ -22,6 +22,7 @@
 //!   still runs (and times out), its frames reach nobody, and it is left
 //!   out of every audience.
 
+mod pairs;
 mod power;
 mod stats;
 #[cfg(test)]
@@ -110,16 +111,22 @@ pub struct Network {
     /// Receiver culling for large populations (`None`: visit everyone).
     grid: Option<SpatialGrid>,
     candidates: Vec<NodeId>,
-    /// Per ordered pair (a·n + b): last distance and its gain.
-    gain_cache: Vec<(f64, f64)>,
+    /// Per link: last distance and its gain.
+    gain_cache: pairs::PairCache<(f64, f64)>,
+    /// Per link: (received power bits, frame bits, noise-only PER).
+    per_cache: pairs::PairCache<(u64, u32, f64)>,
+    /// Packet-error brackets per frame size.
+    per_brackets: Vec<crate::phy::PerBrackets>,
     /// Frames decoded since the owner last drained them (when collected).
     heard: Option<Vec<Heard>>,
+    /// Emptied action buffers, reused by the MAC calls.
+    action_pool: Vec<Vec<MacAction>>,
+    /// Scratch list of nodes in range (traffic to a random neighbour).
+    in_range: Vec<NodeId>,
 }
 
-/// Populations up to this size cache pair gains (n² entries).
-const GAIN_CACHE_MAX_NODES: usize = 1024;
-
-/// Populations above this use the spatial grid to cull receivers.
+/// Populations above this use the spatial grid to cull receivers (when
+/// they spread over more than three cells).
 pub const GRID_MIN_NODES: usize = 48;
 
 /// Slack added to the range for the grid's cell width, m: covers motion
@@ -187,12 +194,17 @@ impl Network {
             error: None,
             grid: None,
             candidates: Vec::new(),
-            gain_cache: if n <= GAIN_CACHE_MAX_NODES { vec![(f64::NAN, 0.0); n * n] } else { Vec::new() },
+            gain_cache: pairs::PairCache::new(n, (f64::NAN, 0.0)),
+            per_cache: pairs::PairCache::new(n, (u64::MAX, 0, 0.0)),
+            per_brackets: Vec::new(),
             heard: None,
+            action_pool: Vec::new(),
+            in_range: Vec::new(),
         };
-        if n > GRID_MIN_NODES || setup.force_grid {
-            let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
-            net.grid = Some(SpatialGrid::new(setup.modem.max_range_m + GRID_SLACK_M, &pos));
+        let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
+        let cell_m = setup.modem.max_range_m + GRID_SLACK_M;
+        if setup.force_grid || (n > GRID_MIN_NODES && spans_cells(&pos, cell_m)) {
+            net.grid = Some(SpatialGrid::new(cell_m, &pos));
         }
         for i in 0..net.sources.len() {
             let first = match net.sources[i].arrivals.clone() {
@@ -285,20 +297,23 @@ impl Network {
     /// Handle a fired timer key.
     pub fn handle_timer(&mut self, now: SimTime, key: u64) {
         let node = (key / TIMER_KINDS) as NodeId;
-        let kind = timer_kind((key % TIMER_KINDS) as u8);
+        let kind = TimerKind::from_index((key % TIMER_KINDS) as u8);
         self.mac_input(now, node, MacInput::Timer(kind));
     }
 
     /// Feed `input` to node `n`'s MAC and carry out its actions.
     pub fn mac_input(&mut self, now: SimTime, n: NodeId, input: MacInput) {
-        let out = call_mac(&mut self.nodes[n as usize], &self.timing, now, n, input);
+        let mut out = self.action_pool.pop().unwrap_or_default();
+        call_mac(&mut self.nodes[n as usize], &self.timing, now, n, input, &mut out);
         self.apply_all(now, n, out);
     }
 
-    fn apply_all(&mut self, now: SimTime, n: NodeId, out: Vec<MacAction>) {
-        for a in out {
+    /// Carry out `out` and keep the emptied buffer for reuse.
+    fn apply_all(&mut self, now: SimTime, n: NodeId, mut out: Vec<MacAction>) {
+        for a in out.drain(..) {
             self.apply(now, n, a);
         }
+        self.action_pool.push(out);
     }
 
     fn apply(&mut self, now: SimTime, n: NodeId, action: MacAction) {
@@ -370,13 +385,18 @@ impl Network {
     }
 }
 
-/// Feed one input to a node's MAC and collect its actions.
-fn call_mac(node: &mut NetNode, timing: &MacTiming, now: SimTime, n: NodeId, input: MacInput) -> Vec<MacAction> {
-    let mut out = Vec::new();
+/// Feed one input to a node's MAC, collecting its actions in `out`.
+fn call_mac(
+    node: &mut NetNode,
+    timing: &MacTiming,
+    now: SimTime,
+    n: NodeId,
+    input: MacInput,
+    out: &mut Vec<MacAction>,
+) {
     let kin = node.kin;
     let ctx = MacCtx { now, me: n, pos: kin.pos_at(now), vel: kin.vel, timing };
-    node.mac.handle(&ctx, input, &mut node.mac_rng, &mut out);
-    out
+    node.mac.handle(&ctx, input, &mut node.mac_rng, out);
 }
 
 fn exp_interval(rng: &mut StreamRng, rate_hz: f64) -> SimDuration {
@@ -384,17 +404,14 @@ fn exp_interval(rng: &mut StreamRng, rate_hz: f64) -> SimDuration {
     SimDuration::from_secs_f64(-libm::log1p(-u) / rate_hz)
 }
 
-fn timer_kind(k: u8) -> TimerKind {
-    match k {
-        0 => TimerKind::Backoff,
-        1 => TimerKind::CtsTimeout,
-        2 => TimerKind::AckTimeout,
-        3 => TimerKind::DataTimeout,
-        4 => TimerKind::SendAt,
-        5 => TimerKind::DeferEnd,
-        6 => TimerKind::RelayTimeout,
-        _ => TimerKind::SendAt2,
-    }
+/// Does the population spread over more than the 3×3 block of cells a
+/// grid query visits anyway? Only then can the grid cull anyone.
+fn spans_cells(pos: &[[f64; 3]], cell_m: f64) -> bool {
+    (0..2).any(|k| {
+        let lo = pos.iter().map(|p| p[k]).fold(f64::INFINITY, f64::min);
+        let hi = pos.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
+        hi - lo > 3.0 * cell_m
+    })
 }
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {

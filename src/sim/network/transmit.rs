@@ -8,24 +8,18 @@ use super::{call_mac, distance, Event, Heard, Network, TxSlot};
 use crate::acoustic::{from_db, propagation_delay_s};
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
-use crate::phy::{decide, needs_draw, LossReason, RxOutcome};
+use crate::phy::{decide_with, needs_draw, LossReason, PerBrackets, RxOutcome};
 
 impl Network {
     /// Linear channel gain `10^(−loss/10)` over `d` metres from `a` to `b`,
     /// cached per pair while the distance stays bit-identical (static nodes).
     fn gain(&mut self, a: NodeId, b: NodeId, d: f64) -> f64 {
-        let n = self.nodes.len();
-        let compute = |d: f64| from_db(-self.channel.path_loss_db(d, self.modem.carrier_khz));
-        if self.gain_cache.is_empty() {
-            return compute(d);
+        let slot = self.gain_cache.slot(a, b);
+        if slot.0.to_bits() == d.to_bits() {
+            return slot.1;
         }
-        let i = a as usize * n + b as usize;
-        let (cd, cg) = self.gain_cache[i];
-        if cd.to_bits() == d.to_bits() {
-            return cg;
-        }
-        let g = compute(d);
-        self.gain_cache[i] = (d, g);
+        let g = from_db(-self.channel.path_loss_db(d, self.modem.carrier_khz));
+        *slot = (d, g);
         g
     }
 
@@ -131,7 +125,7 @@ impl Network {
             dst_reached |= r == dst;
             let gain = self.gain(n, r, d);
             let signal = self.budget.rx_power_gain(level, gain);
-            let start = now + SimDuration::from_secs_f64(tau);
+            let start = now + SimDuration::from_secs_f64_trusted(tau);
             self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
             self.queue.schedule(start + airtime, Event::ArrivalEnd { rx: r, tx: slot_id });
             self.stats.audience += 1;
@@ -165,7 +159,33 @@ impl Network {
         let outcome = if node.silent(now) {
             RxOutcome::Lost(LossReason::HalfDuplex)
         } else {
-            decide(&rec, &self.budget, self.collision, bits, u)
+            let budget = &self.budget;
+            let cache = self.per_cache.slot(slot.frame.src, rx);
+            let brackets = match self.per_brackets.iter().position(|b| b.bits() == bits) {
+                Some(i) => &self.per_brackets[i],
+                None => {
+                    self.per_brackets.push(PerBrackets::new(budget, bits));
+                    self.per_brackets.last().expect("pushed")
+                }
+            };
+            let lost = |sinr: f64, u: f64| brackets.lost(budget, sinr, u);
+            decide_with(
+                &rec,
+                budget,
+                self.collision,
+                u,
+                |snr| {
+                    // The noise-only error of a link depends on the received
+                    // power and the frame size alone: static links repeat both.
+                    if cache.0 == rec.signal.to_bits() && cache.1 == bits {
+                        return cache.2;
+                    }
+                    let p = budget.packet_error(snr, bits);
+                    *cache = (rec.signal.to_bits(), bits, p);
+                    p
+                },
+                lost,
+            )
         };
         self.rec.rx(now, rx, slot.uid, &slot.frame, bits, outcome);
         match outcome {
@@ -187,7 +207,8 @@ impl Network {
                         hops: frame.hops.clone(),
                     });
                 }
-                let out = call_mac(&mut self.nodes[rx as usize], &self.timing, now, rx, MacInput::Received(frame));
+                let mut out = self.action_pool.pop().unwrap_or_default();
+                call_mac(&mut self.nodes[rx as usize], &self.timing, now, rx, MacInput::Received(frame), &mut out);
                 self.apply_all(now, rx, out);
             }
             RxOutcome::Lost(r) => {
