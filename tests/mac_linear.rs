@@ -21,6 +21,10 @@ const D: NodeId = 2;
 
 struct X {
     rts: u64,
+    /// Bare CTS, ACK and BTS (direct exchanges, as in contending).
+    cts0: u64,
+    ack0: u64,
+    bts: u64,
     /// CTS / ACK with one hop record (D's), with two (R's aggregate).
     cts1: u64,
     cts2: u64,
@@ -34,6 +38,9 @@ fn x(rate: f64, payload: u32, ta: f64) -> X {
     let air = |b: u32| ns(b as f64 / rate);
     X {
         rts: air(bits(Rts, 0, 0)),
+        cts0: air(bits(Cts, 0, 0)),
+        ack0: air(bits(Ack, 0, 0)),
+        bts: air(bits(mauv::mac::FrameKind::Bts, 0, 0)),
         cts1: air(bits(Cts, 1, 0)),
         cts2: air(bits(Cts, 2, 0)),
         ack1: air(bits(Ack, 1, 0)),
@@ -97,18 +104,34 @@ fn three_node_exchange_to_the_nanosecond() {
 }
 
 #[test]
-fn without_relays_it_is_a_direct_slotted_handshake() {
+fn without_relays_it_is_the_contending_exchange() {
+    // DESIGN §6: no relay in the same direction, so the one-to-many
+    // contending protocol goes direct — BTS after the CTS, bare frames.
     let d = 900.0;
     let mut net = Net::on_line(MacKind::Linear, RATE, RANGE, 0.0, &[0.0, d], 1);
     net.packet(0, S, R, 1024, &[]);
     net.run_until(ns(20.0));
     let x = x(RATE, 1024, 0.0);
     let t1 = x.rts + x.g;
-    let t2 = t1 + x.cts1 + x.g;
+    let t2 = t1 + x.cts0 + x.bts + x.g;
     let t3 = t2 + x.data + x.g;
-    assert_eq!(net.sent(None), vec![(0, Rts, R), (t1, Cts, S), (t2, Data, R), (t3, Ack, S)]);
-    assert_eq!(net.done, vec![(t3 + x.ack1 + ns(d / C), S, 0, PacketFate::Acked)]);
-    assert_eq!(net.txs[1].frame.hops[0].node, R);
+    assert_eq!(
+        net.sent(None),
+        vec![
+            (0, Rts, R),
+            (t1, Cts, S),
+            (t1 + x.cts0, mauv::mac::FrameKind::Bts, mauv::mac::BROADCAST),
+            (t2, Data, R),
+            (t3, Ack, S)
+        ]
+    );
+    assert_eq!(net.done, vec![(t3 + x.ack0 + ns(d / C), S, 0, PacketFate::Acked)]);
+    assert!(net.txs[1].frame.hops.is_empty());
+    // The same exchange as the contending protocol's, to the nanosecond.
+    let mut c = Net::on_line(MacKind::Contending, RATE, RANGE, 0.0, &[0.0, d], 1);
+    c.packet(0, S, R, 1024, &[]);
+    c.run_until(ns(20.0));
+    assert_eq!(c.sent(None), net.sent(None));
 }
 
 fn drop_first(net: &mut Net, kind: mauv::mac::FrameKind, at: NodeId) {
@@ -290,7 +313,7 @@ fn saturated_cycle_matches_the_closed_form() {
         net.saturate(S, R, 1024, &[]);
         net.run_until(ns(150.0));
         let x = x(rate, 1024, ta);
-        let by_hand = x.rts + x.cts1 + x.data + x.ack1 + 3 * x.g + ns(d / C);
+        let by_hand = x.rts + x.cts0 + x.bts + x.data + x.ack0 + 3 * x.g + ns(d / C);
         assert_eq!(linear::saturated_cycle(&net.timing, 1024, false, d).as_nanos(), by_hand);
         let rts = net.times(S, Rts);
         assert!(rts.len() > 10);

@@ -98,8 +98,10 @@ fn frame_sizes_follow_from_fields() {
     assert_eq!(b.bts, 8 * (39 + 8 + 2));
     assert_eq!(b.ack, 8 * (39 + 5 + 2));
     assert_eq!(b.data, 8 * (39 + 16 + 2) + PAYLOAD);
-    // The linear protocol's CTS and ACK carry one hop record (26 B) even direct.
+    // The linear protocol sends direct exchanges as the contending one
+    // does (bare CTS and ACK, a BTS); relayed ones carry hop records.
     let s = common::simulate(&common::experiment("single_link.ron"), &["mac.kind=linear", "output.trace=false"]);
-    assert_eq!(s.network.frame_bits.cts, 8 * (39 + 17 + 26 + 2));
-    assert_eq!(s.network.frame_bits.ack, 8 * (39 + 5 + 26 + 2));
+    assert_eq!(s.network.frame_bits.cts, 8 * (39 + 17 + 2));
+    assert_eq!(s.network.frame_bits.ack, 8 * (39 + 5 + 2));
+    assert!(s.network.frames_by_kind.bts > 0);
 }

@@ -40,8 +40,12 @@ impl Flavor {
     fn slotted(self) -> bool {
         self != Flavor::RtsCts
     }
-    fn bts(self) -> bool {
-        self == Flavor::Contending
+    /// Does an exchange send a BTS after its CTS? Contending always; the
+    /// linear protocol on its direct exchanges, which follow the
+    /// one-to-many contending protocol (DESIGN.md §6: relay when the
+    /// topology says so, otherwise contend directly).
+    fn bts(self, relayed: bool) -> bool {
+        self == Flavor::Contending || (self == Flavor::Linear && !relayed)
     }
     fn linear(self) -> bool {
         self == Flavor::Linear
@@ -167,10 +171,10 @@ impl Handshake {
         t.airtime(frame_bits(Rts, 0, 0)) + guard(t)
     }
 
-    /// Hop records carried by step `k` (linear CTS/ACK: one from D, two
-    /// from R).
-    fn hop_count(&self, kind: FrameKind, from: Who) -> usize {
-        match (self.flavor.linear(), kind, from) {
+    /// Hop records carried by step `k` (relayed linear CTS/ACK: one from
+    /// D, two from R; direct exchanges carry none, as in contending).
+    fn hop_count(&self, kind: FrameKind, from: Who, relayed: bool) -> usize {
+        match (self.flavor.linear() && relayed, kind, from) {
             (true, Cts | Ack, D) => 1,
             (true, Cts | Ack, _) => 2,
             _ => 0,
@@ -191,11 +195,12 @@ impl Handshake {
         let mut ex =
             Exchange { origin, final_dst, relay, seq, data_bits, created_ns: 0, t0, air: Vec::new(), busy: Vec::new() };
         let bts = t.airtime(frame_bits(FrameKind::Bts, 0, 0));
+        let relayed = relay.is_some();
         for &(kind, from, _) in ex.steps() {
-            let bits = frame_bits(kind, self.hop_count(kind, from), data_bits);
+            let bits = frame_bits(kind, self.hop_count(kind, from, relayed), data_bits);
             let a = t.airtime(bits);
             ex.air.push(a);
-            ex.busy.push(if self.flavor.bts() && kind == Cts { a + bts } else { a });
+            ex.busy.push(if self.flavor.bts(relayed) && kind == Cts { a + bts } else { a });
         }
         ex
     }
@@ -360,8 +365,10 @@ impl Handshake {
     /// Step `i` of the current exchange arrived: send the next one.
     fn advance(&mut self, ctx: &MacCtx, f: &Frame, i: usize, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
         let me = self.me();
-        let linear = self.flavor.linear();
         let part = self.part.as_mut().expect("advance within a part");
+        // Hop records (and their completeness check) belong to relayed
+        // linear exchanges; direct ones are plain contending exchanges.
+        let linear = self.flavor.linear() && part.ex.relay.is_some();
         let kind = part.ex.steps()[i].0;
         if kind == Data {
             part.ex.created_ns = f.created_ns;
@@ -425,7 +432,11 @@ impl Handshake {
         }
         self.core.suspend_backoff(out);
         let me_as = if ex.relay == Some(me) { R } else { D };
-        let hops = if self.flavor.linear() && me_as == D { vec![self.own_record(ctx)] } else { Vec::new() };
+        let hops = if self.flavor.linear() && ex.relay.is_some() && me_as == D {
+            vec![self.own_record(ctx)]
+        } else {
+            Vec::new()
+        };
         let frame = self.step_frame(ctx, &ex, step + 1, hops);
         let at = self.send_time(ctx, &ex, step + 1);
         self.part = Some(Part { ex, me_as, phase: Phase::Send { step: step + 1, overtime: false } });
@@ -479,7 +490,10 @@ impl Handshake {
             Some(Tx::Bcast) => self.core.finish(PacketFate::Sent, out),
             Some(Tx::Bts) => self.after_sent(ctx, out),
             Some(Tx::Step(k)) => {
-                let bts_follows = self.flavor.bts() && self.part.as_ref().is_some_and(|p| p.ex.steps()[k].0 == Cts);
+                let bts_follows = self
+                    .part
+                    .as_ref()
+                    .is_some_and(|p| self.flavor.bts(p.ex.relay.is_some()) && p.ex.steps()[k].0 == Cts);
                 if bts_follows {
                     let p = self.part.as_ref().expect("part");
                     let mut b = Frame::new(FrameKind::Bts, self.me(), BROADCAST);

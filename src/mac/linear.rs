@@ -39,9 +39,14 @@
 //!
 //! # Schedule (direct)
 //! With no usable relay (`relays` empty, or naming S or D) the exchange is
-//! the single-hop chain on the same grid: RTS at `t0`, CTS `[D]` at
-//! `t0 + T_RTS + g`, DATA at `+ T_CTS¹ + g`, ACK `[D]` at `+ T_DATA + g`,
-//! reservation end `+ T_ACK¹ + g`.
+//! the one-to-many contending protocol's, frame for frame (DESIGN.md §6:
+//! relay when the destination is far and a node lies on the way,
+//! otherwise contend directly): RTS at `t0`, CTS at `t0 + T_RTS + g`,
+//! BTS right after it, DATA at `+ T_CTS + T_BTS + g`, ACK at
+//! `+ T_DATA + g`, reservation end `+ T_ACK + g`, no hop records. So
+//! `mac.kind = linear` is the paper's multi-layer scheme: the topology
+//! rule (`topology`, or the formation's shape) picks, packet by packet,
+//! between the relay protocol and the contending one.
 //!
 //! # Timeouts (1 ns past the bound) and failures
 //! Each node waits for its next frame until the start of the step after
@@ -70,7 +75,8 @@
 //!
 //! # Saturated cycle
 //! Relayed: `C = 2·T_RTS + T_CTS¹ + T_CTS² + 2·T_DATA + T_ACK¹ + T_ACK² +
-//! 7·g + τ1`; direct: `C = T_RTS + T_CTS¹ + T_DATA + T_ACK¹ + 3·g + τ`;
+//! 7·g + τ1`; direct: the contending cycle
+//! `C = T_RTS + T_CTS + T_BTS + T_DATA + T_ACK + 3·g + τ`;
 //! `U = T_DATA / C` (delivered DATA airtime, counted once end to end, per
 //! simulated time) — [`saturated_cycle`], [`saturated_utilization`].
 
@@ -101,7 +107,8 @@ pub fn saturated_cycle(t: &MacTiming, payload_bits: u32, relayed: bool, first_ho
             + g * 7
             + tau
     } else {
-        air(Rts, 0, 0) + air(Cts, 1, 0) + air(Data, 0, payload_bits) + air(Ack, 1, 0) + g * 3 + tau
+        // A direct exchange is the contending protocol's.
+        super::contending::saturated_cycle(t, payload_bits, first_hop_m)
     }
 }
 
@@ -131,7 +138,10 @@ mod tests {
             + 7 * 1_000_000_000
             + 500_000_000;
         assert_eq!(saturated_cycle(&t, 1024, true, 750.0).as_nanos(), relayed);
-        let direct = 95_703_125 + 164_062_500 + 361_328_125 + 140_625_000 + 3_000_000_000 + 200_000_000;
+        // Direct = contending: bare CTS 464 b = 0.11328125 s, BTS 392 b,
+        // bare ACK 368 b = 0.08984375 s.
+        let direct =
+            95_703_125 + 113_281_250 + 95_703_125 + 361_328_125 + 89_843_750 + 3_000_000_000 + 200_000_000;
         assert_eq!(saturated_cycle(&t, 1024, false, 300.0).as_nanos(), direct);
         let u = saturated_utilization(&t, 1024, true, 750.0);
         assert!((u - 361_328_125.0 / relayed as f64).abs() < 1e-15);
