@@ -170,6 +170,15 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
 
     /// Remove and return the earliest item, advancing `now`.
     pub fn pop(&mut self) -> Option<(SimTime, Popped<E, K>)> {
+        if self.timers.is_empty() {
+            // No timer armed: the heap alone decides (the common case of
+            // network-only runs without handshakes, and of the benches).
+            let e = self.heap.pop()?;
+            self.popped += 1;
+            let time = unpack_time(e.key);
+            self.now = time;
+            return Some((time, Popped::Event(e.event)));
+        }
         let h = self.heap.peek().map(|e| e.key);
         let t = self.timers.peek().map(|(_, Reverse(k))| *k);
         let take_heap = match (h, t) {
