@@ -4,7 +4,11 @@
 //! when an event is scheduled, so simultaneous events run in the order they
 //! were scheduled (FIFO). There is no other tie-breaker.
 //!
-//! One-shot events (arrivals, ticks) live in a binary heap. Timers that are
+//! One-shot events (arrivals, ticks) live in binary heaps: a hot one, and
+//! a sparse one for events that are many but rarely the earliest (one per
+//! traffic source, scheduled far ahead), so that they do not deepen the
+//! heap every arrival goes through. Which heap an event sits in never
+//! changes when it runs: both share the sequence counter. Timers that are
 //! re-armed and cancelled all the time (one per node and timer kind) live in
 //! the `priority-queue` crate's keyed queue: re-arming is
 //! `change_priority`, cancelling is `remove`. `pop` takes whichever head is
@@ -74,6 +78,7 @@ pub enum Popped<E, K> {
 /// Event queue of one-shot events `E` and keyed timers `K`.
 pub struct EventQueue<E, K: Hash + Eq> {
     heap: BinaryHeap<Entry<E>>,
+    sparse: BinaryHeap<Entry<E>>,
     timers: PriorityQueue<K, Reverse<u128>, FixedHasher>,
     seq: u64,
     now: SimTime,
@@ -91,6 +96,7 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
     pub fn new() -> Self {
         EventQueue {
             heap: BinaryHeap::new(),
+            sparse: BinaryHeap::new(),
             timers: PriorityQueue::with_default_hasher(),
             seq: 0,
             now: SimTime::ZERO,
@@ -117,7 +123,7 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
 
     /// Pending one-shot events plus armed timers.
     pub fn len(&self) -> usize {
-        self.heap.len() + self.timers.len()
+        self.heap.len() + self.sparse.len() + self.timers.len()
     }
 
     /// True when nothing is pending.
@@ -139,6 +145,51 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
         self.heap.push(Entry { key: pack(time, seq), event });
     }
 
+    /// Schedule a one-shot event at `time` on the sparse heap: for events
+    /// of which many are pending but few are ever the earliest (a traffic
+    /// source's next packet). Ordering is exactly as [`EventQueue::schedule`].
+    pub fn schedule_sparse(&mut self, time: SimTime, event: E) {
+        assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
+        let seq = self.next_seq();
+        self.sparse.push(Entry { key: pack(time, seq), event });
+    }
+
+    /// Reserve `n` consecutive sequence numbers and return the first: a
+    /// caller that knows a batch of future events now, but schedules them
+    /// one at a time later (see [`EventQueue::schedule_reserved`]), keeps
+    /// the exact order they would have had if scheduled now.
+    pub fn reserve_seqs(&mut self, n: u64) -> u64 {
+        let s = self.seq;
+        self.seq += n;
+        s
+    }
+
+    /// Schedule `event` at `time` with a sequence number taken earlier from
+    /// [`EventQueue::reserve_seqs`] (each reserved number used at most
+    /// once). Panics if `time` is in the past or `seq` was never reserved.
+    pub fn schedule_reserved(&mut self, time: SimTime, seq: u64, event: E) {
+        assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
+        assert!(seq < self.seq, "sequence number {seq} was not reserved");
+        self.heap.push(Entry { key: pack(time, seq), event });
+    }
+
+    /// An event the caller holds off the queue, with a reserved sequence
+    /// number: if `(time, seq)` is earlier than every pending item, the
+    /// clock advances to `time` as if the event had been popped, and the
+    /// caller runs it now (returns true); otherwise nothing changes and the
+    /// caller schedules it with [`EventQueue::schedule_reserved`]. Saves a
+    /// push and a pop for a train of events that mostly run back to back.
+    pub fn advance_if_earliest(&mut self, time: SimTime, seq: u64) -> bool {
+        assert!(time >= self.now, "event run in the past: {time:?} < {:?}", self.now);
+        assert!(seq < self.seq, "sequence number {seq} was not reserved");
+        if self.head().is_some_and(|(k, _)| k < pack(time, seq)) {
+            return false;
+        }
+        self.popped += 1;
+        self.now = time;
+        true
+    }
+
     /// Arm (or re-arm) timer `key` to fire at `time`.
     pub fn set_timer(&mut self, key: K, time: SimTime) {
         assert!(time >= self.now, "timer set in the past: {time:?} < {:?}", self.now);
@@ -156,50 +207,58 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
         self.timers.get_priority(key).map(|Reverse(k)| unpack_time(*k))
     }
 
+    /// Key of the earliest pending item and where it is. An empty
+    /// structure reads as `u128::MAX`, a key no item has (its sequence
+    /// number would be the 2^64-th).
+    #[inline]
+    fn head(&self) -> Option<(u128, Lane)> {
+        let h = self.heap.peek().map_or(u128::MAX, |e| e.key);
+        let s = self.sparse.peek().map_or(u128::MAX, |e| e.key);
+        let t = self.timers.peek().map_or(u128::MAX, |(_, Reverse(k))| *k);
+        let (k, lane) = if h <= s && h <= t {
+            (h, Lane::Hot)
+        } else if s <= t {
+            (s, Lane::Sparse)
+        } else {
+            (t, Lane::Timer)
+        };
+        (k != u128::MAX).then_some((k, lane))
+    }
+
     /// Time of the earliest pending item.
     pub fn peek_time(&self) -> Option<SimTime> {
-        let h = self.heap.peek().map(|e| e.key);
-        let t = self.timers.peek().map(|(_, Reverse(k))| *k);
-        match (h, t) {
-            (Some(a), Some(b)) => Some(unpack_time(a.min(b))),
-            (Some(a), None) => Some(unpack_time(a)),
-            (None, Some(b)) => Some(unpack_time(b)),
-            (None, None) => None,
-        }
+        self.head().map(|(k, _)| unpack_time(k))
     }
 
     /// Remove and return the earliest item, advancing `now`.
     pub fn pop(&mut self) -> Option<(SimTime, Popped<E, K>)> {
-        if self.timers.is_empty() {
-            // No timer armed: the heap alone decides (the common case of
-            // network-only runs without handshakes, and of the benches).
+        if self.timers.is_empty() && self.sparse.is_empty() {
+            // The hot heap alone (and the benches' case).
             let e = self.heap.pop()?;
-            self.popped += 1;
             let time = unpack_time(e.key);
+            self.popped += 1;
             self.now = time;
             return Some((time, Popped::Event(e.event)));
         }
-        let h = self.heap.peek().map(|e| e.key);
-        let t = self.timers.peek().map(|(_, Reverse(k))| *k);
-        let take_heap = match (h, t) {
-            (Some(a), Some(b)) => a < b,
-            (Some(_), None) => true,
-            (None, Some(_)) => false,
-            (None, None) => return None,
-        };
+        let (key, lane) = self.head()?;
+        let time = unpack_time(key);
         self.popped += 1;
-        if take_heap {
-            let e = self.heap.pop().expect("peeked");
-            let time = unpack_time(e.key);
-            self.now = time;
-            Some((time, Popped::Event(e.event)))
-        } else {
-            let (k, Reverse(key)) = self.timers.pop().expect("peeked");
-            let time = unpack_time(key);
-            self.now = time;
-            Some((time, Popped::Timer(k)))
-        }
+        self.now = time;
+        let item = match lane {
+            Lane::Hot => Popped::Event(self.heap.pop().expect("peeked").event),
+            Lane::Sparse => Popped::Event(self.sparse.pop().expect("peeked").event),
+            Lane::Timer => Popped::Timer(self.timers.pop().expect("peeked").0),
+        };
+        Some((time, item))
     }
+}
+
+/// Which structure holds the head.
+#[derive(Clone, Copy)]
+enum Lane {
+    Hot,
+    Sparse,
+    Timer,
 }
 
 #[cfg(test)]
@@ -218,6 +277,82 @@ mod tests {
         for (i, item) in order[1..].iter().enumerate() {
             assert_eq!(*item, (SimTime(5), Popped::Event(i as u32)));
         }
+    }
+
+    #[test]
+    fn reserved_sequence_numbers_keep_the_order_of_reservation() {
+        // Two batches reserved in turn, scheduled late and out of order,
+        // pop as if every event had been scheduled at reservation time.
+        let mut q: EventQueue<u32, u8> = EventQueue::new();
+        let a = q.reserve_seqs(3);
+        q.schedule(SimTime(5), 100); // scheduled between the two batches
+        let b = q.reserve_seqs(2);
+        q.schedule_reserved(SimTime(5), b + 1, 21);
+        q.schedule_reserved(SimTime(5), a + 2, 12);
+        q.schedule_reserved(SimTime(4), b, 20);
+        q.schedule_reserved(SimTime(5), a, 10);
+        q.set_timer(1, SimTime(5)); // after everything reserved
+        let order: Vec<_> = std::iter::from_fn(|| q.pop()).collect();
+        let want = [
+            (SimTime(4), Popped::Event(20)),
+            (SimTime(5), Popped::Event(10)),
+            (SimTime(5), Popped::Event(12)),
+            (SimTime(5), Popped::Event(100)),
+            (SimTime(5), Popped::Event(21)),
+            (SimTime(5), Popped::Timer(1)),
+        ];
+        assert_eq!(order, want);
+    }
+
+    #[test]
+    fn an_event_held_off_the_queue_runs_only_when_it_is_the_earliest() {
+        let mut q: EventQueue<u32, u8> = EventQueue::new();
+        let a = q.reserve_seqs(2);
+        q.schedule(SimTime(10), 1);
+        // Same time, older sequence number: it goes first.
+        assert!(q.advance_if_earliest(SimTime(10), a));
+        assert_eq!((q.now(), q.popped()), (SimTime(10), 1));
+        assert_eq!(q.len(), 1);
+        // Same time, but the queued event was scheduled later than the
+        // reservation... and earlier time wins over everything.
+        q.set_timer(3, SimTime(12));
+        assert!(!q.advance_if_earliest(SimTime(13), a + 1));
+        assert_eq!((q.now(), q.popped()), (SimTime(10), 1));
+        assert_eq!(q.pop(), Some((SimTime(10), Popped::Event(1))));
+        assert!(!q.advance_if_earliest(SimTime(13), a + 1));
+        assert_eq!(q.pop(), Some((SimTime(12), Popped::Timer(3))));
+        assert!(q.advance_if_earliest(SimTime(13), a + 1));
+        assert_eq!((q.now(), q.popped()), (SimTime(13), 4));
+    }
+
+    #[test]
+    #[should_panic(expected = "not reserved")]
+    fn an_unreserved_sequence_number_is_refused() {
+        let mut q: EventQueue<u32, u8> = EventQueue::new();
+        let a = q.reserve_seqs(1);
+        q.schedule_reserved(SimTime(1), a + 1, 0);
+    }
+
+    #[test]
+    fn sparse_events_order_with_the_others_by_time_then_scheduling() {
+        let mut q: EventQueue<u32, u8> = EventQueue::new();
+        q.schedule_sparse(SimTime(7), 1);
+        q.schedule(SimTime(7), 2);
+        q.set_timer(9, SimTime(7));
+        q.schedule_sparse(SimTime(7), 3);
+        q.schedule_sparse(SimTime(2), 4);
+        q.schedule(SimTime(8), 5);
+        assert_eq!(q.len(), 6);
+        let order: Vec<_> = std::iter::from_fn(|| q.pop()).collect();
+        let want = [
+            (SimTime(2), Popped::Event(4)),
+            (SimTime(7), Popped::Event(1)),
+            (SimTime(7), Popped::Event(2)),
+            (SimTime(7), Popped::Timer(9)),
+            (SimTime(7), Popped::Event(3)),
+            (SimTime(8), Popped::Event(5)),
+        ];
+        assert_eq!(order, want);
     }
 
     #[test]

@@ -156,20 +156,38 @@ pub struct PerBrackets {
     bits: u32,
     gammas: Vec<f64>,
     pers: Vec<f64>,
+    /// For each 1/128-octave bucket of the positive `f64` bit patterns
+    /// from `gammas[0]`'s on, the first grid index at or above the
+    /// bucket's lowest value (the grid step is 21 buckets wide, so the
+    /// answer is that index or the next).
+    lut: Vec<u8>,
+    /// Bucket of `gammas[0]`.
+    bucket0: u64,
 }
+
+/// Low bits of an `f64` below the bucket (1/128 octave: 7 mantissa bits kept).
+const BUCKET_SHIFT: u32 = 52 - 7;
 
 impl PerBrackets {
     /// The brackets of `bits`-bit frames under `budget`.
     pub fn new(budget: &LinkBudget, bits: u32) -> PerBrackets {
         let gammas: Vec<f64> = (-40..=80).map(|k| from_db(k as f64 * 0.5)).collect();
         let pers = gammas.iter().map(|&g| budget.packet_error(g, bits)).collect();
-        PerBrackets { bits, gammas, pers }
+        let bucket0 = gammas[0].to_bits() >> BUCKET_SHIFT;
+        let last = gammas[gammas.len() - 1].to_bits() >> BUCKET_SHIFT;
+        let lut = (bucket0..=last)
+            .map(|b| {
+                let lowest = f64::from_bits(b << BUCKET_SHIFT);
+                gammas.iter().position(|&g| g >= lowest).unwrap_or(gammas.len() - 1) as u8
+            })
+            .collect();
+        PerBrackets { bits, gammas, pers, lut, bucket0 }
     }
 
     /// The first grid index `k` with `g_k ≥ gamma` (the grid's length if
-    /// none). A guess from the bits of `gamma` (the exponent and the
-    /// mantissa read as a linear fraction: log2 within 0.09) lands within
-    /// a step of the answer, and comparisons settle it exactly.
+    /// none). Positive `f64`s order as their bit patterns, so the bucket
+    /// table gives the answer or the index below it, and one comparison
+    /// settles it exactly.
     fn bracket(&self, gamma: f64) -> usize {
         let n = self.gammas.len();
         // NaN and everything at or below the first grid point.
@@ -179,16 +197,9 @@ impl PerBrackets {
         if gamma > self.gammas[n - 1] {
             return n;
         }
-        let bits = gamma.to_bits();
-        let exp = ((bits >> 52) & 0x7ff) as f64 - 1023.0;
-        let frac = (bits & ((1u64 << 52) - 1)) as f64 / (1u64 << 52) as f64;
-        // Grid: g_k = 10^((k − 40)/20), i.e. k = 40 + 20 log10(g) = 40 + 6.0206 log2(g).
-        let guess = 40.0 + 6.020_599_913_279_624 * (exp + frac);
-        let mut k = (guess.max(0.0) as usize).min(n - 1);
-        while k > 0 && self.gammas[k - 1] >= gamma {
-            k -= 1;
-        }
-        while k < n && self.gammas[k] < gamma {
+        let b = (gamma.to_bits() >> BUCKET_SHIFT) - self.bucket0;
+        let mut k = self.lut[b as usize] as usize;
+        while self.gammas[k] < gamma {
             k += 1;
         }
         k
@@ -270,6 +281,13 @@ mod tests {
         for &g in &t.gammas.clone() {
             for x in [g, f64::from_bits(g.to_bits() - 1), f64::from_bits(g.to_bits() + 1)] {
                 assert_eq!(t.bracket(x), t.gammas.partition_point(|&y| y < x));
+            }
+        }
+        // On every bucket edge of the lookup table.
+        for i in 0..t.lut.len() as u64 {
+            let edge = (t.bucket0 + i) << BUCKET_SHIFT;
+            for x in [f64::from_bits(edge), f64::from_bits(edge - 1), f64::from_bits(edge + 1)] {
+                assert_eq!(t.bracket(x), t.gammas.partition_point(|&y| y < x), "bucket {i}");
             }
         }
     }

@@ -64,6 +64,9 @@ struct NetNode {
     last_data: Option<u64>,
     /// The modem is dead from this time on (a fault).
     silenced_from: Option<SimTime>,
+    /// The order of this node's last arrival train (see
+    /// `transmit::sort_train`): static senders repeat it.
+    train_order: Vec<u32>,
 }
 
 impl NetNode {
@@ -78,6 +81,14 @@ struct TxSlot {
     bits: u32,
     /// Arrivals still to end, plus one for the sender's own TxEnd.
     pending: u32,
+    /// The arrival ends still to come, sorted by (end, sequence offset):
+    /// only the next one is on the queue, so the heap holds one entry per
+    /// frame in flight instead of one per receiver.
+    train: Vec<(SimTime, u64, NodeId)>,
+    /// Index of the arrival end on the queue.
+    next: u32,
+    /// First of the sequence numbers reserved for the train.
+    seq_base: u64,
 }
 
 /// The network and its event queue.
@@ -102,6 +113,8 @@ pub struct Network {
     stats: Stats,
     bins: Vec<Bin>,
     bin: SimDuration,
+    /// The bin counted last: `[start, end)` in ns and its index.
+    bin_at: (u64, u64, usize),
     end: SimTime,
     rx_power_w: f64,
     idle_power_w: f64,
@@ -111,8 +124,8 @@ pub struct Network {
     /// Receiver culling for large populations (`None`: visit everyone).
     grid: Option<SpatialGrid>,
     candidates: Vec<NodeId>,
-    /// Per link: last distance and its gain.
-    gain_cache: pairs::PairCache<(f64, f64)>,
+    /// Per link: last delay's bits (s), the delay rounded, and the gain.
+    gain_cache: pairs::PairCache<(u64, SimDuration, f64)>,
     /// Per link: (received power bits, frame bits, noise-only PER).
     per_cache: pairs::PairCache<(u64, u32, f64)>,
     /// Packet-error brackets per frame size.
@@ -121,6 +134,10 @@ pub struct Network {
     heard: Option<Vec<Heard>>,
     /// Emptied action buffers, reused by the MAC calls.
     action_pool: Vec<Vec<MacAction>>,
+    /// Emptied arrival trains, reused by the transmissions.
+    train_pool: Vec<Vec<(SimTime, u64, NodeId)>>,
+    /// Scratch train for the sort.
+    train_scratch: Vec<(SimTime, u64, NodeId)>,
     /// Scratch list of nodes in range (traffic to a random neighbour).
     in_range: Vec<NodeId>,
 }
@@ -158,6 +175,7 @@ impl Network {
                 rx_time: SimDuration::ZERO,
                 last_data: None,
                 silenced_from: None,
+                train_order: Vec::new(),
             });
         }
         let nbins = (setup.end.as_nanos() / setup.bin.as_nanos().max(1) + 1) as usize;
@@ -187,6 +205,7 @@ impl Network {
             stats: Stats::default(),
             bins: vec![Bin::default(); nbins],
             bin: setup.bin,
+            bin_at: (1, 0, 0),
             end: setup.end,
             rx_power_w: setup.modem.rx_power_w,
             idle_power_w: setup.modem.idle_power_w,
@@ -194,11 +213,13 @@ impl Network {
             error: None,
             grid: None,
             candidates: Vec::new(),
-            gain_cache: pairs::PairCache::new(n, (f64::NAN, 0.0)),
+            gain_cache: pairs::PairCache::new(n, (f64::NAN.to_bits(), SimDuration::ZERO, 0.0)),
             per_cache: pairs::PairCache::new(n, (u64::MAX, 0, 0.0)),
             per_brackets: Vec::new(),
             heard: None,
             action_pool: Vec::new(),
+            train_pool: Vec::new(),
+            train_scratch: Vec::new(),
             in_range: Vec::new(),
         };
         let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
@@ -215,7 +236,7 @@ impl Network {
                 }
                 Arrivals::Saturated => setup.traffic_start,
             };
-            net.queue.schedule(first, Event::Traffic { source: i as u32 });
+            net.queue.schedule_sparse(first, Event::Traffic { source: i as u32 });
         }
         net
     }
@@ -271,9 +292,19 @@ impl Network {
     }
 
     fn bin_of(&mut self, t: SimTime) -> &mut Bin {
-        let i = (t.as_nanos() / self.bin.as_nanos().max(1)) as usize;
+        let ns = t.as_nanos();
+        let (lo, hi, i) = self.bin_at;
+        if lo <= ns && ns < hi {
+            return &mut self.bins[i];
+        }
+        // Time moves forward: the division runs once per bin, not per count.
+        let w = self.bin.as_nanos().max(1);
         let last = self.bins.len() - 1;
-        &mut self.bins[i.min(last)]
+        let k = ((ns / w) as usize).min(last);
+        let lo = k as u64 * w;
+        let hi = if k == last { u64::MAX } else { lo + w };
+        self.bin_at = (lo, hi, k);
+        &mut self.bins[k]
     }
 
     /// The time series bins.
@@ -284,7 +315,13 @@ impl Network {
     /// Handle one network event at `now`.
     pub fn handle_event(&mut self, now: SimTime, ev: Event) {
         match ev {
-            Event::ArrivalEnd { rx, tx } => self.arrival_end(now, rx, tx),
+            Event::ArrivalEnd { rx, tx } => {
+                let next = self.advance_train(tx);
+                self.arrival_end(now, rx, tx);
+                if let Some((end, seq, r)) = next {
+                    self.queue.schedule_reserved(end, seq, Event::ArrivalEnd { rx: r, tx });
+                }
+            }
             Event::TxEnd { node, tx } => {
                 self.release(tx);
                 self.mac_input(now, node, MacInput::TxDone);
@@ -352,7 +389,9 @@ impl Network {
         let slot = self.txs[tx as usize].as_mut().expect("live tx");
         slot.pending -= 1;
         if slot.pending == 0 {
-            self.txs[tx as usize] = None;
+            if let Some(done) = self.txs[tx as usize].take() {
+                self.train_pool.push(done.train);
+            }
             self.free.push(tx);
         }
     }
@@ -376,12 +415,38 @@ impl Network {
                 progress(t);
             }
             match item {
+                Popped::Event(Event::ArrivalEnd { rx, tx }) => self.run_train(t, rx, tx, end, progress),
                 Popped::Event(Event::External(k)) => external(self, t, k),
                 Popped::Event(e) => self.handle_event(t, e),
                 Popped::Timer(key) => self.handle_timer(t, key),
             }
         }
         now
+    }
+}
+
+impl Network {
+    /// Run the arrival end of `tx` at `rx` popped at `t`, and the train's
+    /// next ones for as long as each is the earliest item (and within
+    /// `end`): the same order as popping each from the queue, without the
+    /// push and pop. The first one that is not earliest goes on the queue.
+    fn run_train(&mut self, t: SimTime, rx: NodeId, tx: u32, end: SimTime, progress: &mut dyn FnMut(SimTime)) {
+        let (mut t, mut rx) = (t, rx);
+        loop {
+            // The slot stays live until its last arrival has been decided.
+            let next = self.advance_train(tx);
+            self.arrival_end(t, rx, tx);
+            let Some((t_next, seq, r)) = next else { return };
+            if t_next <= end && self.error.is_none() && self.queue.advance_if_earliest(t_next, seq) {
+                if self.queue.popped() % 4096 == 0 {
+                    progress(t_next);
+                }
+                (t, rx) = (t_next, r);
+            } else {
+                self.queue.schedule_reserved(t_next, seq, Event::ArrivalEnd { rx: r, tx });
+                return;
+            }
+        }
     }
 }
 

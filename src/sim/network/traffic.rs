@@ -42,7 +42,7 @@ impl Network {
         };
         if let Some(t) = next {
             if t <= self.end {
-                self.queue.schedule(t, Event::Traffic { source });
+                self.queue.schedule_sparse(t, Event::Traffic { source });
             }
         }
         self.in_range = in_range;
@@ -118,7 +118,7 @@ impl Network {
         }
         if let Some(src) = self.saturated_of_node[n as usize] {
             if now < self.end {
-                self.queue.schedule(now, Event::Traffic { source: src });
+                self.queue.schedule_sparse(now, Event::Traffic { source: src });
             }
         }
     }

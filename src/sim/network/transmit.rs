@@ -11,16 +11,18 @@ use crate::mac::{Frame, FrameKind, MacInput};
 use crate::phy::{decide_with, needs_draw, LossReason, PerBrackets, RxOutcome};
 
 impl Network {
-    /// Linear channel gain `10^(−loss/10)` over `d` metres from `a` to `b`,
-    /// cached per pair while the distance stays bit-identical (static nodes).
-    fn gain(&mut self, a: NodeId, b: NodeId, d: f64) -> f64 {
+    /// The delay `tau_s` rounded to the nanosecond, and the linear channel
+    /// gain `10^(−loss/10)` over `d = c·tau_s` metres from `a` to `b`;
+    /// cached per pair while the delay stays bit-identical (static nodes).
+    fn link(&mut self, a: NodeId, b: NodeId, tau_s: f64, d: f64) -> (SimDuration, f64) {
         let slot = self.gain_cache.slot(a, b);
-        if slot.0.to_bits() == d.to_bits() {
-            return slot.1;
+        if slot.0 == tau_s.to_bits() {
+            return (slot.1, slot.2);
         }
+        let delay = SimDuration::from_secs_f64_trusted(tau_s);
         let g = from_db(-self.channel.path_loss_db(d, self.modem.carrier_khz));
-        *slot = (d, g);
-        g
+        *slot = (tau_s.to_bits(), delay, g);
+        (delay, g)
     }
 
     /// The power level of a frame `f` that node `n` sends now.
@@ -64,7 +66,9 @@ impl Network {
         self.nodes[n as usize].tx_until = now + airtime;
         if self.nodes[n as usize].silent(now) {
             // A dead modem: the MAC believes it sent, nobody hears it.
-            self.txs[slot_id as usize] = Some(TxSlot { frame: f, uid: u64::MAX, bits, pending: 1 });
+            let train = Vec::new();
+            self.txs[slot_id as usize] =
+                Some(TxSlot { frame: f, uid: u64::MAX, bits, pending: 1, train, next: 0, seq_base: 0 });
             self.queue.schedule(now + airtime, Event::TxEnd { node: n, tx: slot_id });
             return;
         }
@@ -99,6 +103,8 @@ impl Network {
         let mut pending = 1u32;
         let dst = f.dst;
         let mut dst_reached = false;
+        let mut train = self.train_pool.pop().unwrap_or_default();
+        train.clear();
         let mut cands = std::mem::take(&mut self.candidates);
         match &self.grid {
             Some(g) => g.candidates(p_s, &mut cands),
@@ -123,11 +129,11 @@ impl Network {
                 continue;
             }
             dst_reached |= r == dst;
-            let gain = self.gain(n, r, d);
+            let (delay, gain) = self.link(n, r, tau, d);
             let signal = self.budget.rx_power_gain(level, gain);
-            let start = now + SimDuration::from_secs_f64_trusted(tau);
+            let start = now + delay;
             self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
-            self.queue.schedule(start + airtime, Event::ArrivalEnd { rx: r, tx: slot_id });
+            train.push((start + airtime, train.len() as u64, r));
             self.stats.audience += 1;
             self.stats.in_flight += 1;
             pending += 1;
@@ -140,10 +146,31 @@ impl Network {
             self.bin_of(now).lost[LossReason::OutOfRange.index()] += 1;
             self.rec.rx(now, dst, uid, &f, bits, RxOutcome::Lost(LossReason::OutOfRange));
         }
-        self.txs[slot_id as usize] = Some(TxSlot { frame: f, uid, bits, pending });
+        // The arrival ends take the sequence numbers they would have taken
+        // if each were scheduled here, in audience order: the queue pops
+        // them exactly as if they were all on it.
+        let seq_base = self.queue.reserve_seqs(train.len() as u64);
+        sort_train(&mut self.nodes[n as usize].train_order, &mut train, &mut self.train_scratch);
+        if let Some(&(end, k, r)) = train.first() {
+            self.queue.schedule_reserved(end, seq_base + k, Event::ArrivalEnd { rx: r, tx: slot_id });
+        }
+        self.txs[slot_id as usize] = Some(TxSlot { frame: f, uid, bits, pending, train, next: 0, seq_base });
         self.queue.schedule(now + airtime, Event::TxEnd { node: n, tx: slot_id });
     }
 
+    /// The arrival end of `tx` at the head of its train has run: the next
+    /// one, `(end, sequence number, receiver)`, now heads the train. The
+    /// caller runs it at once or puts it on the queue.
+    pub(super) fn advance_train(&mut self, tx: u32) -> Option<(SimTime, u64, NodeId)> {
+        let slot = self.txs[tx as usize].as_mut().expect("live tx");
+        slot.next += 1;
+        let &(end, k, r) = slot.train.get(slot.next as usize)?;
+        Some((end, slot.seq_base + k, r))
+    }
+
+    /// Decide the arrival of `tx` at `rx` that ends `now`. The caller then
+    /// advances the train (see [`Network::advance_train`]): the slot stays
+    /// live while arrivals are pending.
     pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32) {
         self.stats.in_flight -= 1;
         let node = &mut self.nodes[rx as usize];
@@ -217,5 +244,61 @@ impl Network {
             }
         }
         self.release(tx);
+    }
+}
+
+/// Sort an arrival train by (end, sequence offset). `order` is the
+/// permutation that sorted the sender's previous train: when it sorts this
+/// one too (a static sender, the same audience), applying it costs one
+/// pass instead of a sort; otherwise the train is sorted and `order`
+/// remembered. The second field of each entry is its index before sorting.
+fn sort_train(
+    order: &mut Vec<u32>,
+    train: &mut Vec<(SimTime, u64, NodeId)>,
+    scratch: &mut Vec<(SimTime, u64, NodeId)>,
+) {
+    let key = |e: &(SimTime, u64, NodeId)| (e.0, e.1);
+    if order.len() == train.len() {
+        scratch.clear();
+        scratch.extend(order.iter().map(|&i| train[i as usize]));
+        if scratch.windows(2).all(|w| key(&w[0]) < key(&w[1])) {
+            std::mem::swap(train, scratch);
+            return;
+        }
+    }
+    train.sort_unstable_by_key(key);
+    order.clear();
+    order.extend(train.iter().map(|e| e.1 as u32));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entry(end: u64, k: u64) -> (SimTime, u64, NodeId) {
+        (SimTime(end), k, k as NodeId + 10)
+    }
+
+    #[test]
+    fn a_remembered_order_is_reused_only_while_it_sorts() {
+        let mut order = Vec::new();
+        let mut scratch = Vec::new();
+        let mut t = vec![entry(30, 0), entry(10, 1), entry(20, 2), entry(10, 3)];
+        sort_train(&mut order, &mut t, &mut scratch);
+        assert_eq!(t, vec![entry(10, 1), entry(10, 3), entry(20, 2), entry(30, 0)]);
+        assert_eq!(order, vec![1, 3, 2, 0]);
+        // The same shape again: the remembered order sorts it.
+        let mut t = vec![entry(31, 0), entry(11, 1), entry(21, 2), entry(12, 3)];
+        sort_train(&mut order, &mut t, &mut scratch);
+        assert_eq!(t, vec![entry(11, 1), entry(12, 3), entry(21, 2), entry(31, 0)]);
+        // Receivers moved: the order no longer sorts, a real sort does.
+        let mut t = vec![entry(5, 0), entry(11, 1), entry(21, 2), entry(12, 3)];
+        sort_train(&mut order, &mut t, &mut scratch);
+        assert_eq!(t, vec![entry(5, 0), entry(11, 1), entry(12, 3), entry(21, 2)]);
+        assert_eq!(order, vec![0, 1, 3, 2]);
+        // Another audience size: sorted afresh.
+        let mut t = vec![entry(9, 0), entry(3, 1)];
+        sort_train(&mut order, &mut t, &mut scratch);
+        assert_eq!(t, vec![entry(3, 1), entry(9, 0)]);
     }
 }
