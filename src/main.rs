@@ -59,7 +59,8 @@ enum Command {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Validate a scenario file without running it.
+    /// Validate a scenario file, or a sweep file (its base and every grid
+    /// point), without running it.
     Check {
         /// Scenario file (.ron).
         scenario: PathBuf,
@@ -192,6 +193,10 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
         Command::Merge { dirs, out } => {
             let n = mauv::sweep::merge(&dirs, &out)?;
             println!("merged {n} runs into {}", out.join("results.csv").display());
+            Ok(())
+        }
+        Command::Check { scenario, set } if mauv::scenario::is_sweep_file(&scenario)? => {
+            println!("{}", mauv::sweep::check_sweep(&scenario, &set)?);
             Ok(())
         }
         Command::Check { scenario, set } => {

@@ -121,6 +121,37 @@ fn bad_sweep_files_exit_2() {
 }
 
 #[test]
+fn check_builds_every_grid_point_of_a_sweep_without_running_it() {
+    let t = common::tempdir("sweep-check");
+    let spec = write_sweep(&t, "");
+    let o = common::mauv(&["check", spec.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("12 runs (4 grid points × 3 seeds)"), "{out}");
+    // A grid value that no scenario accepts: exit 2, naming the run, its
+    // overrides and the field; nothing is written.
+    let spec = write_sweep(&t, ", \"-1.0\"");
+    let o = common::mauv(&["check", spec.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("run 6 (mac.ack=true, traffic.rate_hz=-1.0)"), "{err}");
+    assert!(err.contains("traffic.rate_hz"), "{err}");
+    // An override from the command line reaches every point.
+    let spec = write_sweep(&t, "");
+    let o = common::mauv(&["check", spec.to_str().unwrap(), "--set", "duration_s=-5.0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("duration_s"));
+    assert!(!t.join("out").exists());
+    // The shipped sweeps check.
+    for f in ["mac_sweep.ron", "mac_compare.ron", "mac_rbf_matrix.ron"] {
+        let p = common::root().join("experiments").join(f);
+        let o = common::mauv(&["check", p.to_str().unwrap()]);
+        assert!(o.status.success(), "{f}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    fs::remove_dir_all(&t).ok();
+}
+
+#[test]
 fn mac_compare_runs_as_one_command_with_table_and_plots() {
     let t = common::tempdir("mac-compare");
     let out = t.join("o");

@@ -17,4 +17,4 @@
 mod plots;
 mod runner;
 
-pub use runner::{merge, run_sweep, Manifest, RunRecord, SweepOptions};
+pub use runner::{check_sweep, merge, run_sweep, Manifest, RunRecord, SweepOptions};

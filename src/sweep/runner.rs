@@ -259,6 +259,35 @@ fn write_tables(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) -> Resu
     Ok(())
 }
 
+/// `mauv check` on a sweep file: the spec, its base with the fixed sets
+/// and `sets`, and every grid point must build a valid scenario (seeds
+/// change nothing that is validated, so each point is built once). Runs
+/// nothing; the error names the run and its overrides.
+pub fn check_sweep(path: &Path, sets: &[String]) -> Result<String, Error> {
+    let (mut spec, _) = load_spec(path)?;
+    spec.set.extend(sets.iter().cloned());
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
+    let base = Source::load(&base_path)?;
+    let m = manifest(&spec);
+    let per_point = spec.seeds.len().max(1);
+    for run in m.runs.iter().step_by(per_point) {
+        scenario_of(&base, &spec, run).map_err(|e| {
+            let point: Vec<String> = run.params.iter().map(|(p, v)| format!("{p}={v}")).collect();
+            let at = if point.is_empty() { String::new() } else { format!(" ({})", point.join(", ")) };
+            Error::Input(format!("{}: run {}{at}: {e}", path.display(), run.id))
+        })?;
+    }
+    Ok(format!(
+        "{}: ok — sweep `{}` over {}, {} runs ({} grid points × {} seeds)",
+        path.display(),
+        spec.name,
+        base_path.display(),
+        m.runs.len(),
+        m.runs.len() / per_point,
+        spec.seeds.len()
+    ))
+}
+
 /// `mauv sweep`: run (the shard of) a sweep into a directory; returns the
 /// directory and the number of runs now present there.
 pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, usize), Error> {
