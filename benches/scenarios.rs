@@ -30,6 +30,9 @@ fn scenarios(c: &mut Criterion) {
     g.bench_function("ns3_star_aloha_10000s", |b| {
         b.iter(|| black_box(run("ns3_star_aloha.ron", &s(&["duration_s=10000.0"]))))
     });
+    // One lap of three REMUS 100 with the network, RBF compensation on
+    // (`mauv run` adds the comparison run without it: a second such run).
+    g.bench_function("round_curve_one_lap", |b| b.iter(|| black_box(run("round_curve.ron", &[]))));
     g.bench_function("large_team_100_vehicles_100s", |b| {
         b.iter(|| black_box(run("large_team.ron", &s(&["duration_s=100.0"]))))
     });

@@ -3,6 +3,7 @@
 
 mod digest;
 mod hash;
+mod heap;
 mod queue;
 mod rng;
 mod time;

@@ -4,7 +4,7 @@
 //! when an event is scheduled, so simultaneous events run in the order they
 //! were scheduled (FIFO). There is no other tie-breaker.
 //!
-//! One-shot events (arrivals, ticks) live in binary heaps: a hot one, and
+//! One-shot events (arrivals, ticks) live in 4-ary heaps: a hot one, and
 //! a sparse one for events that are many but rarely the earliest (one per
 //! traffic source, scheduled far ahead), so that they do not deepen the
 //! heap every arrival goes through. Which heap an event sits in never
@@ -15,13 +15,13 @@
 //! earlier; both share one sequence counter, so ties across the two
 //! structures are FIFO as well.
 
-use std::cmp::{Ordering, Reverse};
+use std::cmp::Reverse;
 use std::collections::hash_map::DefaultHasher;
-use std::collections::BinaryHeap;
 use std::hash::{BuildHasherDefault, Hash};
 
 use priority_queue::PriorityQueue;
 
+use super::heap::QuadHeap;
 use super::SimTime;
 
 /// Fixed-key hasher: the keyed queue only looks keys up, it is never
@@ -29,14 +29,9 @@ use super::SimTime;
 /// identical from run to run.
 type FixedHasher = BuildHasherDefault<DefaultHasher>;
 
-/// A heap entry. `(time, seq)` is packed into one `u128` (time in the
-/// high half), so ordering is a single wide comparison: measured about 1.5x
-/// faster than comparing the tuple (see `benches/kernel.rs`).
-struct Entry<E> {
-    key: u128,
-    event: E,
-}
-
+/// `(time, seq)` packed into one `u128` (time in the high half), so that
+/// ordering is a single wide comparison: measured about 1.5x faster than
+/// comparing the tuple (see `benches/kernel.rs`).
 #[inline]
 fn pack(time: SimTime, seq: u64) -> u128 {
     ((time.as_nanos() as u128) << 64) | seq as u128
@@ -45,25 +40,6 @@ fn pack(time: SimTime, seq: u64) -> u128 {
 #[inline]
 fn unpack_time(key: u128) -> SimTime {
     SimTime((key >> 64) as u64)
-}
-
-impl<E> PartialEq for Entry<E> {
-    fn eq(&self, other: &Self) -> bool {
-        self.key == other.key
-    }
-}
-impl<E> Eq for Entry<E> {}
-impl<E> PartialOrd for Entry<E> {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl<E> Ord for Entry<E> {
-    /// Reversed, so that `BinaryHeap` (a max-heap) pops the earliest.
-    #[inline]
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.key.cmp(&self.key)
-    }
 }
 
 /// What [`EventQueue::pop`] returns.
@@ -77,26 +53,26 @@ pub enum Popped<E, K> {
 
 /// Event queue of one-shot events `E` and keyed timers `K`.
 pub struct EventQueue<E, K: Hash + Eq> {
-    heap: BinaryHeap<Entry<E>>,
-    sparse: BinaryHeap<Entry<E>>,
+    heap: QuadHeap<E>,
+    sparse: QuadHeap<E>,
     timers: PriorityQueue<K, Reverse<u128>, FixedHasher>,
     seq: u64,
     now: SimTime,
     popped: u64,
 }
 
-impl<E, K: Hash + Eq> Default for EventQueue<E, K> {
+impl<E: Copy, K: Hash + Eq> Default for EventQueue<E, K> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<E, K: Hash + Eq> EventQueue<E, K> {
+impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
     /// An empty queue at time zero.
     pub fn new() -> Self {
         EventQueue {
-            heap: BinaryHeap::new(),
-            sparse: BinaryHeap::new(),
+            heap: QuadHeap::new(),
+            sparse: QuadHeap::new(),
             timers: PriorityQueue::with_default_hasher(),
             seq: 0,
             now: SimTime::ZERO,
@@ -142,7 +118,7 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
     pub fn schedule(&mut self, time: SimTime, event: E) {
         assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
         let seq = self.next_seq();
-        self.heap.push(Entry { key: pack(time, seq), event });
+        self.heap.push(pack(time, seq), event);
     }
 
     /// Schedule a one-shot event at `time` on the sparse heap: for events
@@ -151,7 +127,7 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
     pub fn schedule_sparse(&mut self, time: SimTime, event: E) {
         assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
         let seq = self.next_seq();
-        self.sparse.push(Entry { key: pack(time, seq), event });
+        self.sparse.push(pack(time, seq), event);
     }
 
     /// Reserve `n` consecutive sequence numbers and return the first: a
@@ -170,7 +146,7 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
     pub fn schedule_reserved(&mut self, time: SimTime, seq: u64, event: E) {
         assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
         assert!(seq < self.seq, "sequence number {seq} was not reserved");
-        self.heap.push(Entry { key: pack(time, seq), event });
+        self.heap.push(pack(time, seq), event);
     }
 
     /// An event the caller holds off the queue, with a reserved sequence
@@ -212,8 +188,8 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
     /// number would be the 2^64-th).
     #[inline]
     fn head(&self) -> Option<(u128, Lane)> {
-        let h = self.heap.peek().map_or(u128::MAX, |e| e.key);
-        let s = self.sparse.peek().map_or(u128::MAX, |e| e.key);
+        let h = self.heap.peek_key().unwrap_or(u128::MAX);
+        let s = self.sparse.peek_key().unwrap_or(u128::MAX);
         let t = self.timers.peek().map_or(u128::MAX, |(_, Reverse(k))| *k);
         let (k, lane) = if h <= s && h <= t {
             (h, Lane::Hot)
@@ -234,19 +210,19 @@ impl<E, K: Hash + Eq> EventQueue<E, K> {
     pub fn pop(&mut self) -> Option<(SimTime, Popped<E, K>)> {
         if self.timers.is_empty() && self.sparse.is_empty() {
             // The hot heap alone (and the benches' case).
-            let e = self.heap.pop()?;
-            let time = unpack_time(e.key);
+            let (key, event) = self.heap.pop()?;
+            let time = unpack_time(key);
             self.popped += 1;
             self.now = time;
-            return Some((time, Popped::Event(e.event)));
+            return Some((time, Popped::Event(event)));
         }
         let (key, lane) = self.head()?;
         let time = unpack_time(key);
         self.popped += 1;
         self.now = time;
         let item = match lane {
-            Lane::Hot => Popped::Event(self.heap.pop().expect("peeked").event),
-            Lane::Sparse => Popped::Event(self.sparse.pop().expect("peeked").event),
+            Lane::Hot => Popped::Event(self.heap.pop().expect("peeked").1),
+            Lane::Sparse => Popped::Event(self.sparse.pop().expect("peeked").1),
             Lane::Timer => Popped::Timer(self.timers.pop().expect("peeked").0),
         };
         Some((time, item))

@@ -9,7 +9,7 @@ use crate::net::topology::TopologyConfig;
 use crate::phy::{CollisionModel, ModemParams};
 
 /// One-shot events of the network.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 pub enum Event {
     /// A frame's arrival at `rx` ends: decide it.
     ArrivalEnd {
