@@ -48,8 +48,24 @@ use crate::phy::{CollisionModel, LinkBudget, ModemParams, RxState};
 use super::record::Recorder;
 use stats::Stats;
 
-struct NetNode {
+/// Where a node is and whether its modem works: what every transmission
+/// reads of each candidate receiver, kept apart from the rest of the node
+/// (one cache line each) so that visiting hundreds of candidates stays in
+/// cache.
+#[derive(Clone, Copy, Debug)]
+struct Placement {
     kin: Kinematics,
+    /// The modem is dead from this time on (a fault); `u64::MAX` ns: never.
+    silenced_from: SimTime,
+}
+
+impl Placement {
+    fn silent(&self, now: SimTime) -> bool {
+        now >= self.silenced_from
+    }
+}
+
+struct NetNode {
     rx: RxState,
     mac: Box<dyn Mac>,
     mac_rng: StreamRng,
@@ -62,17 +78,9 @@ struct NetNode {
     rx_time: SimDuration,
     /// (final destination, seq) of the last DATA this node originated.
     last_data: Option<u64>,
-    /// The modem is dead from this time on (a fault).
-    silenced_from: Option<SimTime>,
     /// The order of this node's last arrival train (see
     /// `transmit::sort_train`): static senders repeat it.
     train_order: Vec<u32>,
-}
-
-impl NetNode {
-    fn silent(&self, now: SimTime) -> bool {
-        self.silenced_from.is_some_and(|t| now >= t)
-    }
 }
 
 struct TxSlot {
@@ -96,6 +104,8 @@ pub struct Network {
     /// The queue (shared with the owner for external events).
     pub queue: EventQueue<Event, u64>,
     nodes: Vec<NetNode>,
+    /// Per node: position and modem state (see [`Placement`]).
+    place: Vec<Placement>,
     txs: Vec<Option<TxSlot>>,
     free: Vec<u32>,
     next_uid: u64,
@@ -158,12 +168,13 @@ impl Network {
         let budget = LinkBudget::new(setup.modem, setup.channel);
         let n = setup.nodes.len();
         let mut nodes = Vec::with_capacity(n);
+        let mut place = Vec::with_capacity(n);
         let per_node = setup.nodes.into_iter().zip(setup.macs).zip(setup.mac_rngs).zip(setup.decode_rngs);
         for ((((kin, mac), mac_rng), decode_rng), (policy, prng)) in
             per_node.zip(setup.power.into_iter().zip(setup.power_rngs))
         {
+            place.push(Placement { kin, silenced_from: SimTime(u64::MAX) });
             nodes.push(NetNode {
-                kin,
                 rx: RxState::default(),
                 mac,
                 mac_rng,
@@ -174,7 +185,6 @@ impl Network {
                 tx_time: SimDuration::ZERO,
                 rx_time: SimDuration::ZERO,
                 last_data: None,
-                silenced_from: None,
                 train_order: Vec::new(),
             });
         }
@@ -188,6 +198,7 @@ impl Network {
         let mut net = Network {
             queue: EventQueue::with_capacity(1024),
             nodes,
+            place,
             txs: Vec::new(),
             free: Vec::new(),
             next_uid: 0,
@@ -222,7 +233,7 @@ impl Network {
             train_scratch: Vec::new(),
             in_range: Vec::new(),
         };
-        let pos: Vec<[f64; 3]> = net.nodes.iter().map(|x| x.kin.pos).collect();
+        let pos: Vec<[f64; 3]> = net.place.iter().map(|x| x.kin.pos).collect();
         let cell_m = setup.modem.max_range_m + GRID_SLACK_M;
         if setup.force_grid || (n > GRID_MIN_NODES && spans_cells(&pos, cell_m)) {
             net.grid = Some(SpatialGrid::new(cell_m, &pos));
@@ -253,12 +264,12 @@ impl Network {
 
     /// What the network knows of node `n`'s motion.
     pub fn kinematics(&self, n: NodeId) -> Kinematics {
-        self.nodes[n as usize].kin
+        self.place[n as usize].kin
     }
 
     /// Update what the network knows of node `n`'s motion (vehicle ticks).
     pub fn set_kinematics(&mut self, n: NodeId, kin: Kinematics) {
-        self.nodes[n as usize].kin = kin;
+        self.place[n as usize].kin = kin;
         if let Some(g) = self.grid.as_mut() {
             g.update(n, kin.pos);
         }
@@ -266,8 +277,8 @@ impl Network {
 
     /// Silence node `n`'s modem from `at` on (a fault).
     pub fn silence(&mut self, n: NodeId, at: SimTime) {
-        let s = &mut self.nodes[n as usize].silenced_from;
-        *s = Some(s.map_or(at, |t| t.min(at)));
+        let s = &mut self.place[n as usize].silenced_from;
+        *s = (*s).min(at);
     }
 
     /// Start collecting the frames every node decodes (see [`Network::drain_heard`]).
@@ -341,7 +352,8 @@ impl Network {
     /// Feed `input` to node `n`'s MAC and carry out its actions.
     pub fn mac_input(&mut self, now: SimTime, n: NodeId, input: MacInput) {
         let mut out = self.action_pool.pop().unwrap_or_default();
-        call_mac(&mut self.nodes[n as usize], &self.timing, now, n, input, &mut out);
+        let kin = self.place[n as usize].kin;
+        call_mac(&mut self.nodes[n as usize], kin, &self.timing, now, n, input, &mut out);
         self.apply_all(now, n, out);
     }
 
@@ -453,13 +465,13 @@ impl Network {
 /// Feed one input to a node's MAC, collecting its actions in `out`.
 fn call_mac(
     node: &mut NetNode,
+    kin: Kinematics,
     timing: &MacTiming,
     now: SimTime,
     n: NodeId,
     input: MacInput,
     out: &mut Vec<MacAction>,
 ) {
-    let kin = node.kin;
     let ctx = MacCtx { now, me: n, pos: kin.pos_at(now), vel: kin.vel, timing };
     node.mac.handle(&ctx, input, &mut node.mac_rng, out);
 }

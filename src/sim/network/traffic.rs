@@ -54,15 +54,15 @@ impl Network {
     /// Nodes within the modem's range of `node` now, ascending ids (the
     /// spatial grid's neighbourhood when there is one).
     fn in_range_of(&self, now: SimTime, node: NodeId, cands: &mut Vec<NodeId>) {
-        let p = self.nodes[node as usize].kin.pos_at(now);
+        let p = self.place[node as usize].kin.pos_at(now);
         match &self.grid {
             Some(g) => g.candidates(p, cands),
             None => cands.extend(0..self.nodes.len() as NodeId),
         }
         cands.retain(|&r| {
             r != node
-                && !self.nodes[r as usize].silent(now)
-                && distance(p, self.nodes[r as usize].kin.pos_at(now)) <= self.modem.max_range_m
+                && !self.place[r as usize].silent(now)
+                && distance(p, self.place[r as usize].kin.pos_at(now)) <= self.modem.max_range_m
         });
     }
 
@@ -97,11 +97,11 @@ impl Network {
         if dst == BROADCAST || self.mac_kind != MacKind::Linear {
             return Vec::new();
         }
-        let src = self.nodes[node as usize].kin.pos_at(now);
-        let dpos = self.nodes[dst as usize].kin.pos_at(now);
+        let src = self.place[node as usize].kin.pos_at(now);
+        let dpos = self.place[dst as usize].kin.pos_at(now);
         let others: Vec<(NodeId, [f64; 3])> = (0..self.nodes.len() as NodeId)
-            .filter(|&i| i != node && i != dst && !self.nodes[i as usize].silent(now))
-            .map(|i| (i, self.nodes[i as usize].kin.pos_at(now)))
+            .filter(|&i| i != node && i != dst && !self.place[i as usize].silent(now))
+            .map(|i| (i, self.place[i as usize].kin.pos_at(now)))
             .filter(|(_, p)| distance(*p, src) <= self.modem.max_range_m)
             .collect();
         select_relays(cfg, src, dpos, &others)

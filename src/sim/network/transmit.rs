@@ -34,7 +34,7 @@ impl Network {
         }
         let dst = f.final_dst as usize;
         let d = if dst < self.nodes.len() {
-            distance(self.nodes[n as usize].kin.pos_at(now), self.nodes[dst].kin.pos_at(now))
+            distance(self.place[n as usize].kin.pos_at(now), self.place[dst].kin.pos_at(now))
         } else {
             self.modem.max_range_m
         };
@@ -48,7 +48,7 @@ impl Network {
             self.fail(format!("node {n}'s MAC transmitted while its modem was busy at t = {now} s"));
             return;
         }
-        let kin = self.nodes[n as usize].kin;
+        let kin = self.place[n as usize].kin;
         let p_s = kin.pos_at(now);
         f.src = n;
         f.stamp_ns = now.as_nanos();
@@ -64,7 +64,7 @@ impl Network {
             }
         };
         self.nodes[n as usize].tx_until = now + airtime;
-        if self.nodes[n as usize].silent(now) {
+        if self.place[n as usize].silent(now) {
             // A dead modem: the MAC believes it sent, nobody hears it.
             let train = Vec::new();
             self.txs[slot_id as usize] =
@@ -114,10 +114,10 @@ impl Network {
             }
         }
         for &r in &cands {
-            if r == n || self.nodes[r as usize].silent(now) {
+            if r == n || self.place[r as usize].silent(now) {
                 continue;
             }
-            let rk = self.nodes[r as usize].kin;
+            let rk = self.place[r as usize].kin;
             let tau = if rk.vel == [0.0; 3] {
                 // A static receiver: the fixed point is reached at once.
                 distance(p_s, rk.pos) / c
@@ -139,7 +139,7 @@ impl Network {
             pending += 1;
         }
         self.candidates = cands;
-        if !dst_reached && dst != n && (dst as usize) < self.nodes.len() && !self.nodes[dst as usize].silent(now) {
+        if !dst_reached && dst != n && (dst as usize) < self.nodes.len() && !self.place[dst as usize].silent(now) {
             // The addressed receiver is beyond range: its loss is recorded.
             self.stats.audience += 1;
             self.stats.losses[LossReason::OutOfRange.index()] += 1;
@@ -173,6 +173,7 @@ impl Network {
     /// live while arrivals are pending.
     pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32) {
         self.stats.in_flight -= 1;
+        let silent = self.place[rx as usize].silent(now);
         let node = &mut self.nodes[rx as usize];
         let rec = node.rx.finish(tx as u64, now).expect("arrival announced");
         let slot = self.txs[tx as usize].as_ref().expect("live tx");
@@ -183,7 +184,7 @@ impl Network {
         let u = if needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
         // A modem that died during the arrival decodes nothing; the loss
         // is its own half-duplex-like silence, counted as half-duplex.
-        let outcome = if node.silent(now) {
+        let outcome = if silent {
             RxOutcome::Lost(LossReason::HalfDuplex)
         } else {
             let budget = &self.budget;
@@ -235,7 +236,8 @@ impl Network {
                     });
                 }
                 let mut out = self.action_pool.pop().unwrap_or_default();
-                call_mac(&mut self.nodes[rx as usize], &self.timing, now, rx, MacInput::Received(frame), &mut out);
+                let kin = self.place[rx as usize].kin;
+                call_mac(&mut self.nodes[rx as usize], kin, &self.timing, now, rx, MacInput::Received(frame), &mut out);
                 self.apply_all(now, rx, out);
             }
             RxOutcome::Lost(r) => {
