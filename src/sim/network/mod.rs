@@ -22,7 +22,6 @@
 //!   still runs (and times out), its frames reach nobody, and it is left
 //!   out of every audience.
 
-mod pairs;
 mod power;
 mod stats;
 #[cfg(test)]
@@ -83,6 +82,56 @@ struct NetNode {
     train_order: Vec<u32>,
 }
 
+/// Memoised figures of one link, pure functions of their keys: the delay
+/// rounded to the nanosecond and the channel gain `10^(−loss/10)` of a
+/// delay `tau` (bits of the `f64`, s; the distance is `c·tau`), and the
+/// noise-only packet error of a received power and frame size. Any entry
+/// serves any link with the same keys, so a stale entry is never wrong,
+/// only a miss.
+#[derive(Clone, Copy, Debug)]
+struct LinkMemo {
+    tau_bits: u64,
+    delay: SimDuration,
+    gain: f64,
+    signal_bits: u64,
+    frame_bits: u32,
+    per: f64,
+}
+
+impl LinkMemo {
+    const EMPTY: LinkMemo = LinkMemo {
+        tau_bits: u64::MAX,
+        delay: SimDuration::ZERO,
+        gain: 0.0,
+        signal_bits: u64::MAX,
+        frame_bits: 0,
+        per: 0.0,
+    };
+
+    /// Delay and gain over `d = c·tau_s` metres.
+    #[inline]
+    fn delay_gain(&mut self, tau_s: f64, d: f64, channel: &ChannelModel, carrier_khz: f64) -> (SimDuration, f64) {
+        if self.tau_bits != tau_s.to_bits() {
+            self.tau_bits = tau_s.to_bits();
+            self.delay = SimDuration::from_secs_f64_trusted(tau_s);
+            self.gain = crate::acoustic::from_db(-channel.path_loss_db(d, carrier_khz));
+        }
+        (self.delay, self.gain)
+    }
+
+    /// Noise-only packet error of a `bits`-bit frame received at power
+    /// `signal` (linear), whose SNR is `snr`.
+    #[inline]
+    fn noise_per(&mut self, signal: f64, snr: f64, bits: u32, budget: &LinkBudget) -> f64 {
+        if self.signal_bits != signal.to_bits() || self.frame_bits != bits {
+            self.signal_bits = signal.to_bits();
+            self.frame_bits = bits;
+            self.per = budget.packet_error(snr, bits);
+        }
+        self.per
+    }
+}
+
 struct TxSlot {
     frame: Frame,
     uid: u64,
@@ -134,10 +183,8 @@ pub struct Network {
     /// Receiver culling for large populations (`None`: visit everyone).
     grid: Option<SpatialGrid>,
     candidates: Vec<NodeId>,
-    /// Per link: last delay's bits (s), the delay rounded, and the gain.
-    gain_cache: pairs::PairCache<(u64, SimDuration, f64)>,
-    /// Per link: (received power bits, frame bits, noise-only PER).
-    per_cache: pairs::PairCache<(u64, u32, f64)>,
+    /// Per sender, per position in its audience: memoised link figures.
+    link_memo: Vec<Vec<LinkMemo>>,
     /// Packet-error brackets per frame size.
     per_brackets: Vec<crate::phy::PerBrackets>,
     /// Frames decoded since the owner last drained them (when collected).
@@ -224,8 +271,7 @@ impl Network {
             error: None,
             grid: None,
             candidates: Vec::new(),
-            gain_cache: pairs::PairCache::new(n, (f64::NAN.to_bits(), SimDuration::ZERO, 0.0)),
-            per_cache: pairs::PairCache::new(n, (u64::MAX, 0, 0.0)),
+            link_memo: vec![Vec::new(); n],
             per_brackets: Vec::new(),
             heard: None,
             action_pool: Vec::new(),
@@ -327,8 +373,8 @@ impl Network {
     pub fn handle_event(&mut self, now: SimTime, ev: Event) {
         match ev {
             Event::ArrivalEnd { rx, tx } => {
-                let next = self.advance_train(tx);
-                self.arrival_end(now, rx, tx);
+                let (k, next) = self.advance_train(tx);
+                self.arrival_end(now, rx, tx, k);
                 if let Some((end, seq, r)) = next {
                     self.queue.schedule_reserved(end, seq, Event::ArrivalEnd { rx: r, tx });
                 }
@@ -446,8 +492,8 @@ impl Network {
         let (mut t, mut rx) = (t, rx);
         loop {
             // The slot stays live until its last arrival has been decided.
-            let next = self.advance_train(tx);
-            self.arrival_end(t, rx, tx);
+            let (k, next) = self.advance_train(tx);
+            self.arrival_end(t, rx, tx, k);
             let Some((t_next, seq, r)) = next else { return };
             if t_next <= end && self.error.is_none() && self.queue.advance_if_earliest(t_next, seq) {
                 if self.queue.popped() % 4096 == 0 {

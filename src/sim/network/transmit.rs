@@ -4,27 +4,13 @@
 
 use rand::RngExt;
 
-use super::{call_mac, distance, Event, Heard, Network, TxSlot};
-use crate::acoustic::{from_db, propagation_delay_s};
+use super::{call_mac, distance, Event, Heard, LinkMemo, Network, TxSlot};
+use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
 use crate::phy::{decide_with, needs_draw, LossReason, PerBrackets, RxOutcome};
 
 impl Network {
-    /// The delay `tau_s` rounded to the nanosecond, and the linear channel
-    /// gain `10^(−loss/10)` over `d = c·tau_s` metres from `a` to `b`;
-    /// cached per pair while the delay stays bit-identical (static nodes).
-    fn link(&mut self, a: NodeId, b: NodeId, tau_s: f64, d: f64) -> (SimDuration, f64) {
-        let slot = self.gain_cache.slot(a, b);
-        if slot.0 == tau_s.to_bits() {
-            return (slot.1, slot.2);
-        }
-        let delay = SimDuration::from_secs_f64_trusted(tau_s);
-        let g = from_db(-self.channel.path_loss_db(d, self.modem.carrier_khz));
-        *slot = (tau_s.to_bits(), delay, g);
-        (delay, g)
-    }
-
     /// The power level of a frame `f` that node `n` sends now.
     fn level_of(&mut self, now: SimTime, n: NodeId, f: &Frame) -> usize {
         let top = self.modem.max_level();
@@ -129,11 +115,18 @@ impl Network {
                 continue;
             }
             dst_reached |= r == dst;
-            let (delay, gain) = self.link(n, r, tau, d);
+            // Memoised per sender and audience position: a static sender
+            // meets the same receivers at the same delays every time.
+            let k = train.len();
+            let memo = &mut self.link_memo[n as usize];
+            if memo.len() <= k {
+                memo.resize(k + 1, LinkMemo::EMPTY);
+            }
+            let (delay, gain) = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
             let signal = self.budget.rx_power_gain(level, gain);
             let start = now + delay;
             self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
-            train.push((start + airtime, train.len() as u64, r));
+            train.push((start + airtime, k as u64, r));
             self.stats.audience += 1;
             self.stats.in_flight += 1;
             pending += 1;
@@ -158,20 +151,22 @@ impl Network {
         self.queue.schedule(now + airtime, Event::TxEnd { node: n, tx: slot_id });
     }
 
-    /// The arrival end of `tx` at the head of its train has run: the next
-    /// one, `(end, sequence number, receiver)`, now heads the train. The
-    /// caller runs it at once or puts it on the queue.
-    pub(super) fn advance_train(&mut self, tx: u32) -> Option<(SimTime, u64, NodeId)> {
+    /// The arrival end of `tx` at the head of its train has been popped:
+    /// returns its audience position, and the next one, `(end, sequence
+    /// number, receiver)`, which now heads the train. The caller runs it
+    /// at once or puts it on the queue.
+    pub(super) fn advance_train(&mut self, tx: u32) -> (u32, Option<(SimTime, u64, NodeId)>) {
         let slot = self.txs[tx as usize].as_mut().expect("live tx");
+        let k = slot.train[slot.next as usize].1 as u32;
         slot.next += 1;
-        let &(end, k, r) = slot.train.get(slot.next as usize)?;
-        Some((end, slot.seq_base + k, r))
+        let next = slot.train.get(slot.next as usize).map(|&(end, j, r)| (end, slot.seq_base + j, r));
+        (k, next)
     }
 
     /// Decide the arrival of `tx` at `rx` that ends `now`. The caller then
     /// advances the train (see [`Network::advance_train`]): the slot stays
     /// live while arrivals are pending.
-    pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32) {
+    pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32, k: u32) {
         self.stats.in_flight -= 1;
         let silent = self.place[rx as usize].silent(now);
         let node = &mut self.nodes[rx as usize];
@@ -188,7 +183,7 @@ impl Network {
             RxOutcome::Lost(LossReason::HalfDuplex)
         } else {
             let budget = &self.budget;
-            let cache = self.per_cache.slot(slot.frame.src, rx);
+            let memo = &mut self.link_memo[slot.frame.src as usize][k as usize];
             let brackets = match self.per_brackets.iter().position(|b| b.bits() == bits) {
                 Some(i) => &self.per_brackets[i],
                 None => {
@@ -197,23 +192,7 @@ impl Network {
                 }
             };
             let lost = |sinr: f64, u: f64| brackets.lost(budget, sinr, u);
-            decide_with(
-                &rec,
-                budget,
-                self.collision,
-                u,
-                |snr| {
-                    // The noise-only error of a link depends on the received
-                    // power and the frame size alone: static links repeat both.
-                    if cache.0 == rec.signal.to_bits() && cache.1 == bits {
-                        return cache.2;
-                    }
-                    let p = budget.packet_error(snr, bits);
-                    *cache = (rec.signal.to_bits(), bits, p);
-                    p
-                },
-                lost,
-            )
+            decide_with(&rec, budget, self.collision, u, |snr| memo.noise_per(rec.signal, snr, bits, budget), lost)
         };
         self.rec.rx(now, rx, slot.uid, &slot.frame, bits, outcome);
         match outcome {
