@@ -372,13 +372,7 @@ impl Network {
     /// Handle one network event at `now`.
     pub fn handle_event(&mut self, now: SimTime, ev: Event) {
         match ev {
-            Event::ArrivalEnd { rx, tx } => {
-                let (k, next) = self.advance_train(tx);
-                self.arrival_end(now, rx, tx, k);
-                if let Some((end, seq, r)) = next {
-                    self.queue.schedule_reserved(end, seq, Event::ArrivalEnd { rx: r, tx });
-                }
-            }
+            Event::ArrivalEnd { rx, tx } => self.run_train(now, rx, tx, now, &mut |_| {}),
             Event::TxEnd { node, tx } => {
                 self.release(tx);
                 self.mac_input(now, node, MacInput::TxDone);
