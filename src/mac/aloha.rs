@@ -160,6 +160,12 @@ impl Aloha {
 }
 
 impl Mac for Aloha {
+    /// Pure ALOHA acts only on DATA for it (or broadcast) and on its own
+    /// ACKs (`on_frame`).
+    fn ignores_overheard(&self) -> bool {
+        true
+    }
+
     fn handle(&mut self, ctx: &MacCtx, input: MacInput, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
         match input {
             MacInput::Packet(p) => {
@@ -298,6 +304,41 @@ mod tests {
         }
         assert_eq!(transmissions, 3); // first try + retry_limit = 2 retransmissions
         assert!(out.contains(&MacAction::Done { uid: 1, fate: PacketFate::Dropped(DropReason::RetryLimit) }));
+    }
+
+    #[test]
+    fn overheard_frames_change_nothing() {
+        // What `ignores_overheard` promises: every kind of frame addressed
+        // to another node, in every state, leaves no action and no trace
+        // (the node then behaves exactly as one that never heard them).
+        let t = MacTiming::new(1000.0, 1500.0, 1500.0, 0.0);
+        for ack in [false, true] {
+            let mut heard = Aloha::new(1, &cfg(ack));
+            let mut deaf = Aloha::new(1, &cfg(ack));
+            assert!(heard.ignores_overheard());
+            let (mut r1, mut r2) = (stream_rng(1, 1, Purpose::MacBackoff), stream_rng(1, 1, Purpose::MacBackoff));
+            let c = MacCtx { now: SimTime(50), me: 1, pos: [0.0; 3], vel: [0.0; 3], timing: &t };
+            let (mut o1, mut o2) = (Vec::new(), Vec::new());
+            heard.handle(&c, MacInput::Packet(packet(3, 0)), &mut r1, &mut o1);
+            deaf.handle(&c, MacInput::Packet(packet(3, 0)), &mut r2, &mut o2);
+            heard.handle(&c, MacInput::TxDone, &mut r1, &mut o1);
+            deaf.handle(&c, MacInput::TxDone, &mut r2, &mut o2);
+            for kind in [FrameKind::Data, FrameKind::Ack, FrameKind::Rts, FrameKind::Cts, FrameKind::Bts] {
+                let mut f = Frame::new(kind, 0, 2);
+                f.seq = heard.seq;
+                f.data_bits = 800;
+                let before = o1.len();
+                heard.handle(&c, MacInput::Received(&f), &mut r1, &mut o1);
+                assert_eq!(o1.len(), before, "{kind:?} for node 2 made node 1 act");
+            }
+            // Both go on identically: the same timeout path, the same draws.
+            for kind in [TimerKind::AckTimeout, TimerKind::Backoff] {
+                heard.handle(&c, MacInput::Timer(kind), &mut r1, &mut o1);
+                deaf.handle(&c, MacInput::Timer(kind), &mut r2, &mut o2);
+            }
+            assert_eq!(o1, o2);
+            assert_eq!(heard.queued(), deaf.queued());
+        }
     }
 
     #[test]

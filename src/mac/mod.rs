@@ -186,6 +186,14 @@ pub trait Mac {
 
     /// Packets waiting (including one in service).
     fn queued(&self) -> usize;
+
+    /// True when a received frame addressed to another node (not to this
+    /// one, not broadcast) never changes this MAC's state or actions: the
+    /// network then does not hand such frames to it. Protocols that defer
+    /// on overheard handshakes keep the default.
+    fn ignores_overheard(&self) -> bool {
+        false
+    }
 }
 
 /// Which protocol a scenario runs, with its options.

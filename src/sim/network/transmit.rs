@@ -214,10 +214,20 @@ impl Network {
                         hops: frame.hops.clone(),
                     });
                 }
-                let mut out = self.action_pool.pop().unwrap_or_default();
-                let kin = self.place[rx as usize].kin;
-                call_mac(&mut self.nodes[rx as usize], kin, &self.timing, now, rx, MacInput::Received(frame), &mut out);
-                self.apply_all(now, rx, out);
+                if frame.is_for(rx) || !self.nodes[rx as usize].mac.ignores_overheard() {
+                    let mut out = self.action_pool.pop().unwrap_or_default();
+                    let kin = self.place[rx as usize].kin;
+                    call_mac(
+                        &mut self.nodes[rx as usize],
+                        kin,
+                        &self.timing,
+                        now,
+                        rx,
+                        MacInput::Received(frame),
+                        &mut out,
+                    );
+                    self.apply_all(now, rx, out);
+                }
             }
             RxOutcome::Lost(r) => {
                 self.stats.losses[r.index()] += 1;
