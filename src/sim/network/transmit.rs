@@ -163,9 +163,10 @@ impl Network {
         (k, next)
     }
 
-    /// Decide the arrival of `tx` at `rx` that ends `now`. The caller then
-    /// advances the train (see [`Network::advance_train`]): the slot stays
-    /// live while arrivals are pending.
+    /// Decide the arrival of `tx` at `rx` that ends `now`, at position `k`
+    /// of the sender's audience. The caller has advanced the train first
+    /// (see [`Network::advance_train`], which gave `k`): deciding the last
+    /// pending arrival may free the slot.
     pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32, k: u32) {
         self.stats.in_flight -= 1;
         let silent = self.place[rx as usize].silent(now);
