@@ -4,31 +4,16 @@
 
 mod common;
 
-use std::io::Write;
-
 use mauv::output::formation::TeamResults;
 use mauv::output::summary::Summary;
-
-#[derive(Clone, Default)]
-struct Shared(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
-
-impl Write for Shared {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.lock().unwrap().extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
 
 fn run(fault: &str) -> (Summary, TeamResults, Vec<mauv::output::vehicles::SampleRow>, String) {
     let sets = vec!["compare=None".to_string(), "duration_s=300.0".to_string(), format!("faults=[{fault}]")];
     let (scn, _) = mauv::scenario::load(&common::experiment("round_curve.ron"), &sets, None).expect("loads");
-    let buf = Shared::default();
+    let buf = common::SharedBuf::default();
     match mauv::sim::simulate(&scn, Some(Box::new(buf.clone())), None) {
         Ok(out) => {
-            let trace = String::from_utf8(buf.0.lock().unwrap().clone()).unwrap();
+            let trace = buf.text();
             (out.summary, out.team.expect("team"), out.samples, trace)
         }
         Err((e, _)) => panic!("run failed: {e}"),

@@ -75,27 +75,13 @@ fn runs_are_reproducible_and_both_rbf_switches_matter() {
     assert_ne!(a.digest, d.digest);
 }
 
-/// A writer the test can read back after the run.
-#[derive(Clone, Default)]
-struct Shared(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
-
-impl Write for Shared {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.0.lock().unwrap().extend_from_slice(buf);
-        Ok(buf.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        Ok(())
-    }
-}
-
 /// The channel narrows from 60 m to 20 m and widens again: the team turns
 /// from triangle to line and back, flies single file in the narrow part,
 /// keeps off the walls, and its reports go relayed through the middle
 /// vehicle in line shape and direct in triangle shape.
 #[test]
 fn channel_switches_shape_and_topology() {
-    let buf = Shared::default();
+    let buf = common::SharedBuf::default();
     let (s, r) = run(&load("channel.ron", &["compare=None"]), Some(Box::new(buf.clone())));
     assert_targets("channel", &s);
     assert_eq!(s.formation.shape_switches, Some(2));
@@ -118,7 +104,7 @@ fn channel_switches_shape_and_topology() {
         let j = ser.t_s.iter().position(|&x| x >= t - 30.0)?;
         ser.shape[j..=i].iter().all(|k| *k == ser.shape[i]).then_some(ser.shape[i])
     };
-    let trace = String::from_utf8(buf.0.lock().unwrap().clone()).unwrap();
+    let trace = buf.text();
     let (mut relayed, mut direct) = (0, 0);
     for line in trace.lines().filter(|l| l.starts_with("s ") && l.contains(" _0_ MAC ") && l.contains(" DATA ")) {
         if !line.contains("o=0 f=2") {

@@ -50,10 +50,16 @@ impl<E: Copy> QuadHeap<E> {
     /// Insert `val` under `key`.
     #[inline]
     pub(crate) fn push(&mut self, key: u128, val: E) {
-        let mut i = self.keys.len();
+        let i = self.keys.len();
         self.keys.push(key);
         self.vals.push(val);
-        // Move parents down into the hole while they are larger.
+        self.rise(i, key, val);
+    }
+
+    /// Put `(key, val)` into the hole at `i` or above it: parents move
+    /// down into the hole while they are larger.
+    #[inline]
+    fn rise(&mut self, mut i: usize, key: u128, val: E) {
         while i > 0 {
             let p = (i - 1) / D;
             if self.keys[p] <= key {
@@ -98,17 +104,7 @@ impl<E: Copy> QuadHeap<E> {
             self.vals[i] = self.vals[m];
             i = m;
         }
-        while i > 0 {
-            let p = (i - 1) / D;
-            if self.keys[p] <= last_key {
-                break;
-            }
-            self.keys[i] = self.keys[p];
-            self.vals[i] = self.vals[p];
-            i = p;
-        }
-        self.keys[i] = last_key;
-        self.vals[i] = last_val;
+        self.rise(i, last_key, last_val);
         Some(top)
     }
 }

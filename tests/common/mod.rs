@@ -38,3 +38,24 @@ pub fn tempdir(tag: &str) -> PathBuf {
 pub fn mauv(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_mauv")).args(args).current_dir(root()).output().expect("mauv runs")
 }
+
+/// A writer (a trace sink) the test can read back after the run.
+#[derive(Clone, Default)]
+pub struct SharedBuf(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl SharedBuf {
+    /// What was written, as text.
+    pub fn text(&self) -> String {
+        String::from_utf8(self.0.lock().unwrap().clone()).unwrap()
+    }
+}
+
+impl std::io::Write for SharedBuf {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.lock().unwrap().extend_from_slice(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
