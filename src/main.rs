@@ -78,6 +78,10 @@ enum Command {
     Maneuver {
         /// Vehicle model file (.ron), e.g. models/remus100.ron.
         model: std::path::PathBuf,
+        /// Override a model field: path.to.field=value (RON syntax), e.g.
+        /// hull.crossflow_integration=exact; repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        set: Vec<String>,
         /// Commanded propeller speed [rpm].
         #[arg(long, allow_negative_numbers = true)]
         rpm: f64,
@@ -205,6 +209,7 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
         }
         Command::Maneuver {
             model,
+            set,
             rpm,
             rudder_deg,
             stern_deg,
@@ -218,6 +223,7 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
         } => {
             let opts = mauv::sim::maneuver::ManeuverOptions {
                 model,
+                sets: set,
                 rpm,
                 rudder_deg,
                 stern_deg,

@@ -193,12 +193,12 @@ fn bad_options_exit_2() {
     let out = d.join("o.csv");
     for args in [
         &["--rpm", "3000"][..],
-        &["--rpm", "1000", "--rudder-deg", "40"],
+        &["--rpm", "1000", "--rudder-deg", "95"],
         &["--rpm", "1000", "--dt", "0.5"],
         &["--rpm", "1000", "--dt", "0.02", "--every", "0.03"],
         &["--rpm", "1000", "--duration", "-5"],
         &["--rpm", "1000", "--integrator", "rk45"],
-        &["--rpm", "1000", "--zigzag", "30"],
+        &["--rpm", "1000", "--zigzag", "95"],
     ] {
         let o = maneuver(&remus_path(), args, &out);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));

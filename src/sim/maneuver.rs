@@ -3,6 +3,12 @@
 //! heading north, with constant commands (or the zigzag rule) and an
 //! optional current.
 //!
+//! The model may be edited on the way in by `path=value` overrides
+//! ([`ManeuverOptions::sets`], `--set` on the command line), e.g.
+//! `rudder.angle_max_deg=20` or `hull.crossflow_integration=exact`. A fin
+//! command beyond the fin's limits is accepted up to ±90°: the fin goes to
+//! its end stop (see [`Command`]), and the report says so.
+//!
 //! Outputs:
 //! - `FILE.csv`, one row every `every_s` (and at t = 0), header
 //!   `t,x,y,z,phi,theta,psi,u,v,w,p,q,r,rudder,stern,rpm`: time \[s\], η
@@ -55,6 +61,9 @@ pub const CSV_HEADER: &str = "t,x,y,z,phi,theta,psi,u,v,w,p,q,r,rudder,stern,rpm
 pub struct ManeuverOptions {
     /// Vehicle model file (.ron).
     pub model: PathBuf,
+    /// `path=value` overrides of the model's fields (RON syntax), applied
+    /// in order before it is read, e.g. `hull.crossflow_integration=exact`.
+    pub sets: Vec<String>,
     /// Commanded shaft speed \[rpm\].
     pub rpm: f64,
     /// Constant rudder command \[deg\] (positive: to starboard).
@@ -84,6 +93,7 @@ impl ManeuverOptions {
     pub fn new(model: impl Into<PathBuf>, rpm: f64, out: impl Into<PathBuf>) -> Self {
         ManeuverOptions {
             model: model.into(),
+            sets: Vec::new(),
             rpm,
             rudder_deg: 0.0,
             stern_deg: 0.0,
@@ -158,6 +168,8 @@ pub struct ManeuverReport {
     pub turning: Option<TurningCircle>,
     /// For `--zigzag`.
     pub zigzag: Option<Zigzag>,
+    /// Remarks on the inputs, e.g. a fin command beyond the fin's stop.
+    pub notes: Vec<String>,
 }
 
 impl fmt::Display for ManeuverReport {
@@ -200,6 +212,10 @@ impl fmt::Display for ManeuverReport {
             }
             write!(f, "; steady yaw rate {:.5} rad/s, 2U/|r| = {:.3} m", t.yaw_rate_rad_s, t.kinematic_diameter_m)?;
         }
+        for n in &self.notes {
+            writeln!(f)?;
+            write!(f, "note: {n}")?;
+        }
         if let Some(z) = &self.zigzag {
             writeln!(f)?;
             write!(f, "zigzag {0}/{0}: {1} rudder reversals, overshoot angles [deg]:", z.angle_deg, z.reversals)?;
@@ -236,7 +252,16 @@ pub fn parse_current(s: &str) -> Result<Current, String> {
 /// Load and validate a vehicle model file; errors are located at
 /// `file:line:col` with the field path (exit code 2).
 pub fn load_vehicle(path: &Path) -> Result<(VehicleParams, VehicleModel), Error> {
-    let src = Source::load(path)?;
+    load_vehicle_with(path, &[])
+}
+
+/// [`load_vehicle`] with `path=value` overrides (as `mauv run --set`);
+/// an error in an override names the `--set` argument.
+pub fn load_vehicle_with(path: &Path, sets: &[String]) -> Result<(VehicleParams, VehicleModel), Error> {
+    let mut src = Source::load(path)?;
+    for expr in sets {
+        src.apply_set(expr)?;
+    }
     let params: VehicleParams = src.deserialize()?;
     let model = VehicleModel::new(&params).map_err(|e| src.field_error(&e))?;
     Ok((params, model))
@@ -252,6 +277,10 @@ fn nanos(name: &str, s: f64) -> Result<u64, Error> {
         _ => Err(input(format!("{name} {s}: expected a time > 0 s"))),
     }
 }
+
+/// Largest fin command the options accept \[deg\]; the fin itself stops
+/// at its model's limits.
+pub const MAX_FIN_COMMAND_DEG: f64 = 90.0;
 
 /// Most CSV rows one maneuver may write.
 pub const MAX_ROWS: u64 = 10_000_000;
@@ -306,23 +335,18 @@ fn plan(o: &ManeuverOptions, model: &VehicleModel) -> Result<Plan, Error> {
             model.name()
         )));
     }
-    for (flag, v, fin) in [("--rudder-deg", o.rudder_deg, &p.rudder), ("--stern-deg", o.stern_deg, &p.stern)] {
-        if !(v.is_finite() && v >= fin.angle_min_deg && v <= fin.angle_max_deg) {
+    // A fin command beyond the fin's limits is a command (the fin goes to
+    // its stop, faster than for a command at the limit), one beyond 90° is not.
+    for (flag, v) in [("--rudder-deg", o.rudder_deg), ("--stern-deg", o.stern_deg)] {
+        if !(v.is_finite() && v.abs() <= MAX_FIN_COMMAND_DEG) {
             return Err(input(format!(
-                "{flag} {v}: outside the fin limits [{}, {}] deg of {}",
-                fin.angle_min_deg,
-                fin.angle_max_deg,
-                model.name()
+                "{flag} {v}: expected a fin command in [-{MAX_FIN_COMMAND_DEG}, {MAX_FIN_COMMAND_DEG}] deg"
             )));
         }
     }
     if let Some(z) = o.zigzag_deg {
-        let lim = p.rudder.angle_max_deg.min(-p.rudder.angle_min_deg);
-        if !(z.is_finite() && z > 0.0 && z <= lim) {
-            return Err(input(format!(
-                "--zigzag {z}: expected an angle in (0, {lim}] deg (the rudder limit of {})",
-                model.name()
-            )));
+        if !(z.is_finite() && z > 0.0 && z <= MAX_FIN_COMMAND_DEG) {
+            return Err(input(format!("--zigzag {z}: expected an angle in (0, {MAX_FIN_COMMAND_DEG}] deg")));
         }
         if o.rudder_deg != 0.0 {
             return Err(input("--zigzag and --rudder-deg exclude each other: the zigzag sets the rudder".into()));
@@ -482,7 +506,7 @@ impl ZigzagState {
 
 /// Run the maneuver, write the CSV and SVG, and report.
 pub fn run(o: &ManeuverOptions) -> Result<ManeuverReport, Error> {
-    let (_, model) = load_vehicle(&o.model)?;
+    let (_, model) = load_vehicle_with(&o.model, &o.sets)?;
     let plan = plan(o, &model)?;
     let svg_path = o.out.with_extension("svg");
     let name = model.name().to_string();
@@ -574,7 +598,29 @@ pub fn run(o: &ManeuverOptions) -> Result<ManeuverReport, Error> {
         final_depth_m: state.eta[2],
         turning,
         zigzag,
+        notes: stop_notes(o, &model),
     })
+}
+
+/// A note for every fin command beyond its fin's limits.
+fn stop_notes(o: &ManeuverOptions, model: &VehicleModel) -> Vec<String> {
+    let p = model.params();
+    let (rudder_max, rudder_min) = match o.zigzag_deg {
+        Some(z) => (z, -z),
+        None => (o.rudder_deg, o.rudder_deg),
+    };
+    let mut notes = Vec::new();
+    for (name, cmd_max, cmd_min, fin) in
+        [("rudder", rudder_max, rudder_min, &p.rudder), ("stern-plane", o.stern_deg, o.stern_deg, &p.stern)]
+    {
+        if cmd_max > fin.angle_max_deg || cmd_min < fin.angle_min_deg {
+            notes.push(format!(
+                "{name} command beyond the fin limits [{}, {}] deg: the fin rests on its stop",
+                fin.angle_min_deg, fin.angle_max_deg
+            ));
+        }
+    }
+    notes
 }
 
 impl Plan {

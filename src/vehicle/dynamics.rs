@@ -26,8 +26,12 @@ pub struct Actuators {
     pub rpm: f64,
 }
 
-/// Commanded actuator values; the actuators follow them with first-order
-/// lags after saturation at the model's limits.
+/// Commanded actuator values. Each actuator follows its command with a
+/// first-order lag and stops at the model's limits (an end stop, as in
+/// Fossen's REMUS 100): ẋ = (x_c − x)/T inside the limits, the actual value
+/// held at a limit while the command lies beyond it. A command beyond a
+/// limit therefore drives the actuator onto its stop sooner than the limit
+/// itself would; within the limits the two are the same.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Command {
     /// Commanded shaft speed \[rpm\].
@@ -202,11 +206,32 @@ fn current_ned_in_body(rotation: &Matrix3<f64>, vc_ned: &Vector3<f64>) -> Vector
     Vector6::new(c.x, c.y, c.z, 0.0, 0.0, 0.0)
 }
 
-/// The actual actuator values clipped to the limits (the lag keeps them
-/// inside already; this guards against any integration overshoot).
-fn actual(model: &VehicleModel, a: &Actuators) -> Actuators {
+/// The actual actuator values held at the end stops. [`step`](super::step)
+/// stores them so after every step; inside a step (an RK4 stage) a value
+/// may pass a stop, and acts as the stop.
+pub(crate) fn at_stops(model: &VehicleModel, a: &Actuators) -> Actuators {
     let c = Command { rpm: a.rpm, rudder_rad: a.rudder_rad, stern_rad: a.stern_rad }.saturated(model);
     Actuators { rudder_rad: c.rudder_rad, stern_rad: c.stern_rad, rpm: c.rpm }
+}
+
+/// The command the lags are driven toward: as given, but NaN as 0 and an
+/// infinite value as the limit it points at (so rates stay finite).
+fn lag_target(model: &VehicleModel, c: &Command) -> Command {
+    let p = &model.params;
+    let finite = |x: f64, lo: f64, hi: f64| {
+        if x.is_nan() {
+            0.0
+        } else if x.is_infinite() {
+            x.clamp(lo, hi)
+        } else {
+            x
+        }
+    };
+    Command {
+        rpm: finite(c.rpm, p.propeller.rpm_min, p.propeller.rpm_max),
+        rudder_rad: finite(c.rudder_rad, p.rudder.angle_min_rad(), p.rudder.angle_max_rad()),
+        stern_rad: finite(c.stern_rad, p.stern.angle_min_rad(), p.stern.angle_max_rad()),
+    }
 }
 
 /// τ, the control and environmental forces other than those in C, D and g:
@@ -249,7 +274,7 @@ pub(crate) fn derivative_in(
     let omega = Vector3::new(nu[3], nu[4], nu[5]);
     let vc_dot = vc.cross(&omega);
 
-    let act = actual(model, &state.actuators);
+    let act = at_stops(model, &state.actuators);
     let u_r = libm::sqrt(nu_r[0] * nu_r[0] + nu_r[1] * nu_r[1] + nu_r[2] * nu_r[2]);
     let tau = external_forces(model, &nu_r, &act);
     let c = forces::coriolis_force(&model.m_rb, &nu_r) + forces::added_mass_coriolis_force(model, &nu_r);
@@ -261,12 +286,13 @@ pub(crate) fn derivative_in(
     nu_dot[1] += vc_dot.y;
     nu_dot[2] += vc_dot.z;
 
-    let cmd = command.saturated(model);
+    // The lags run from the actual (stopped) values toward the command.
+    let cmd = lag_target(model, command);
     let p = &model.params;
     let actuators_dot = Actuators {
-        rudder_rad: (cmd.rudder_rad - state.actuators.rudder_rad) / p.rudder.time_constant_s,
-        stern_rad: (cmd.stern_rad - state.actuators.stern_rad) / p.stern.time_constant_s,
-        rpm: (cmd.rpm - state.actuators.rpm) / p.propeller.time_constant_s,
+        rudder_rad: (cmd.rudder_rad - act.rudder_rad) / p.rudder.time_constant_s,
+        stern_rad: (cmd.stern_rad - act.stern_rad) / p.stern.time_constant_s,
+        rpm: (cmd.rpm - act.rpm) / p.propeller.time_constant_s,
     };
     let v = rotation * Vector3::new(nu[0], nu[1], nu[2]);
     let w = att.euler_rate_matrix() * Vector3::new(nu[3], nu[4], nu[5]);

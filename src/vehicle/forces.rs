@@ -5,6 +5,7 @@
 use nalgebra::{Matrix6, Vector3, Vector6};
 
 use super::model::{skew, VehicleModel};
+use super::params::{CrossflowIntegration, LiftCurve, LiftDragSpeed};
 
 /// C(ν) of a 6×6 mass matrix M by the Kirchhoff parametrization
 /// (Fossen 2021, Thm 3.2):
@@ -85,35 +86,35 @@ pub fn linear_damping(model: &VehicleModel, nu_r: &Vector6<f64>, u_r_mps: f64) -
 
 /// Hull lift and drag in the vertical plane (Beard & McLain 2012; Fossen's
 /// `forceLiftDrag`), acting at CO:
-/// F_D = ½ ρ U_rv² S C_D, F_L = ½ ρ U_rv² S C_L, C_D = C_D0 + C_L² / (π e AR),
+/// F_D = ½ ρ U² S C_D, F_L = ½ ρ U² S C_L, C_D = C_D0 + C_L² / (π e AR),
 /// rotated from flow to body axes by the angle of attack α = atan2(w_r, u_r):
 /// X = −cos α F_D + sin α F_L, Z = −sin α F_D − cos α F_L.
 ///
-/// Two deliberate departures from the reference, both invisible for small
-/// incidence and forward motion:
-/// - Lift C_L = C_Lα · ½ sin 2α instead of C_Lα α (relative difference
-///   −⅔ α², 0.2 % at 3°): it vanishes for broadside flow (α = ±90°) and is
-///   the same for flow from ahead or astern of the fore–aft symmetric hull,
-///   so a sinking or drifting vehicle gets no spurious lift.
-/// - The dynamic pressure uses the vertical-plane speed U_rv² = u_r² + w_r²,
-///   not U_r² (which includes v_r²): the flow angle is only defined in that
-///   plane, and sway drag is the cross-flow term's job. In a turn the
-///   difference is v_r²/U² (under 1 %).
-///
-/// Drag is along −(u_r, w_r) and lift normal to it, so the force never does
-/// positive work.
+/// C_L(α) is the hull's [`LiftCurve`] (`linear`: C_Lα α as in the
+/// reference; `sin_cos`: C_Lα sin α cos α) and U² its [`LiftDragSpeed`]
+/// (`total`: u_r² + v_r² + w_r² as in the reference; `vertical_plane`:
+/// u_r² + w_r²). Drag is along −(u_r, w_r) and lift normal to it, so the
+/// force never does positive work.
 pub fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
-    let (u, w) = (nu_r[0], nu_r[2]);
+    let (u, v, w) = (nu_r[0], nu_r[1], nu_r[2]);
     let h2 = u * u + w * w;
     if h2 == 0.0 {
         return Vector6::zeros();
     }
     let h = libm::sqrt(h2);
+    let hull = &model.params.hull;
     // sin α, cos α of α = atan2(w, u).
     let (sa, ca) = (w / h, u / h);
-    let cl = model.cl_alpha_per_rad * sa * ca;
-    let cd = model.cd0 + cl * cl / (core::f64::consts::PI * model.params.hull.oswald_efficiency * model.aspect_ratio);
-    let q = 0.5 * model.params.water.density_kg_m3 * h2 * model.reference_area_m2;
+    let cl = match hull.lift_curve {
+        LiftCurve::Linear => model.cl_alpha_per_rad * libm::atan2(w, u),
+        LiftCurve::SinCos => model.cl_alpha_per_rad * sa * ca,
+    };
+    let cd = model.cd0 + cl * cl / (core::f64::consts::PI * hull.oswald_efficiency * model.aspect_ratio);
+    let speed2 = match hull.lift_drag_speed {
+        LiftDragSpeed::Total => h2 + v * v,
+        LiftDragSpeed::VerticalPlane => h2,
+    };
+    let q = 0.5 * model.params.water.density_kg_m3 * speed2 * model.reference_area_m2;
     let (f_d, f_l) = (q * cd, q * cl);
     Vector6::new(-ca * f_d + sa * f_l, 0.0, -sa * f_d - ca * f_l, 0.0, 0.0, 0.0)
 }
@@ -126,21 +127,24 @@ pub fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64>
 /// N = −½ ρ d C_d,2D ∫ x |v_r + x r| (v_r + x r) dx, x ∈ \[−L/2, L/2\],
 ///
 /// with the section height taken as the hull diameter d (cylinder-shaped
-/// hull, as in the reference). The strip integral is evaluated in closed
-/// form — the limit of infinitely many strips — rather than as a sum over a
-/// few strips (Fossen sums 21 points of width L/20): exact, cheaper, and
-/// smooth where the pivot point x = −v_r/r crosses a strip, which keeps RK4
-/// at fourth order through turns.
+/// hull, as in the reference). The hull's [`CrossflowIntegration`] says
+/// how the integrals are evaluated: in closed form (`exact`: smooth where
+/// the pivot point x = −v_r/r crosses the hull, which keeps RK4 at fourth
+/// order through turns) or as a weighted sum over stations (`strips`, as
+/// the reference does with 21 full-width strips, i.e. 1.05 L in sway).
 pub fn crossflow_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
     let (v, r) = (nu_r[1], nu_r[5]);
     if v == 0.0 && r == 0.0 {
         return Vector6::zeros();
     }
-    let k = 0.5
-        * model.params.water.density_kg_m3
-        * model.params.hull.diameter_m
-        * model.params.hull.crossflow_drag_coefficient;
-    let (i0, i1) = crossflow_integrals(v, r, model.a_m);
+    let hull = &model.params.hull;
+    let k = 0.5 * model.params.water.density_kg_m3 * hull.diameter_m * hull.crossflow_drag_coefficient;
+    let (i0, i1) = match hull.crossflow_integration {
+        CrossflowIntegration::Exact => crossflow_integrals(v, r, model.a_m),
+        CrossflowIntegration::Strips { intervals, end_weight } => {
+            crossflow_strip_sums(v, r, model.a_m, intervals, end_weight)
+        }
+    };
     Vector6::new(0.0, -k * i0, 0.0, 0.0, 0.0, -k * i1)
 }
 
@@ -164,6 +168,25 @@ fn crossflow_integrals(v: f64, r: f64, a: f64) -> (f64, f64) {
         let dg = g(s2) - g(s1);
         (dg / r, (h(s2) - h(s1) - v * dg) / (r * r))
     }
+}
+
+/// The sums approximating [`crossflow_integrals`] over the stations
+/// x_i = −a + i Δx, Δx = 2a/N, i = 0…N, each weighted Δx, the two ends
+/// w Δx. A station's position is computed from its index (not by
+/// accumulating Δx), so the sum is symmetric to the last bit.
+fn crossflow_strip_sums(v: f64, r: f64, a: f64, intervals: u32, end_weight: f64) -> (f64, f64) {
+    let n = intervals as f64;
+    let dx = 2.0 * a / n;
+    let (mut i0, mut i1) = (0.0, 0.0);
+    for i in 0..=intervals {
+        let x = -a + 2.0 * a * (i as f64) / n;
+        let s = v + x * r;
+        let weight = if i == 0 || i == intervals { end_weight * dx } else { dx };
+        let f = s.abs() * s * weight;
+        i0 += f;
+        i1 += x * f;
+    }
+    (i0, i1)
 }
 
 /// g(η), restoring forces and moments of weight W at r_g and buoyancy B at
@@ -283,28 +306,71 @@ mod tests {
         }
     }
 
-    #[test]
-    fn hull_drag_opposes_relative_flow_and_lift_resists_incidence() {
-        let m = remus();
-        for &(u, w) in &[(2.0, 0.1), (-2.0, 0.1), (2.0, -0.3), (-1.0, -0.2), (0.0, 0.5)] {
-            let nu = Vector6::new(u, 0.0, w, 0.0, 0.0, 0.0);
-            let f = hull_lift_drag(&m, &nu);
-            // Dissipative: the force never does positive work on the flow.
-            assert!(f[0] * u + f[2] * w <= 1e-12, "{u} {w}: {f}");
-            // The heave force opposes the heave velocity (lift and drag both).
-            assert!(f[2] * w < 0.0, "{u} {w}: {f}");
-        }
-        // Fore–aft symmetric hull: reversing the flow mirrors the force.
-        let a = hull_lift_drag(&m, &Vector6::new(2.0, 0.0, 0.1, 0.0, 0.0, 0.0));
-        let b = hull_lift_drag(&m, &Vector6::new(-2.0, 0.0, 0.1, 0.0, 0.0, 0.0));
-        assert!((a[0] + b[0]).abs() < 1e-12 && (a[2] - b[2]).abs() < 1e-12);
+    /// REMUS with the hull forms replaced.
+    fn remus_with(lift: LiftCurve, speed: LiftDragSpeed, crossflow: CrossflowIntegration) -> VehicleModel {
+        let mut p = remus_params();
+        p.hull.lift_curve = lift;
+        p.hull.lift_drag_speed = speed;
+        p.hull.crossflow_integration = crossflow;
+        VehicleModel::new(&p).unwrap()
     }
 
     #[test]
-    fn crossflow_matches_a_fine_strip_sum() {
+    fn hull_drag_opposes_relative_flow_and_lift_resists_incidence() {
+        let sym = remus_with(LiftCurve::SinCos, LiftDragSpeed::VerticalPlane, CrossflowIntegration::Exact);
+        let lin = remus_with(LiftCurve::Linear, LiftDragSpeed::Total, CrossflowIntegration::Exact);
+        for &(u, w) in &[(2.0, 0.1), (-2.0, 0.1), (2.0, -0.3), (-1.0, -0.2), (0.0, 0.5)] {
+            for (m, v) in [(&sym, 0.0), (&lin, 0.0), (&lin, 0.4)] {
+                let nu = Vector6::new(u, v, w, 0.0, 0.0, 0.0);
+                let f = hull_lift_drag(m, &nu);
+                // Dissipative: the force never does positive work on the flow.
+                assert!(f[0] * u + f[2] * w <= 1e-12, "{u} {w}: {f}");
+            }
+            // The heave force opposes the heave velocity (lift and drag
+            // both): for either flow direction with sin α cos α, for flow
+            // from ahead with the linear lift.
+            let nu = Vector6::new(u, 0.0, w, 0.0, 0.0, 0.0);
+            assert!(hull_lift_drag(&sym, &nu)[2] * w < 0.0, "{u} {w}");
+            if u > 0.0 {
+                assert!(hull_lift_drag(&lin, &nu)[2] * w < 0.0, "{u} {w}");
+            }
+        }
+        // Fore–aft symmetric hull: with sin α cos α, reversing the flow
+        // mirrors the force.
+        let a = hull_lift_drag(&sym, &Vector6::new(2.0, 0.0, 0.1, 0.0, 0.0, 0.0));
+        let b = hull_lift_drag(&sym, &Vector6::new(-2.0, 0.0, 0.1, 0.0, 0.0, 0.0));
+        assert!((a[0] + b[0]).abs() < 1e-12 && (a[2] - b[2]).abs() < 1e-12);
+    }
+
+    /// The two lift forms by hand at α = 5°, with sway added: the linear
+    /// one has C_L = C_Lα α and the dynamic pressure on u² + v² + w²; the
+    /// other C_Lα sin α cos α on u² + w².
+    #[test]
+    fn hull_lift_forms_by_hand() {
+        let (h, alpha, v) = (2.0f64, 5f64.to_radians(), 0.3);
+        let nu = Vector6::new(h * alpha.cos(), v, h * alpha.sin(), 0.0, 0.0, 0.0);
+        let lin = remus_with(LiftCurve::Linear, LiftDragSpeed::Total, CrossflowIntegration::Exact);
+        let sym = remus_with(LiftCurve::SinCos, LiftDragSpeed::VerticalPlane, CrossflowIntegration::Exact);
+        // S = 0.7 L d, AR = d²/S, C_Lα = π AR/(1 + √(1 + AR²/4)), C_D0 = 0.42 π b²/S.
+        let s = 0.7 * 1.6 * 0.19;
+        let ar = 0.19 * 0.19 / s;
+        let cla = std::f64::consts::PI * ar / (1.0 + (1.0 + ar * ar / 4.0).sqrt());
+        let cd0 = 0.42 * std::f64::consts::PI * 0.095 * 0.095 / s;
+        for (m, cl, u2) in [(&lin, cla * alpha, h * h + v * v), (&sym, cla * alpha.sin() * alpha.cos(), h * h)] {
+            let cd = cd0 + cl * cl / (std::f64::consts::PI * 0.7 * ar);
+            let q = 0.5 * 1026.0 * u2 * s;
+            let x = -alpha.cos() * q * cd + alpha.sin() * q * cl;
+            let z = -alpha.sin() * q * cd - alpha.cos() * q * cl;
+            let f = hull_lift_drag(m, &nu);
+            assert!((f[0] - x).abs() < 1e-12 && (f[2] - z).abs() < 1e-12, "{f} vs {x} {z}");
+        }
+    }
+
+    #[test]
+    fn exact_crossflow_matches_a_fine_strip_sum() {
         // Pure sway: Y = −½ ρ d C_d L |v| v, N = 0 by symmetry.
-        let m = remus();
-        let k = 0.5 * 1026.0 * 0.19 * 1.2;
+        let m = remus_with(LiftCurve::Linear, LiftDragSpeed::Total, CrossflowIntegration::Exact);
+        let k = 0.5 * 1026.0 * 0.19 * m.params().hull.crossflow_drag_coefficient;
         let f = crossflow_drag(&m, &Vector6::new(0.0, 0.4, 0.0, 0.0, 0.0, 0.0));
         assert!((f[1] + k * 1.6 * 0.16).abs() < 1e-12 && f[5] == 0.0, "{f}");
         // Pure yaw: N = −½ ρ d C_d |r| r ∫ |x|³ dx = −½ ρ d C_d |r| r L⁴/32.
@@ -324,6 +390,39 @@ mod tests {
             let f = crossflow_drag(&m, &Vector6::new(0.0, v, 0.0, 0.0, 0.0, r));
             assert!((f[1] - y).abs() < 1e-8 && (f[5] - nn).abs() < 1e-8, "{v} {r}: {f} vs {y} {nn}");
         }
+    }
+
+    /// The strip sums: Fossen's 21 full strips see 1.05 L in pure sway and
+    /// Σ |x_i|³ Δx in pure yaw; the trapezoidal rule (end weight ½)
+    /// converges on the exact integral at second order.
+    #[test]
+    fn strip_crossflow_sums_the_stations() {
+        let fossen = CrossflowIntegration::Strips { intervals: 20, end_weight: 1.0 };
+        let m = remus_with(LiftCurve::Linear, LiftDragSpeed::Total, fossen);
+        let k = 0.5 * 1026.0 * 0.19 * m.params().hull.crossflow_drag_coefficient;
+        let f = crossflow_drag(&m, &Vector6::new(0.0, 0.4, 0.0, 0.0, 0.0, 0.0));
+        assert!((f[1] + k * 1.05 * 1.6 * 0.16).abs() < 1e-12 && f[5].abs() < 1e-15, "{f}");
+        // Pure yaw r: N = −k |r| r Σ_i |x_i|³ Δx, x_i = 0.08 i − 0.8 m;
+        // Σ_{i=-10..10} |0.08 i|³ · 0.08 = 2 · 0.08⁴ · Σ_{j=1..10} j³ = 2 · 0.08⁴ · 3025.
+        let f = crossflow_drag(&m, &Vector6::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.3));
+        let sum = 2.0 * 0.08f64.powi(4) * 3025.0;
+        assert!((f[5] + k * 0.09 * sum).abs() < 1e-12 && f[1].abs() < 1e-12, "{f}");
+        // Trapezoid: error falls by ~4 per halving of the strip width, pivot on the hull.
+        let exact = crossflow_drag(
+            &remus_with(LiftCurve::Linear, LiftDragSpeed::Total, CrossflowIntegration::Exact),
+            &Vector6::new(0.0, 0.1, 0.0, 0.0, 0.0, 0.4),
+        );
+        let err = |n: u32| {
+            let trap = CrossflowIntegration::Strips { intervals: n, end_weight: 0.5 };
+            let f = crossflow_drag(
+                &remus_with(LiftCurve::Linear, LiftDragSpeed::Total, trap),
+                &Vector6::new(0.0, 0.1, 0.0, 0.0, 0.0, 0.4),
+            );
+            ((f[1] - exact[1]).abs(), (f[5] - exact[5]).abs())
+        };
+        let (e1, e2) = (err(64), err(128));
+        assert!(e1.0 / e2.0 > 3.0 && e1.1 / e2.1 > 3.0, "{e1:?} {e2:?}");
+        assert!(e2.0 < 1e-3 * exact[1].abs(), "{e2:?} {exact}");
     }
 
     #[test]

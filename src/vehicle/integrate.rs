@@ -1,15 +1,16 @@
 //! Fixed-step integrators and the state sanity check.
 //!
-//! The command is held constant over a step (zero-order hold). Roll and yaw
-//! are wrapped to \[−π, π\] after every step; pitch is not wrapped (the zyx
-//! Euler angles are singular at θ = ±90°, which [`check_state`] reports).
+//! The command is held constant over a step (zero-order hold). After every
+//! step the actuators are held at their end stops, and roll and yaw are
+//! wrapped to \[−π, π\]; pitch is not wrapped (the zyx Euler angles are
+//! singular at θ = ±90°, which [`check_state`] reports).
 
 use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
-use super::dynamics::{derivative_in, Actuators, Command, Current, StateDerivative, VehicleState};
+use super::dynamics::{at_stops, derivative_in, Actuators, Command, Current, StateDerivative, VehicleState};
 use super::model::VehicleModel;
 
 /// Which integrator advances the state.
@@ -124,6 +125,7 @@ pub fn step(
             n
         }
     };
+    next.actuators = at_stops(model, &next.actuators);
     next.eta[3] = wrap_pi(next.eta[3]);
     next.eta[5] = wrap_pi(next.eta[5]);
     next
@@ -219,6 +221,41 @@ mod tests {
         assert_eq!(wrap_pi(PI), PI);
         assert!((wrap_pi(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
         assert!((wrap_pi(-7.0) - (-7.0 + 2.0 * PI)).abs() < 1e-15);
+    }
+
+    /// A 20° rudder command on a 15° fin: the lag runs toward 20° from the
+    /// actual angle and stops at 15°, in 7 Euler steps of dt/T = 0.2
+    /// (0, 4, 7.2, 9.76, 11.808, 13.4464, 14.75712, then 15.80570 → 15);
+    /// a command at the limit only approaches it.
+    #[test]
+    fn fins_stop_at_their_limits() {
+        let m = crate::vehicle::test_models::remus();
+        let cmd = |deg: f64| Command { rpm: 0.0, rudder_rad: deg.to_radians(), stern_rad: -deg.to_radians() };
+        let mut s = VehicleState::at_rest();
+        let mut expect = 0.0;
+        for k in 1..=10 {
+            s = step(&m, &s, &cmd(20.0), &Current::NONE, 0.02, Integrator::Euler);
+            expect = f64::min(expect + 0.2 * (20.0 - expect), 15.0);
+            assert!((s.actuators.rudder_rad.to_degrees() - expect).abs() < 1e-12, "{k}: {s:?}");
+            assert!((s.actuators.stern_rad.to_degrees() + expect).abs() < 1e-12, "{k}: {s:?}");
+            if k == 6 {
+                assert!((expect - 14.75712).abs() < 1e-12);
+            }
+        }
+        assert_eq!(s.actuators.rudder_rad, 15f64.to_radians());
+        let mut s = VehicleState::at_rest();
+        for _ in 0..50 {
+            s = step(&m, &s, &cmd(15.0), &Current::NONE, 0.02, Integrator::Rk4);
+            assert!(s.actuators.rudder_rad < 15f64.to_radians());
+        }
+        assert!(s.actuators.rudder_rad > 14.99f64.to_radians());
+        // RK4 too keeps the stored angle on the stop.
+        let mut s = VehicleState::at_rest();
+        for _ in 0..50 {
+            s = step(&m, &s, &cmd(40.0), &Current::NONE, 0.02, Integrator::Rk4);
+            assert!(s.actuators.rudder_rad <= 15f64.to_radians());
+        }
+        assert_eq!(s.actuators.rudder_rad, 15f64.to_radians());
     }
 
     #[test]

@@ -39,7 +39,10 @@ pub use dynamics::{
 };
 pub use integrate::{check_state, step, wrap_pi, Integrator, StateError};
 pub use model::{LambFactors, VehicleModel};
-pub use params::{DampingParams, FinParams, HullParams, PropellerParams, StateLimits, VehicleParams, WaterParams};
+pub use params::{
+    CrossflowIntegration, DampingParams, FinParams, HullParams, LiftCurve, LiftDragSpeed, PropellerParams, StateLimits,
+    VehicleParams, WaterParams,
+};
 
 /// The shipped REMUS 100 model, for unit tests.
 #[cfg(test)]

@@ -81,6 +81,66 @@ pub struct HullParams {
     /// C_d,2D, cross-flow drag coefficient of a hull section (Hoerner's
     /// curve; ≈ 1.2 for a circular section, B/2T = 0.5) \[-\].
     pub crossflow_drag_coefficient: f64,
+    /// How the cross-flow drag is summed along the hull: `exact` (the
+    /// integral over the length) or `strips(intervals: N, end_weight: w)`.
+    pub crossflow_integration: CrossflowIntegration,
+    /// The hull's lift coefficient as a function of the angle of attack.
+    pub lift_curve: LiftCurve,
+    /// Which relative speed sets the dynamic pressure of hull lift and drag.
+    pub lift_drag_speed: LiftDragSpeed,
+}
+
+/// Evaluation of the cross-flow drag integrals
+/// Y = −½ ρ d C_d,2D ∫ |v_r + x r| (v_r + x r) dx,
+/// N = −½ ρ d C_d,2D ∫ x |v_r + x r| (v_r + x r) dx over x ∈ \[−L/2, L/2\].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum CrossflowIntegration {
+    /// The integral in closed form (the limit of infinitely many strips):
+    /// pure sway sees the hull length L.
+    Exact,
+    /// A sum over the N + 1 stations x_i = −L/2 + i L/N, i = 0…N, each of
+    /// width L/N, the two end stations weighted by `end_weight`. Pure sway
+    /// then sees the length (N − 1 + 2 w) L/N: `end_weight: 0.5` is the
+    /// trapezoidal rule (L, error O(N⁻²) in yaw), `end_weight: 1.0` with
+    /// N = 20 is the sum of Fossen's `crossFlowDrag` (21 full strips, 1.05 L).
+    Strips {
+        /// N, the number of intervals between the stations \[-\] (≥ 1).
+        intervals: u32,
+        /// w, weight of each end station as a fraction of a full strip
+        /// \[-\], in \[0, 1\].
+        end_weight: f64,
+    },
+}
+
+/// Hull lift coefficient C_L(α), α = atan2(w_r, u_r) the angle of attack
+/// in the vertical plane, C_Lα the slope at α = 0.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LiftCurve {
+    /// C_L = C_Lα α, Beard & McLain's linear lift as in Fossen's
+    /// `forceLiftDrag`. Meant for flow from ahead (|α| < 90°): flow from
+    /// astern has |α| near 180° and gets the largest lift, which flips sign
+    /// as w_r crosses zero.
+    Linear,
+    /// C_L = C_Lα sin α cos α (= C_Lα α − ⅔ C_Lα α³ + …, 0.2 % less at 3°):
+    /// zero for broadside flow (α = ±90°) and the same for flow from ahead
+    /// or astern of a fore–aft symmetric hull, so a sinking or drifting
+    /// vehicle gets no spurious lift.
+    SinCos,
+}
+
+/// The speed in the dynamic pressure ½ ρ U² S of the hull's lift and drag.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LiftDragSpeed {
+    /// U_r² = u_r² + v_r² + w_r², the whole relative speed (Fossen's
+    /// `forceLiftDrag`).
+    Total,
+    /// U_rv² = u_r² + w_r², the speed in the vertical plane, where α is
+    /// defined; sway is left to the cross-flow drag. Differs from `total`
+    /// by v_r²/U² (under 1 % in a turn).
+    VerticalPlane,
 }
 
 /// Linear damping D = diag(M11/T_u, M22/T_v, M33/T_w, 2ζ_φ ω_φ M44,
@@ -238,7 +298,17 @@ impl HullParams {
         in_range("planform_area_ratio", self.planform_area_ratio, 1e-3, 1.0)?;
         non_negative("axial_drag_coefficient", self.axial_drag_coefficient)?;
         in_range("oswald_efficiency", self.oswald_efficiency, 1e-3, 1.0)?;
-        non_negative("crossflow_drag_coefficient", self.crossflow_drag_coefficient)
+        non_negative("crossflow_drag_coefficient", self.crossflow_drag_coefficient)?;
+        if let CrossflowIntegration::Strips { intervals, end_weight } = self.crossflow_integration {
+            if intervals == 0 {
+                return Err(FieldError::new(
+                    "crossflow_integration.intervals",
+                    "expected at least 1 interval between the strip stations, got 0",
+                ));
+            }
+            in_range("crossflow_integration.end_weight", end_weight, 0.0, 1.0)?;
+        }
+        Ok(())
     }
 }
 
@@ -360,6 +430,14 @@ mod tests {
             (|p| p.rudder.x_m = 0.0, "rudder.x_m"),
             (|p| p.damping.yaw_time_constant_s = f64::NAN, "damping.yaw_time_constant_s"),
             (|p| p.limits.max_speed_mps = 0.0, "limits.max_speed_mps"),
+            (
+                |p| p.hull.crossflow_integration = CrossflowIntegration::Strips { intervals: 0, end_weight: 1.0 },
+                "hull.crossflow_integration.intervals",
+            ),
+            (
+                |p| p.hull.crossflow_integration = CrossflowIntegration::Strips { intervals: 20, end_weight: 1.5 },
+                "hull.crossflow_integration.end_weight",
+            ),
         ];
         for (edit, path) in cases {
             let mut p = remus();
