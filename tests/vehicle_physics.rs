@@ -243,11 +243,13 @@ fn positive_rudder_turns_to_starboard() {
 /// Quadratic drag terms (|u| u and the like) are only C¹ where a component
 /// of the velocity through the water changes sign, which degrades any
 /// high-order method while it happens; these maneuvers in still water have
-/// no such crossing after t = 0 (the cross-flow integral is evaluated in
-/// closed form, so the pivot point crossing the hull is smooth).
+/// no such crossing after t = 0 once the cross-flow integral is evaluated
+/// in closed form (`exact`), where the pivot point crossing the hull is
+/// smooth. The shipped model sums 21 strips as Fossen does, and each
+/// station the pivot crosses is such a C¹ point.
 #[test]
 fn rk4_converges_at_order_four_and_euler_at_order_one() {
-    let m = remus();
+    let m = remus_with(|p| p.hull.crossflow_integration = mauv::vehicle::CrossflowIntegration::Exact);
     let mut moving = VehicleState::at_rest();
     moving.nu[0] = 1.5;
     moving.actuators.rpm = 1000.0;
