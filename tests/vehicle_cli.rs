@@ -249,3 +249,40 @@ fn the_heavy_model_runs() {
     assert!((u - 2.0).abs() < 0.1, "{u}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// `--set` edits the model for one run: the closed-form cross-flow
+/// integral turns tighter than the shipped 21-strip sum; an override that
+/// names no field, or a value the model rejects, is bad input (exit 2)
+/// naming the argument or the field. A fin command beyond the fin's stop
+/// runs, and the report says the fin rests on its stop.
+#[test]
+fn set_overrides_model_fields_and_a_command_beyond_the_stop_is_noted() {
+    let d = dir("set");
+    let out = d.join("s.csv");
+    let turn = ["--rpm", "1525", "--rudder-deg", "15", "--duration", "100"];
+    let o = maneuver(&remus_path(), &turn, &out);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let shipped = number_after(&text(&o.stdout), "diameter");
+    let exact: Vec<&str> = ["--set", "hull.crossflow_integration=exact"].iter().chain(turn.iter()).copied().collect();
+    let o = maneuver(&remus_path(), &exact, &out);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let tighter = number_after(&text(&o.stdout), "diameter");
+    assert!(tighter < 0.95 * shipped && tighter > 0.9 * shipped, "{tighter} vs {shipped}");
+    for (set, says) in [
+        ("hull.no_such_field.x=1", "no_such_field"),
+        ("hull.crossflow_integration=strips(intervals: 0, end_weight: 1.0)", "hull.crossflow_integration.intervals"),
+        ("hull.lift_curve=quadratic", "lift_curve"),
+    ] {
+        let bad = d.join("bad.csv");
+        let o = maneuver(&remus_path(), &["--set", set, "--rpm", "1525"], &bad);
+        assert_eq!(o.status.code(), Some(2), "{set}: {}", text(&o.stderr));
+        assert!(text(&o.stderr).contains(says), "{set}: {}", text(&o.stderr));
+        assert!(!bad.exists());
+    }
+    let o = maneuver(&remus_path(), &["--rpm", "1525", "--rudder-deg", "20", "--duration", "10"], &out);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(text(&o.stdout).contains("rests on its stop"), "{}", text(&o.stdout));
+    let rudder_max = rows(&out).iter().map(|r| r[13]).fold(f64::MIN, f64::max);
+    assert_eq!(rudder_max, 15f64.to_radians(), "the fin stops at 15 deg");
+    std::fs::remove_dir_all(&d).unwrap();
+}
