@@ -14,7 +14,8 @@ fn main() -> ExitCode {
     let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "out/mac_rbf_matrix".to_string()));
     let name = dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
     let result = mauv::output::matrix::average(&dir).and_then(|t| {
-        mauv::output::matrix::write(&dir, &name, &t)?;
+        use mauv::output::dir::{DirKind, OutDir, Reuse};
+        mauv::output::matrix::write(&OutDir::open(&dir, DirKind::Sweep, Reuse::Keep)?, &name, &t)?;
         Ok(t)
     });
     match result {

@@ -13,24 +13,54 @@ pub struct FieldError {
     pub path: String,
     /// What was expected, in words.
     pub message: String,
+    /// The other field the check compares `path` with (`physics.dt_s`
+    /// against `duration_s`). When `path` is not written in the file (its
+    /// default applies) and this one is, the error is located here: a
+    /// default the user never wrote is not blamed for a value they did.
+    pub related: Option<String>,
 }
 
 impl FieldError {
     /// A new error at `path`.
     pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
-        FieldError { path: path.into(), message: message.into() }
+        FieldError { path: path.into(), message: message.into(), related: None }
+    }
+
+    /// The same error, comparing `path` with the field at `related`
+    /// (relative like `path`: both get the same prefix one level up).
+    pub fn related(mut self, related: impl Into<String>) -> Self {
+        self.related = Some(related.into());
+        self
+    }
+
+    /// The same error, comparing `path` with the field at `related`, a
+    /// path from the file's root (`physics.dt_s` for a multiple of the tick
+    /// deep inside `team`).
+    pub fn related_root(mut self, related: &str) -> Self {
+        self.related = Some(format!("/{related}"));
+        self
+    }
+
+    /// The related path from the file's root, if any.
+    pub fn related_path(&self) -> Option<&str> {
+        self.related.as_deref().map(|r| r.trim_start_matches('/'))
     }
 
     /// The same error seen from one level up: `prefix.path`.
     pub fn prefixed(mut self, prefix: &str) -> Self {
-        if self.path.is_empty() {
-            self.path = prefix.to_string();
-        } else if self.path.starts_with('[') {
-            self.path = format!("{prefix}{}", self.path);
-        } else {
-            self.path = format!("{prefix}.{}", self.path);
-        }
+        self.path = join_path(prefix, &self.path);
+        self.related = self.related.map(|r| if r.starts_with('/') { r } else { join_path(prefix, &r) });
         self
+    }
+}
+
+fn join_path(prefix: &str, path: &str) -> String {
+    if path.is_empty() {
+        prefix.to_string()
+    } else if path.starts_with('[') {
+        format!("{prefix}{path}")
+    } else {
+        format!("{prefix}.{path}")
     }
 }
 
@@ -76,16 +106,28 @@ impl Error {
     }
 }
 
-/// Check helpers used by every `validate` function.
+/// Check helpers used by every `validate` function (the bounds are in
+/// [`crate::limits`]).
 pub mod check {
     use super::FieldError;
+    use crate::limits::{MAX_NAME_BYTES, MAX_TIME_S, MIN_PERIOD_S};
+
+    /// A number for a message: plain when of ordinary size, in exponent
+    /// form when tiny or huge (`1e-300`, not 300 zeros).
+    pub fn num(v: f64) -> String {
+        if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+            format!("{v}")
+        } else {
+            format!("{v:e}")
+        }
+    }
 
     /// `value` must be finite and strictly positive.
     pub fn positive(path: &str, value: f64) -> Result<(), FieldError> {
         if value.is_finite() && value > 0.0 {
             Ok(())
         } else {
-            Err(FieldError::new(path, format!("expected a finite value > 0, got {value}")))
+            Err(FieldError::new(path, format!("expected a finite value > 0, got {}", num(value))))
         }
     }
 
@@ -94,7 +136,7 @@ pub mod check {
         if value.is_finite() && value >= 0.0 {
             Ok(())
         } else {
-            Err(FieldError::new(path, format!("expected a finite value >= 0, got {value}")))
+            Err(FieldError::new(path, format!("expected a finite value >= 0, got {}", num(value))))
         }
     }
 
@@ -103,7 +145,7 @@ pub mod check {
         if value.is_finite() {
             Ok(())
         } else {
-            Err(FieldError::new(path, format!("expected a finite number, got {value}")))
+            Err(FieldError::new(path, format!("expected a finite number, got {}", num(value))))
         }
     }
 
@@ -112,7 +154,80 @@ pub mod check {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(())
         } else {
-            Err(FieldError::new(path, format!("expected a value in [{lo}, {hi}], got {value}")))
+            Err(FieldError::new(path, format!("expected a value in [{}, {}], got {}", num(lo), num(hi), num(value))))
+        }
+    }
+
+    /// A time or a duration that may be zero, s: finite, in
+    /// `[0, MAX_TIME_S]`, so that it converts to integer nanoseconds.
+    pub fn time_s(path: &str, value: f64) -> Result<(), FieldError> {
+        if value.is_finite() && (0.0..=MAX_TIME_S).contains(&value) {
+            Ok(())
+        } else {
+            Err(FieldError::new(path, format!("expected a time in [0, {MAX_TIME_S:e}] s, got {}", num(value))))
+        }
+    }
+
+    /// A period or step, s: in `[MIN_PERIOD_S, MAX_TIME_S]` (at least the
+    /// clock's nanosecond, so that it advances time).
+    pub fn period_s(path: &str, value: f64) -> Result<(), FieldError> {
+        if value.is_finite() && (MIN_PERIOD_S..=MAX_TIME_S).contains(&value) {
+            Ok(())
+        } else {
+            Err(FieldError::new(
+                path,
+                format!(
+                    "expected a period in [{MIN_PERIOD_S:e}, {MAX_TIME_S:e}] s (1 ns to ~31.7 years), got {}",
+                    num(value)
+                ),
+            ))
+        }
+    }
+
+    /// A rate, 1/s, whose period `1 / value` must be a valid period.
+    pub fn rate_hz(path: &str, value: f64) -> Result<(), FieldError> {
+        if value.is_finite() && value >= 1.0 / MAX_TIME_S && value <= 1.0 / MIN_PERIOD_S {
+            Ok(())
+        } else {
+            Err(FieldError::new(
+                path,
+                format!(
+                    "expected a rate in [1e-9, 1e9] per second (a period of 1 ns to ~31.7 years), got {}",
+                    num(value)
+                ),
+            ))
+        }
+    }
+
+    /// A count, at most `max`.
+    pub fn at_most(path: &str, value: u64, max: u64) -> Result<(), FieldError> {
+        if value <= max {
+            Ok(())
+        } else {
+            Err(FieldError::new(path, format!("expected at most {max}, got {value}")))
+        }
+    }
+
+    /// A name that becomes a file or directory name (`out/<name>`): a plain
+    /// name, not `.` or `..`, without path separators or control
+    /// characters, at most [`MAX_NAME_BYTES`] bytes.
+    pub fn file_name(path: &str, name: &str) -> Result<(), FieldError> {
+        let why = if name.trim().is_empty() {
+            Some("expected a non-empty name".to_string())
+        } else if name == "." || name == ".." {
+            Some(format!("`{name}` is not a plain file name"))
+        } else if name.contains(['/', '\\']) {
+            Some("expected a plain file name, without `/` or `\\`".to_string())
+        } else if name.chars().any(char::is_control) {
+            Some("expected a name without control characters".to_string())
+        } else if name.len() > MAX_NAME_BYTES {
+            Some(format!("expected a name of at most {MAX_NAME_BYTES} bytes, got {}", name.len()))
+        } else {
+            None
+        };
+        match why {
+            Some(m) => Err(FieldError::new(path, m)),
+            None => Ok(()),
         }
     }
 }

@@ -20,12 +20,14 @@
 //! - [`sim`]: the co-simulator that wires everything to one event queue.
 //! - [`output`]: summary, trace, time series, plots.
 //! - [`sweep`]: seeds × parameters runner, shards, merge.
+//! - [`limits`]: every bound put on input (times, counts, resources, files).
 
 pub mod acoustic;
 pub mod error;
 pub mod formation;
 pub mod kernel;
 pub mod learning;
+pub mod limits;
 pub mod mac;
 pub mod net;
 pub mod output;

@@ -32,6 +32,10 @@ enum Command {
         /// No progress bar and no summary line.
         #[arg(long)]
         quiet: bool,
+        /// A sweep file: discard the results of a different sweep in the
+        /// output directory instead of refusing it.
+        #[arg(long)]
+        restart: bool,
     },
     /// Run a sweep (parameters × seeds) on all cores; resumable.
     Sweep {
@@ -49,6 +53,10 @@ enum Command {
         /// No progress bars.
         #[arg(long)]
         quiet: bool,
+        /// Discard the results of a different sweep in the output directory
+        /// instead of refusing it.
+        #[arg(long)]
+        restart: bool,
     },
     /// Merge shard directories of one sweep into DIR/results.csv.
     Merge {
@@ -118,25 +126,27 @@ enum Command {
 
 fn run(cmd: Command) -> Result<(), mauv::Error> {
     match cmd {
-        Command::Run { scenario, out, seed, set, quiet } if mauv::scenario::is_sweep_file(&scenario)? => {
+        Command::Run { scenario, out, seed, set, quiet, restart } if mauv::scenario::is_sweep_file(&scenario)? => {
             if seed.is_some() {
                 return Err(mauv::Error::Input(format!(
                     "{}: a sweep has its own seeds; --seed does not apply",
                     scenario.display()
                 )));
             }
-            let opts = mauv::sweep::SweepOptions { out, jobs: None, shard: None, quiet, sets: set };
-            let (dir, present, failed) = mauv::sweep::run_sweep(&scenario, &opts)?;
+            let opts = mauv::sweep::SweepOptions { out, jobs: None, shard: None, quiet, sets: set, restart };
+            let o = mauv::sweep::run_sweep(&scenario, &opts)?;
             if !quiet {
                 println!(
-                    "{}: {present} runs ({failed} failed); results, summary and plots in {}",
+                    "{}: {} runs ({} failed); results, summary and plots in {}",
                     scenario.display(),
-                    dir.display()
+                    o.present,
+                    o.failed,
+                    o.dir.display()
                 );
             }
-            Ok(())
+            sweep_failures(&o)
         }
-        Command::Run { scenario, out, seed, set, quiet } => {
+        Command::Run { scenario, out, seed, set, quiet, restart: _ } => {
             let opts = mauv::sim::RunOptions { out: out.clone(), seed, sets: set, quiet };
             let s = mauv::sim::run_file(&scenario, &opts)?;
             if !quiet {
@@ -149,7 +159,7 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
                     s.events,
                     n.data_delivered,
                     n.packets_generated,
-                    100.0 * n.delivery_ratio,
+                    100.0 * n.delivery_ratio.unwrap_or(f64::NAN),
                     n.throughput_bps,
                     s.digest
                 );
@@ -173,22 +183,24 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
             }
             Ok(())
         }
-        Command::Sweep { sweep, out, jobs, shard, quiet } => {
+        Command::Sweep { sweep, out, jobs, shard, quiet, restart } => {
             let shard = match shard {
                 None => None,
                 Some(s) => Some(parse_shard(&s)?),
             };
-            let opts = mauv::sweep::SweepOptions { out, jobs, shard, quiet, sets: Vec::new() };
-            let (dir, present, failed) = mauv::sweep::run_sweep(&sweep, &opts)?;
+            let opts = mauv::sweep::SweepOptions { out, jobs, shard, quiet, sets: Vec::new(), restart };
+            let o = mauv::sweep::run_sweep(&sweep, &opts)?;
             if !quiet {
                 println!(
-                    "{}: {present} runs in {} ({failed} failed); results in {}",
+                    "{}: {} runs in {} ({} failed); results in {}",
                     sweep.display(),
-                    dir.display(),
-                    dir.join("results.csv").display()
+                    o.present,
+                    o.dir.display(),
+                    o.failed,
+                    o.dir.join("results.csv").display()
                 );
             }
-            Ok(())
+            sweep_failures(&o)
         }
         Command::Merge { dirs, out } => {
             let n = mauv::sweep::merge(&dirs, &out)?;
@@ -232,6 +244,19 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
             mauv::sim::maneuver::run(&opts).map(|report| println!("{report}"))
         }
     }
+}
+
+/// A sweep in which runs failed during the run exits 1, saying how many.
+fn sweep_failures(o: &mauv::sweep::SweepOutcome) -> Result<(), mauv::Error> {
+    if o.failed == 0 {
+        return Ok(());
+    }
+    Err(mauv::Error::Run(format!(
+        "{} of {} runs failed during the run (their errors are in {})",
+        o.failed,
+        o.runs,
+        o.dir.join("results.csv").display()
+    )))
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), mauv::Error> {

@@ -19,9 +19,9 @@ fn mean(mac: &str, power: &str, load: f64) -> (f64, f64, f64) {
                 &format!("seed={s}"),
             ],
         );
-        e += r.network.energy_per_bit_j;
-        d += r.network.delivery_ratio;
-        p += r.network.mean_tx_power_w;
+        e += r.network.energy_per_bit_j.expect("bits were delivered");
+        d += r.network.delivery_ratio.expect("packets were generated");
+        p += r.network.mean_tx_power_w.expect("frames were sent");
     }
     let n = seeds.len() as f64;
     (e / n, d / n, p / n)

@@ -152,3 +152,180 @@ proptest! {
         }
     }
 }
+
+// ---------------------------------------------------------------------
+// Any scenario validation accepts either completes or fails cleanly
+// (issue 13): generated from the schema — every scalar field a scenario
+// serializes (defaults included) is a place a value can go — it runs to
+// the end or stops with a run error (exit 1) and a message; it never
+// panics, aborts or hangs.
+
+/// Scalar fields of a serialized scenario, as `--set` paths with their
+/// JSON values.
+fn leaves(v: &serde_json::Value, at: &str, out: &mut Vec<(String, serde_json::Value)>) {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                let p = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
+                leaves(x, &p, out);
+            }
+        }
+        Value::Array(items) => {
+            for (i, x) in items.iter().enumerate() {
+                leaves(x, &format!("{at}[{i}]"), out);
+            }
+            out.push((at.to_string(), v.clone()));
+        }
+        _ => out.push((at.to_string(), v.clone())),
+    }
+}
+
+/// Unit variants a value may take (the enums of the scenario schema).
+const VARIANTS: [&str; 16] = [
+    "aloha",
+    "rts_cts",
+    "contending",
+    "linear",
+    "poisson",
+    "periodic",
+    "saturated",
+    "sinr",
+    "destroy_overlaps",
+    "fixed_max",
+    "q_learning",
+    "rk4",
+    "euler",
+    "random",
+    "broadcast",
+    "all",
+];
+
+/// A value for a field whose current value is `v`: near it, at the edges
+/// of every range (0, negative, tiny, huge), or of another type.
+fn value_for(v: &serde_json::Value, pick: u64, scale: i32) -> String {
+    use serde_json::Value;
+    let k = pick % 10;
+    match v {
+        Value::Number(n) if n.is_u64() || n.is_i64() => {
+            let x = n.as_f64().unwrap_or(0.0);
+            match k {
+                0 => "0".into(),
+                1 => "1".into(),
+                2 => format!("{}", (x * 2.0) as i64),
+                3 => format!("{}", (x / 2.0) as i64),
+                4 => "18446744073709551615".into(),
+                5 => "-1".into(),
+                6 => format!("{}", (x + 1.0) as i64),
+                _ => format!("{}", x as i64),
+            }
+        }
+        Value::Number(n) => {
+            let x = n.as_f64().unwrap_or(0.0);
+            let r = match k {
+                0 => 0.0,
+                1 => -x,
+                2 => x * 10f64.powi(scale),
+                3 => 1e-300,
+                4 => 1e300,
+                5 => x + 1.0,
+                6 => x * 0.5,
+                _ => x * (1.0 + scale as f64 / 10.0),
+            };
+            format!("{r:?}")
+        }
+        Value::Bool(b) => format!("{}", !b),
+        Value::String(_) if k < 5 => VARIANTS[(pick as usize / 10) % VARIANTS.len()].to_string(),
+        Value::String(s) => format!("\"{s}x\""),
+        Value::Null => match k {
+            0..=3 => format!("{:?}", 10f64.powi(scale)),
+            _ => "None".into(),
+        },
+        Value::Array(_) => {
+            if k < 5 {
+                "[]".into()
+            } else {
+                "None".into()
+            }
+        }
+        Value::Object(_) => "None".into(),
+    }
+}
+
+/// The base scenarios: a network, moving vehicles among static nodes, a
+/// formation team.
+fn bases() -> Vec<(Source, Vec<(String, serde_json::Value)>)> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    ["quickstart.ron", "moving_vehicles.ron", "round_curve.ron"]
+        .iter()
+        .map(|f| {
+            let src = Source::load(&root.join(f)).unwrap();
+            let scn: Scenario = src.deserialize().unwrap();
+            let mut l = Vec::new();
+            leaves(&serde_json::to_value(&scn).unwrap(), "", &mut l);
+            (src, l)
+        })
+        .collect()
+}
+
+#[test]
+fn validated_scenarios_complete_or_fail_cleanly() {
+    use proptest::test_runner::{Config, TestRunner};
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let bases = bases();
+    let cases = cases(48);
+    let ran = AtomicUsize::new(0);
+    let mut runner = TestRunner::new(Config { cases, failure_persistence: None, ..Config::default() });
+    let edits = proptest::collection::vec((any::<u64>(), any::<u64>(), -12i32..12), 1..4);
+    runner
+        .run(&(0usize..3, edits), |(b, edits)| {
+            let (base, paths) = &bases[b];
+            let mut src = base.clone();
+            let mut sets = Vec::new();
+            for (which, pick, scale) in edits {
+                let (path, v) = &paths[(which % paths.len() as u64) as usize];
+                let set = format!("{path}={}", value_for(v, pick, scale));
+                if src.apply_set(&set).is_err() {
+                    return Ok(());
+                }
+                sets.push(set);
+            }
+            let Ok(mut scn) = src.deserialize::<Scenario>() else { return Ok(()) };
+            // Durations kept short, and the run small enough for CI.
+            scn.duration_s = scn.duration_s.min(20.0);
+            scn.compare = None;
+            if scn.validate().is_err() || scn.work().events > 3e5 {
+                return Ok(());
+            }
+            let result = std::panic::catch_unwind(|| mauv::sim::simulate(&scn, None, None));
+            let result = result.map_err(|_| TestCaseError::fail(format!("panicked: {sets:?}")))?;
+            match result {
+                Ok(out) => {
+                    let s = &out.summary;
+                    prop_assert!(s.complete, "{sets:?}");
+                    if let Some(r) = s.network.delivery_ratio {
+                        prop_assert!((0.0..=1.0).contains(&r), "{sets:?}: delivery ratio {r}");
+                    }
+                    let est = scn.work().events;
+                    prop_assert!(
+                        (s.events as f64) <= 4.0 * est + 1e4,
+                        "{sets:?}: {} events, estimated {est}",
+                        s.events
+                    );
+                }
+                Err((e, _)) => {
+                    let msg = e.to_string();
+                    prop_assert_eq!(e.exit_code(), 1, "{:?}: {}", sets, msg);
+                    prop_assert!(!msg.trim().is_empty(), "{:?}: empty message", sets);
+                    prop_assert!(!msg.starts_with(mauv::sim::INTERNAL_ERROR), "{:?}: {}", sets, msg);
+                }
+            }
+            ran.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        })
+        .unwrap_or_else(|e| panic!("{e}"));
+    // The generator must reach the simulator, not only the validator.
+    let ran = ran.into_inner();
+    eprintln!("{ran} of {cases} generated scenarios ran");
+    assert!(ran as u32 * 5 >= cases, "only {ran} of {cases} generated scenarios were valid");
+}

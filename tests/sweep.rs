@@ -1,7 +1,7 @@
 //! Sweeps: `--jobs 1`, `--jobs 2` and three shards merged give
-//! byte-identical `results.csv`; resume skips finished runs; a failing run
-//! is recorded and does not stop the others; merge refuses when a run is
-//! missing.
+//! byte-identical `results.csv`; resume skips finished runs; merge refuses
+//! when a run is missing. (A run failing during the run is recorded, the
+//! others finish and the sweep exits 1: `tests/hostile.rs`.)
 
 mod common;
 
@@ -82,23 +82,6 @@ fn splits_agree_byte_for_byte() {
     assert!(o.status.success());
     assert_eq!(fs::metadata(t.join("j1/runs")).unwrap().modified().unwrap(), before);
     assert_eq!(fs::read_to_string(t.join("j1/results.csv")).unwrap(), text);
-    fs::remove_dir_all(&t).ok();
-}
-
-#[test]
-fn a_failing_run_is_recorded_and_the_others_finish() {
-    let t = common::tempdir("sweep-fail");
-    // A negative rate fails validation for those grid points only.
-    let spec = write_sweep(&t, ", \"-1.0\"");
-    let out = t.join("o");
-    let o = sweep(&[spec.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "2"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let text = fs::read_to_string(out.join("results.csv")).unwrap();
-    let rows: Vec<&str> = text.lines().skip(1).collect();
-    assert_eq!(rows.len(), 18);
-    let failed: Vec<&&str> = rows.iter().filter(|r| r.contains(",failed,")).collect();
-    assert_eq!(failed.len(), 6);
-    assert!(failed.iter().all(|r| r.contains("traffic.rate_hz")), "{failed:?}");
     fs::remove_dir_all(&t).ok();
 }
 

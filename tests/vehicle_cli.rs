@@ -68,7 +68,7 @@ fn straight_run_writes_rows_a_track_and_the_steady_speed() {
     assert!((last[7] - 2.55).abs() < 0.05, "u = {}", last[7]);
     assert!((last[15] - 1525.0).abs() < 1e-6, "rpm reaches 1525: {}", last[15]);
     let svg = std::fs::read_to_string(d.join("straight.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("track"));
+    assert!(svg.starts_with(mauv::output::plot::SVG_MARKER) && svg.contains("<svg") && svg.contains("track"));
     assert!(!d.join("straight.csv.partial").exists());
     let stdout = text(&o.stdout);
     let u = number_after(&stdout, "surge u =");
@@ -222,8 +222,10 @@ fn bad_options_exit_2() {
 fn a_blow_up_exits_1_and_leaves_only_a_marked_partial_file() {
     let d = dir("blowup");
     let out = d.join("run.csv");
-    std::fs::write(&out, "stale").unwrap();
-    std::fs::write(d.join("run.svg"), "stale").unwrap();
+    // Outputs of an earlier run (mauv's own: the CSV header, the SVG
+    // marker), which the failure must not leave looking current.
+    std::fs::write(&out, format!("{HEADER}\nstale\n")).unwrap();
+    std::fs::write(d.join("run.svg"), format!("{}stale", mauv::output::plot::SVG_MARKER)).unwrap();
     let (model, _) = edited_model(&d, "max_speed_mps: 10.0", "max_speed_mps: 1.0");
     let o = maneuver(&model, &["--rpm", "1525", "--duration", "30"], &out);
     let err = text(&o.stderr);

@@ -220,14 +220,18 @@ pub struct MacConfig {
     /// deferral held a waiting packet back.
     #[serde(default = "default_cw_min")]
     pub cw_min_slots: u32,
-    /// Upper bound of the doubling contention window, slots (it caps the
-    /// window even below `cw_min_slots`).
+    /// Upper bound of the doubling contention window, slots (at least
+    /// `cw_min_slots`).
     #[serde(default = "default_cw_max")]
     pub cw_max_slots: u32,
     /// Transmit queue capacity, packets.
     #[serde(default = "default_queue")]
     pub queue_limit: usize,
 }
+
+/// Most retransmissions a scenario may ask for (each multiplies a
+/// packet's frames).
+pub const MAX_RETRIES: u32 = 1000;
 
 fn default_retries() -> u32 {
     4
@@ -248,12 +252,31 @@ fn default_queue() -> usize {
 impl MacConfig {
     /// Reject meaningless values.
     pub fn validate(&self) -> Result<(), FieldError> {
-        check::non_negative("backoff_max_s", self.backoff_max_s)?;
+        // The largest backoff window is backoff_max_s · 2^16 (ALOHA caps
+        // the doubling there); it must stay a representable time.
+        let max_backoff = crate::limits::MAX_TIME_S / 65_536.0;
+        check::in_range("backoff_max_s", self.backoff_max_s, 0.0, max_backoff)?;
+        if self.retry_limit > MAX_RETRIES {
+            return Err(FieldError::new(
+                "retry_limit",
+                format!("expected at most {MAX_RETRIES} retransmissions, got {}", self.retry_limit),
+            ));
+        }
         if self.cw_min_slots == 0 {
             return Err(FieldError::new("cw_min_slots", "expected at least 1 slot"));
         }
         if self.cw_max_slots == 0 {
             return Err(FieldError::new("cw_max_slots", "expected at least 1 slot"));
+        }
+        if self.cw_min_slots > self.cw_max_slots {
+            return Err(FieldError::new(
+                "cw_min_slots",
+                format!(
+                    "the least contention window cw_min_slots = {} exceeds its cap cw_max_slots = {}",
+                    self.cw_min_slots, self.cw_max_slots
+                ),
+            )
+            .related("cw_max_slots"));
         }
         if self.queue_limit == 0 {
             return Err(FieldError::new("queue_limit", "expected room for at least 1 packet"));

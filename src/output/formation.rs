@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use super::atomic_write;
+use super::dir::OutDir;
 use super::plot::{write_svg, Chart, Series, Style};
 use crate::formation::ShapeKind;
 use crate::output::summary::{FormationSummary, LocalizationSummary};
@@ -161,7 +162,7 @@ fn zip_t(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
 /// Write the team plots of one run into `dir`: `region_error.svg`,
 /// `localization_error.svg`, `separation.svg`, with shape switching
 /// `channel_width.svg` and `shape.svg`, with walls `tracks_along_path.svg`.
-pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error> {
+pub fn write_plots(dir: &OutDir, title: &str, r: &TeamResults) -> Result<(), Error> {
     let s = &r.series;
     let mut c = Chart::new(format!("{title}: formation error ({PLOT_WINDOW_S} s means)"), "time [s]", "error [m]");
     c.y_from_zero = true;
@@ -174,7 +175,7 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
         window_means(&zip_t(&s.t_s, &s.shape_error_m), PLOT_WINDOW_S),
         Style::Dashed,
     ));
-    write_svg(&dir.join("region_error.svg"), &c)?;
+    write_svg(&dir.file("region_error.svg")?, &c)?;
 
     let mut l = Chart::new(
         format!("{title}: cooperative localization error ({PLOT_WINDOW_S} s means)"),
@@ -192,7 +193,7 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
     if compensated {
         l.series.push(Series::styled("dead reckoning alone", window_means(&raw, PLOT_WINDOW_S), Style::Dashed));
     }
-    write_svg(&dir.join("localization_error.svg"), &l)?;
+    write_svg(&dir.file("localization_error.svg")?, &l)?;
 
     let mut sep = Chart::new(format!("{title}: smallest separation"), "time [s]", "distance [m]");
     sep.y_from_zero = true;
@@ -204,7 +205,7 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
             Style::Dashed,
         ));
     }
-    write_svg(&dir.join("separation.svg"), &sep)?;
+    write_svg(&dir.file("separation.svg")?, &sep)?;
 
     if !r.width_series.is_empty() {
         let mut w = Chart::new(format!("{title}: channel width ahead and shape"), "time [s]", "width [m]");
@@ -218,7 +219,7 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
             w.series.push(Series::styled("to line at", vec![(a.0, lo), (b.0, lo)], Style::Dashed));
             w.series.push(Series::styled("to triangle at", vec![(a.0, hi), (b.0, hi)], Style::Dashed));
         }
-        write_svg(&dir.join("channel_width.svg"), &w)?;
+        write_svg(&dir.file("channel_width.svg")?, &w)?;
         let mut sh = Chart::new(
             format!("{title}: shape and topology (0 line / linear relay, 1 triangle / one-to-many)"),
             "time [s]",
@@ -228,7 +229,7 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
         let pts =
             s.t_s.iter().zip(&s.shape).map(|(&t, &k)| (t, if k == ShapeKind::Triangle { 1.0 } else { 0.0 })).collect();
         sh.series.push(Series::line("shape", pts));
-        write_svg(&dir.join("shape.svg"), &sh)?;
+        write_svg(&dir.file("shape.svg")?, &sh)?;
     }
     if !r.wall_profile.0.is_empty() {
         let mut a = Chart::new(
@@ -241,7 +242,7 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
         for (k, name) in r.member_names.iter().enumerate() {
             a.series.push(Series::line(name.clone(), r.along_path[k].clone()));
         }
-        write_svg(&dir.join("tracks_along_path.svg"), &a)?;
+        write_svg(&dir.file("tracks_along_path.svg")?, &a)?;
     }
     Ok(())
 }
@@ -250,7 +251,7 @@ pub fn write_plots(dir: &Path, title: &str, r: &TeamResults) -> Result<(), Error
 /// (label `lb`): `localization_comparison.svg` and
 /// `formation_comparison.svg`.
 pub fn write_comparison_plots(
-    dir: &Path,
+    dir: &OutDir,
     title: &str,
     a: &TeamResults,
     la: &str,
@@ -268,7 +269,7 @@ pub fn write_comparison_plots(
         let mean = r.localization.mean_error_m.unwrap_or(f64::NAN);
         l.series.push(Series::line(format!("{label} (mean {mean:.3} m)"), window_means(&pts, PLOT_WINDOW_S)));
     }
-    write_svg(&dir.join("localization_comparison.svg"), &l)?;
+    write_svg(&dir.file("localization_comparison.svg")?, &l)?;
     let mut f =
         Chart::new(format!("{title}: formation error, same seed ({PLOT_WINDOW_S} s means)"), "time [s]", "error [m]");
     f.y_from_zero = true;
@@ -280,7 +281,7 @@ pub fn write_comparison_plots(
         let region = window_means(&mean_region_series(r), PLOT_WINDOW_S);
         f.series.push(Series::styled(format!("{label}: mean region error"), region, Style::Dashed));
     }
-    write_svg(&dir.join("formation_comparison.svg"), &f)
+    write_svg(&dir.file("formation_comparison.svg")?, &f)
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 
 use std::path::Path;
 
-use super::atomic_write;
+use super::dir::OutDir;
 use super::plot::{write_svg, Chart, Series, Style};
 use crate::Error;
 
@@ -80,7 +80,7 @@ pub fn average(dir: &Path) -> Result<MatrixTable, Error> {
 }
 
 /// Write `matrix.csv` and the `matrix_<column>.svg` plots of `t` into `dir`.
-pub fn write(dir: &Path, name: &str, t: &MatrixTable) -> Result<(), Error> {
+pub fn write(dir: &OutDir, name: &str, t: &MatrixTable) -> Result<(), Error> {
     let mut s = t.axes.join(",");
     s.push_str(",runs");
     for c in &t.columns {
@@ -95,7 +95,7 @@ pub fn write(dir: &Path, name: &str, t: &MatrixTable) -> Result<(), Error> {
         }
         s.push('\n');
     }
-    atomic_write(&dir.join("matrix.csv"), s.as_bytes())?;
+    dir.write("matrix.csv", s.as_bytes())?;
     if t.axes.is_empty() {
         return Ok(());
     }
@@ -131,7 +131,7 @@ pub fn write(dir: &Path, name: &str, t: &MatrixTable) -> Result<(), Error> {
             c.series.push(Series::styled(label, pts, Style::LinePoints));
         }
         let file = col.replace(['.', '/', ' '], "_");
-        write_svg(&dir.join(format!("matrix_{file}.svg")), &c)?;
+        write_svg(&dir.file(&format!("matrix_{file}.svg"))?, &c)?;
     }
     Ok(())
 }
@@ -158,10 +158,14 @@ mod tests {
         assert_eq!(t.rows[1].1, 1);
         assert!(t.rows[1].2[0].is_nan());
         assert_eq!(t.rows[2].2, vec![0.5]);
-        write(&dir, "m", &t).unwrap();
-        let out = std::fs::read_to_string(dir.join("matrix.csv")).unwrap();
+        let od = dir.join("m");
+        let o =
+            super::super::dir::OutDir::open(&od, super::super::dir::DirKind::Sweep, super::super::dir::Reuse::Replace)
+                .unwrap();
+        write(&o, "m", &t).unwrap();
+        let out = std::fs::read_to_string(od.join("matrix.csv")).unwrap();
         assert!(out.starts_with("mac.kind,rbf,runs,mean loss\naloha,true,2,2\n"), "{out}");
-        assert!(dir.join("matrix_loss.svg").exists());
+        assert!(od.join("matrix_loss.svg").exists());
         std::fs::remove_dir_all(&dir).ok();
     }
 }

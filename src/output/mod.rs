@@ -1,8 +1,11 @@
 //! Outputs of a run: summary, trace, time series, plots (DESIGN.md §12).
 //!
 //! Every file is written under a temporary name and renamed into place, so
-//! an interrupted or failed run never leaves a file that looks complete.
+//! an interrupted or failed run never leaves a file that looks complete;
+//! every file in an output directory is named through [`dir::OutDir`],
+//! which decides where mauv may write at all.
 
+pub mod dir;
 pub mod formation;
 pub mod matrix;
 pub mod netseries;
@@ -23,10 +26,28 @@ pub fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// Create the temporary file `tmp` afresh: an old one (a regular file or
+/// a link) is removed first, anything else there is refused, and the new
+/// one is created exclusively (never through a link planted there).
+pub fn create_temp(tmp: &Path) -> Result<fs::File, Error> {
+    match fs::symlink_metadata(tmp) {
+        Ok(m) if m.is_file() || m.file_type().is_symlink() => {
+            fs::remove_file(tmp).map_err(|e| Error::io(format!("removing {}", tmp.display()), e))?
+        }
+        Ok(_) => return Err(Error::Input(format!("{}: exists and is not a regular file", tmp.display()))),
+        Err(_) => {}
+    }
+    fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(tmp)
+        .map_err(|e| Error::io(format!("creating {}", tmp.display()), e))
+}
+
 /// Write `bytes` to `path` atomically: write `path.partial`, flush, rename.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let tmp = temp_path(path);
-    let mut f = fs::File::create(&tmp).map_err(|e| Error::io(format!("creating {}", tmp.display()), e))?;
+    let mut f = create_temp(&tmp)?;
     f.write_all(bytes).map_err(|e| Error::io(format!("writing {}", tmp.display()), e))?;
     f.sync_all().ok();
     drop(f);

@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use super::atomic_write;
+use super::dir::OutDir;
 use super::plot::{write_svg, Chart, Series, Style};
 use crate::Error;
 
@@ -61,7 +62,7 @@ pub fn write_csv(path: &Path, bins: &[NetBin], bin_s: f64, t_end_s: f64) -> Resu
 }
 
 /// Write `throughput.svg` and `losses.svg` into `dir`.
-pub fn write_plots(dir: &Path, title: &str, bins: &[NetBin], bin_s: f64, t_end_s: f64) -> Result<(), Error> {
+pub fn write_plots(dir: &OutDir, title: &str, bins: &[NetBin], bin_s: f64, t_end_s: f64) -> Result<(), Error> {
     let n = used(bins, bin_s, t_end_s);
     let mid = |i: usize| (i as f64 + 0.5) * bin_s;
     let width = |i: usize| (t_end_s - i as f64 * bin_s).min(bin_s).max(1e-12);
@@ -69,7 +70,7 @@ pub fn write_plots(dir: &Path, title: &str, bins: &[NetBin], bin_s: f64, t_end_s
     let mut c = Chart::new(format!("{title}: delivered throughput"), "time [s]", "throughput [bit/s]")
         .with(Series::styled("delivered payload", thr, Style::LinePoints));
     c.y_from_zero = true;
-    write_svg(&dir.join("throughput.svg"), &c)?;
+    write_svg(&dir.file("throughput.svg")?, &c)?;
 
     let mut c = Chart::new(format!("{title}: lost receptions per bin"), "time [s]", "lost receptions");
     c.y_from_zero = true;
@@ -88,9 +89,9 @@ pub fn write_plots(dir: &Path, title: &str, bins: &[NetBin], bin_s: f64, t_end_s
             (mid(i), if tot > 0 { bins[i].lost.iter().sum::<u64>() as f64 / tot as f64 } else { 0.0 })
         })
         .collect();
-    write_svg(&dir.join("losses.svg"), &c)?;
+    write_svg(&dir.file("losses.svg")?, &c)?;
     let mut c = Chart::new(format!("{title}: reception loss ratio"), "time [s]", "lost / arrivals")
         .with(Series::styled("all reasons", ratio, Style::LinePoints));
     c.y_from_zero = true;
-    write_svg(&dir.join("loss_ratio.svg"), &c)
+    write_svg(&dir.file("loss_ratio.svg")?, &c)
 }

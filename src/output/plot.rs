@@ -190,7 +190,7 @@ fn legend_corner(chart: &Chart, (x0, x1, y0, y1): (f64, f64, f64, f64)) -> Serie
 
 /// Render `chart` to an SVG document.
 pub fn render_svg(chart: &Chart) -> Result<String, Error> {
-    let mut buf = String::new();
+    let mut buf = String::from(SVG_MARKER);
     {
         let root = SVGBackend::with_string(&mut buf, (WIDTH, HEIGHT)).into_drawing_area();
         draw(&root, chart).map_err(|e| Error::Run(format!("plot `{}`: {e}", chart.title)))?;
@@ -249,6 +249,10 @@ where
     Ok(())
 }
 
+/// The first line of every SVG mauv writes: how `mauv maneuver` knows an
+/// existing SVG is one of its own, which it may replace.
+pub const SVG_MARKER: &str = "<!-- written by mauv -->\n";
+
 /// Render `chart` and write it atomically to `path`.
 pub fn write_svg(path: &Path, chart: &Chart) -> Result<(), Error> {
     let svg = render_svg(chart)?;
@@ -265,7 +269,8 @@ mod tests {
             .with(Series::line("aloha", vec![(0.0, 0.0), (1.0, 0.2), (2.0, 0.18)]))
             .with(Series::styled("theory", vec![(0.0, 0.0), (2.0, 0.18)], Style::Dashed));
         let svg = render_svg(&c).unwrap();
-        assert!(svg.starts_with("<svg"));
+        assert!(svg.starts_with(SVG_MARKER));
+        assert!(svg[SVG_MARKER.len()..].starts_with("<svg"));
         assert!(svg.contains("Throughput"));
         assert!(svg.contains("aloha") && svg.contains("theory"));
         assert!(svg.contains("t [s]"));

@@ -100,8 +100,9 @@ pub struct NetworkSummary {
     pub data_sent: u64,
     /// Distinct packets delivered at their final destination.
     pub data_delivered: u64,
-    /// `data_delivered / packets_generated`.
-    pub delivery_ratio: f64,
+    /// `data_delivered / packets_generated`; `null` when no packet was
+    /// generated (a ratio of nothing).
+    pub delivery_ratio: Option<f64>,
     /// Delivered payload bits per simulated second.
     pub throughput_bps: f64,
     /// Delivered DATA airtime per simulated time (ALOHA's S).
@@ -109,10 +110,12 @@ pub struct NetworkSummary {
     /// Offered load actually generated: DATA airtime of the generated
     /// packets per simulated time (ALOHA's G).
     pub offered_load: f64,
-    /// Mean creation-to-delivery time of delivered packets, s.
-    pub mean_latency_s: f64,
-    /// Mean electrical transmit power over all frames (airtime-weighted), W.
-    pub mean_tx_power_w: f64,
+    /// Mean creation-to-delivery time of delivered packets, s; `null`
+    /// without deliveries.
+    pub mean_latency_s: Option<f64>,
+    /// Mean electrical transmit power over all frames (airtime-weighted),
+    /// W; `null` when no frame was sent.
+    pub mean_tx_power_w: Option<f64>,
     /// Energy drawn by all modems (transmit + receive + idle), J.
     pub energy_j: f64,
     /// Transmit energy, J.
@@ -121,8 +124,9 @@ pub struct NetworkSummary {
     pub energy_rx_j: f64,
     /// Idle (listening) energy, J.
     pub energy_idle_j: f64,
-    /// `energy_j` per delivered payload bit, J/bit.
-    pub energy_per_bit_j: f64,
+    /// `energy_j` per delivered payload bit, J/bit; `null` when no bit was
+    /// delivered.
+    pub energy_per_bit_j: Option<f64>,
     /// Lost receptions by reason.
     pub losses: Losses,
     /// Packets given up at their origin.
@@ -240,7 +244,7 @@ pub struct ComparisonSummary {
     /// Its `formation.min_separation_m`, m.
     pub min_separation_m: Option<f64>,
     /// Its `network.delivery_ratio`.
-    pub delivery_ratio: f64,
+    pub delivery_ratio: Option<f64>,
 }
 
 /// The whole summary.
@@ -271,9 +275,66 @@ pub struct Summary {
     pub comparison: Option<ComparisonSummary>,
     /// Why the run stopped early, if it did.
     pub error: Option<String>,
+    /// Legal but probably mistaken settings of the scenario
+    /// (`field `path`: what`), also printed on stderr.
+    pub warnings: Vec<String>,
 }
 
 impl Summary {
+    /// A summary with every optional part present: its JSON has every
+    /// field a `summary.json` can have (the paths a sweep's `columns` may
+    /// name). A new field that is skipped when empty must be filled here.
+    pub fn schema() -> Summary {
+        let mut s = Summary::default();
+        s.network.delivery_ratio = Some(0.0);
+        s.network.mean_latency_s = Some(0.0);
+        s.network.mean_tx_power_w = Some(0.0);
+        s.network.energy_per_bit_j = Some(0.0);
+        let f = &mut s.formation;
+        f.mean_region_error_m = Some(0.0);
+        f.max_region_error_m = Some(0.0);
+        f.min_separation_m = Some(0.0);
+        f.convergence_s = Some(0.0);
+        f.time_in_region_fraction = Some(0.0);
+        f.mean_slot_distance_m = Some(0.0);
+        f.mean_shape_error_m = Some(0.0);
+        f.max_shape_error_m = Some(0.0);
+        f.innermost_collision_radius_m = Some(0.0);
+        f.min_obstacle_distance_m = Some(0.0);
+        f.obstacle_innermost_radius_m = Some(0.0);
+        f.shape_switches = Some(0);
+        let l = &mut s.localization;
+        l.mean_error_m = Some(0.0);
+        l.max_error_m = Some(0.0);
+        l.rbf_compensation = Some(true);
+        l.uncompensated_mean_error_m = Some(0.0);
+        l.mean_age_s = Some(0.0);
+        l.samples = Some(0);
+        s.comparison = Some(ComparisonSummary::default());
+        s.error = Some(String::new());
+        s
+    }
+
+    /// Dotted paths of every scalar field of `summary.json` (numbers,
+    /// strings, booleans): the values a sweep's `columns` may select.
+    pub fn scalar_paths() -> Vec<String> {
+        fn walk(v: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    for (k, x) in m {
+                        let p = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
+                        walk(x, &p, out);
+                    }
+                }
+                serde_json::Value::Array(_) => {}
+                _ => out.push(at.to_string()),
+            }
+        }
+        let mut out = Vec::new();
+        walk(&serde_json::to_value(Summary::schema()).expect("summary serializes"), "", &mut out);
+        out
+    }
+
     /// Pretty JSON with a trailing newline.
     pub fn to_json(&self) -> String {
         let mut s = serde_json::to_string_pretty(self).expect("summary serializes");

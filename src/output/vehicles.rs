@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use super::atomic_write;
+use super::dir::OutDir;
 use super::plot::{write_svg, Chart, Series, Style};
 use crate::Error;
 
@@ -109,7 +110,7 @@ fn per_vehicle(samples: &[SampleRow], names: &[String], f: impl Fn(&SampleRow) -
 /// `extra` reference series such as the desired path drawn first),
 /// `depth.svg` and `speed.svg` into `dir`.
 pub fn write_plots(
-    dir: &Path,
+    dir: &OutDir,
     title: &str,
     samples: &[SampleRow],
     names: &[String],
@@ -119,11 +120,11 @@ pub fn write_plots(
     c.equal_aspect = true;
     c.series = extra;
     c.series.extend(per_vehicle(samples, names, |r| (r.eta[1], r.eta[0])));
-    write_svg(&dir.join("trajectories.svg"), &c)?;
+    write_svg(&dir.file("trajectories.svg")?, &c)?;
     let mut d = Chart::new(format!("{title}: depth"), "time [s]", "depth z [m]");
     d.series = per_vehicle(samples, names, |r| (r.t_s, r.eta[2]));
-    write_svg(&dir.join("depth.svg"), &d)?;
+    write_svg(&dir.file("depth.svg")?, &d)?;
     let mut sp = Chart::new(format!("{title}: surge speed"), "time [s]", "u [m/s]");
     sp.series = per_vehicle(samples, names, |r| (r.t_s, r.nu[0]));
-    write_svg(&dir.join("speed.svg"), &sp)
+    write_svg(&dir.file("speed.svg")?, &sp)
 }

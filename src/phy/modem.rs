@@ -48,7 +48,7 @@ pub struct ModemParams {
 impl ModemParams {
     /// Reject meaningless values.
     pub fn validate(&self) -> Result<(), FieldError> {
-        check::positive("bit_rate_bps", self.bit_rate_bps)?;
+        check::in_range("bit_rate_bps", self.bit_rate_bps, 1.0, crate::limits::MAX_BIT_RATE_BPS)?;
         check::positive("carrier_khz", self.carrier_khz)?;
         check::positive("bandwidth_hz", self.bandwidth_hz)?;
         if self.bandwidth_hz / 2000.0 >= self.carrier_khz {
@@ -72,7 +72,8 @@ impl ModemParams {
         check::non_negative("idle_power_w", self.idle_power_w)?;
         check::finite("detection_threshold_db", self.detection_threshold_db)?;
         check::positive("max_range_m", self.max_range_m)?;
-        check::non_negative("turnaround_s", self.turnaround_s)?;
+        check::in_range("max_range_m", self.max_range_m, 0.0, crate::limits::MAX_DISTANCE_M)?;
+        check::time_s("turnaround_s", self.turnaround_s)?;
         Ok(())
     }
 

@@ -5,13 +5,15 @@ mod source;
 pub mod sweep;
 pub mod team;
 mod types;
+mod validate;
 
-pub use source::Source;
+pub use source::{read_input_file, read_input_text, Source};
 pub use team::{
     CompareSpec, Coupling, CurrentEstimate, Fault, FilterSpec, LocalizationSpec, ReportPattern, ReportSpec,
     ReportVelocity, ShapeSpec, TeamSpec,
 };
 pub use types::*;
+pub use validate::{Warning, Work};
 
 use std::path::Path;
 
@@ -30,6 +32,12 @@ pub fn load(path: &Path, sets: &[String], seed: Option<u64>) -> Result<(Scenario
     }
     scn.validate().map_err(|e| src.field_error(&e))?;
     Ok((scn, src))
+}
+
+/// The warnings of a validated scenario, each located in its text
+/// (`file:line:col: field `path`: what`).
+pub fn located_warnings(scn: &Scenario, src: &Source) -> Vec<String> {
+    scn.warnings().iter().map(|w| format!("{}: {w}", src.locate_path(&w.path))).collect()
 }
 
 /// Is the file at `path` a sweep file (`Sweep(...)`) rather than a scenario?

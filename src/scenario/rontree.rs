@@ -5,6 +5,8 @@
 //! and column), and expanding `include("file.ron")` references before the
 //! text is deserialized.
 
+use crate::limits::MAX_NESTING;
+
 /// A node of the tree: a value and its byte span `[start, end)`.
 #[derive(Debug, Clone)]
 pub struct Node {
@@ -61,6 +63,8 @@ pub struct SyntaxError {
 struct Parser<'a> {
     s: &'a [u8],
     pos: usize,
+    /// Values open around the one being parsed.
+    depth: usize,
 }
 
 fn is_ident_start(c: u8) -> bool {
@@ -187,7 +191,21 @@ impl<'a> Parser<'a> {
         }
     }
 
+    /// One value, at most [`MAX_NESTING`] levels deep (the parser recurses
+    /// into nested values; without the bound, deep nesting would overflow
+    /// the stack).
     fn value(&mut self) -> Result<Node, SyntaxError> {
+        self.depth += 1;
+        if self.depth > MAX_NESTING {
+            self.skip_ws()?;
+            return self.err(format!("values nested deeper than {MAX_NESTING} levels"));
+        }
+        let v = self.value_here();
+        self.depth -= 1;
+        v
+    }
+
+    fn value_here(&mut self) -> Result<Node, SyntaxError> {
         self.skip_ws()?;
         let start = self.pos;
         match self.peek() {
@@ -343,12 +361,17 @@ impl<'a> Parser<'a> {
 
 /// Parse a whole document: optional `#![enable(...)]` attributes, one value.
 pub fn parse(text: &str) -> Result<Node, SyntaxError> {
-    let mut p = Parser { s: text.as_bytes(), pos: 0 };
+    let mut p = Parser { s: text.as_bytes(), pos: 0, depth: 0 };
     loop {
         p.skip_ws()?;
         if p.s[p.pos..].starts_with(b"#![") {
+            let start = p.pos;
             while p.peek().is_some_and(|c| c != b']') {
                 p.pos += 1;
+            }
+            if p.peek().is_none() {
+                p.pos = start;
+                return p.err("unterminated `#![...]` attribute");
             }
             p.pos += 1;
         } else {
@@ -444,6 +467,16 @@ pub fn find(text: &str, root: &Node, steps: &[Step]) -> Result<Found, String> {
     let mut walked = String::new();
     for (i, step) in steps.iter().enumerate() {
         let last = i + 1 == steps.len();
+        // A step naming the variant of an enum value (`Lost` in
+        // `faults[0].Lost.at_s`, as validation paths say) stays on it.
+        if let (Step::Field(f), Kind::Struct { name: Some(n), .. } | Kind::Seq { name: Some(n), .. }) =
+            (step, &node.kind)
+        {
+            if n == f && !last {
+                walked_push(&mut walked, step);
+                continue;
+            }
+        }
         let inner = unwrap_newtype(node);
         match (step, &inner.kind) {
             (Step::Field(f), Kind::Struct { fields, close, .. }) => match fields.iter().find(|(n, _)| n == f) {
@@ -482,17 +515,21 @@ pub fn find(text: &str, root: &Node, steps: &[Step]) -> Result<Found, String> {
             }
             (Step::Index(k), _) => return Err(format!("`{}` is not a list, cannot select [{k}]", display(&walked))),
         }
-        match step {
-            Step::Field(f) => {
-                if !walked.is_empty() {
-                    walked.push('.');
-                }
-                walked.push_str(f);
-            }
-            Step::Index(k) => walked.push_str(&format!("[{k}]")),
-        }
+        walked_push(&mut walked, step);
     }
     Ok(Found::Value(node.start, node.end))
+}
+
+fn walked_push(walked: &mut String, step: &Step) {
+    match step {
+        Step::Field(f) => {
+            if !walked.is_empty() {
+                walked.push('.');
+            }
+            walked.push_str(f);
+        }
+        Step::Index(k) => walked.push_str(&format!("[{k}]")),
+    }
 }
 
 fn display(walked: &str) -> &str {
@@ -579,6 +616,25 @@ Scenario(
         assert!(e.contains("no field `nope`"), "{e}");
         assert!(parse_path("a..b").is_err());
         assert!(parse_path("a[x]").is_err());
+    }
+
+    #[test]
+    fn deep_nesting_is_an_error_not_a_stack_overflow() {
+        let deep = format!("{}1{}", "(".repeat(20_000), ")".repeat(20_000));
+        let e = parse(&deep).unwrap_err();
+        assert_eq!(e.offset, MAX_NESTING);
+        assert!(e.message.contains("nested deeper than 64"), "{}", e.message);
+        let ok = format!("{}1{}", "[".repeat(MAX_NESTING - 1), "]".repeat(MAX_NESTING - 1));
+        assert!(parse(&ok).is_ok());
+        assert!(parse("#![enable(x)").is_err());
+    }
+
+    #[test]
+    fn variant_names_in_paths_stay_on_the_value() {
+        let doc = "(faults: [Lost(vehicle: \"a\", at_s: 5.0)])";
+        let root = parse(doc).unwrap();
+        let f = find(doc, &root, &parse_path("faults[0].Lost.at_s").unwrap()).unwrap();
+        assert!(matches!(f, Found::Value(a, b) if &doc[a..b] == "5.0"), "{f:?}");
     }
 
     #[test]

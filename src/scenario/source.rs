@@ -38,7 +38,47 @@ pub struct Source {
     files: Vec<(String, String)>,
 }
 
-const MAX_INCLUDE_DEPTH: usize = 8;
+use crate::limits::{MAX_FILE_BYTES, MAX_INCLUDE_DEPTH, MAX_TEXT_BYTES};
+
+/// The bytes of an input file: a regular file (not a directory, device or
+/// FIFO, which could block or never end) of at most [`MAX_FILE_BYTES`].
+/// Symbolic links are followed. Errors are bad input naming the file.
+pub fn read_input_file(path: &Path) -> Result<Vec<u8>, Error> {
+    use std::io::Read;
+    let name = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| Error::Input(format!("{name}: cannot read: {e}")))?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() { "a directory" } else { "not a regular file (a device, FIFO or socket)" };
+        return Err(Error::Input(format!("{name}: cannot read: {what}; expected a regular file")));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(Error::Input(format!(
+            "{name}: {} bytes, more than the {MAX_FILE_BYTES} bytes an input file may have",
+            meta.len()
+        )));
+    }
+    let f = std::fs::File::open(path).map_err(|e| Error::Input(format!("{name}: cannot read: {e}")))?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    f.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::Input(format!("{name}: cannot read: {e}")))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(Error::Input(format!("{name}: more than the {MAX_FILE_BYTES} bytes an input file may have")));
+    }
+    Ok(bytes)
+}
+
+/// [`read_input_file`] as text: invalid UTF-8 is located at its line and
+/// column.
+pub fn read_input_text(path: &Path) -> Result<String, Error> {
+    let bytes = read_input_file(path)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let valid = std::str::from_utf8(&e.as_bytes()[..at]).unwrap_or("");
+        let (l, c) = line_col(valid, valid.len());
+        Error::Input(format!("{}:{l}:{c}: invalid UTF-8 (byte 0x{:02x})", path.display(), e.as_bytes()[at]))
+    })
+}
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -76,7 +116,7 @@ impl Source {
 
     fn load_depth(path: &Path, depth: usize) -> Result<Source, Error> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Input(format!("{name}: cannot read: {e}")))?;
+        let text = read_input_text(path)?;
         let src = Source {
             segs: vec![Seg { start: 0, end: text.len(), origin: Origin::File { file: 0, offset: 0 } }],
             files: vec![(name, text.clone())],
@@ -117,6 +157,12 @@ impl Source {
             };
             let child = Source::load_depth(&path, depth + 1)
                 .map_err(|e| Error::Input(format!("{}: in include(\"{rel}\"): {e}", self.locate(range.start))))?;
+            if self.text.len() - (range.end - range.start) + child.text.len() > MAX_TEXT_BYTES {
+                return Err(Error::Input(format!(
+                    "{}: include(\"{rel}\"): the scenario would exceed {MAX_TEXT_BYTES} bytes with its includes expanded",
+                    self.locate(range.start)
+                )));
+            }
             self.splice(range, child);
         }
         Ok(self)
@@ -182,8 +228,11 @@ impl Source {
         let Ok(root) = rontree::parse(&self.text) else {
             return self.name().to_string();
         };
+        if path.is_empty() || path == "." {
+            return self.locate(root.start);
+        }
         let Ok(mut steps) = rontree::parse_path(path) else {
-            return self.name().to_string();
+            return self.locate(root.start);
         };
         while !steps.is_empty() {
             if let Ok(Found::Value(a, _)) = rontree::find(&self.text, &root, &steps) {
@@ -194,6 +243,15 @@ impl Source {
         self.locate(root.start)
     }
 
+    /// Is the value at a field path written in the text (in the file, an
+    /// include or a `--set`), rather than left to its default?
+    pub fn is_written(&self, path: &str) -> bool {
+        let (Ok(root), Ok(steps)) = (rontree::parse(&self.text), rontree::parse_path(path)) else {
+            return false;
+        };
+        matches!(rontree::find(&self.text, &root, &steps), Ok(Found::Value(..)))
+    }
+
     /// Apply one `path=value` override (RON value syntax). A missing last
     /// field is added to its struct, so optional fields can be set too.
     pub fn apply_set(&mut self, expr: &str) -> Result<(), Error> {
@@ -201,8 +259,12 @@ impl Source {
             expr.split_once('=').ok_or_else(|| Error::Input(format!("--set {expr}: expected path.to.field=value")))?;
         let (path, value) = (path.trim(), value.trim());
         let steps = rontree::parse_path(path).map_err(|e| Error::Input(format!("--set {expr}: {e}")))?;
-        // The value must itself be one RON value.
-        rontree::parse(value).map_err(|e| Error::Input(format!("--set {expr}: bad value: {}", e.message)))?;
+        // The value must itself be one RON value; only its own text goes
+        // in (a trailing `// comment` would swallow the rest of the line it
+        // lands on).
+        let node =
+            rontree::parse(value).map_err(|e| Error::Input(format!("--set {expr}: bad value: {}", e.message)))?;
+        let value = &value[node.start..node.end];
         let root = self.syntax_tree()?;
         let found = rontree::find(&self.text, &root, &steps)
             .map_err(|e| Error::Input(format!("--set {expr}: {e} in {}", self.name())))?;
@@ -227,6 +289,7 @@ impl Source {
 
     /// Deserialize into `T`. Errors carry the location and the field path.
     pub fn deserialize<T: DeserializeOwned>(&self) -> Result<T, Error> {
+        self.check_duplicates(&self.syntax_tree()?)?;
         let opts = ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
         let mut de =
             ron::Deserializer::from_str_with_options(&self.text, &opts).map_err(|e| self.ron_error(&e, None))?;
@@ -244,13 +307,45 @@ impl Source {
         }
     }
 
+    /// A field given twice in one struct (or a key twice in one map) is an
+    /// error at its second occurrence.
+    fn check_duplicates(&self, node: &Node) -> Result<(), Error> {
+        let dup = |names: Vec<(&str, &Node)>| -> Result<(), Error> {
+            for (i, (n, v)) in names.iter().enumerate() {
+                if let Some((_, first)) = names[..i].iter().find(|(m, _)| m == n) {
+                    return Err(Error::Input(format!(
+                        "{}: `{n}` is given twice (first at {})",
+                        self.locate(v.start),
+                        self.locate(first.start)
+                    )));
+                }
+            }
+            Ok(())
+        };
+        match &node.kind {
+            Kind::Struct { fields, .. } => {
+                dup(fields.iter().map(|(n, v)| (n.as_str(), v)).collect())?;
+                fields.iter().try_for_each(|(_, v)| self.check_duplicates(v))
+            }
+            Kind::Map { entries, .. } => {
+                dup(entries.iter().map(|(k, v)| (k.as_str(), v)).collect())?;
+                entries.iter().try_for_each(|(_, v)| self.check_duplicates(v))
+            }
+            Kind::Seq { items, .. } => items.iter().try_for_each(|v| self.check_duplicates(v)),
+            Kind::Atom => Ok(()),
+        }
+    }
+
     fn ron_error(&self, e: &ron::error::SpannedError, path: Option<String>) -> Error {
-        let path = path.filter(|p| !p.is_empty() && p != "?");
+        let path = path.filter(|p| !p.is_empty() && p != "?" && p != ".");
         // A value of the wrong type is best located by its path (the parser
         // has already moved past it); an unknown field by the parser.
         let by_path = !matches!(e.code, ron::Error::NoSuchStructField { .. } | ron::Error::NoSuchEnumVariant { .. });
+        let missing = matches!(e.code, ron::Error::MissingStructField { .. });
         let at = match (&path, by_path) {
             (Some(p), true) => self.locate_path(p),
+            // A field missing from the top-level struct: the struct.
+            (None, true) if missing => self.locate_path("."),
             _ => self.locate(offset_of(&self.text, e.span.start.line, e.span.start.col)),
         };
         let field = path.map(|p| format!(" (field `{p}`)")).unwrap_or_default();
@@ -258,7 +353,20 @@ impl Source {
     }
 
     /// Turn a validation error into an input error located in the text.
+    /// A field the text leaves out (its default applies) is not blamed
+    /// when the field it is compared with (`related`) is written: the
+    /// error is then located there.
     pub fn field_error(&self, e: &FieldError) -> Error {
+        if !self.is_written(&e.path) {
+            if let Some(r) = e.related_path().filter(|r| self.is_written(r)) {
+                return Error::Input(format!(
+                    "{}: field `{r}`: {} (`{}` is not set: its default applies)",
+                    self.locate_path(r),
+                    e.message,
+                    e.path
+                ));
+            }
+        }
         Error::Input(format!("{}: {e}", self.locate_path(&e.path)))
     }
 }

@@ -21,7 +21,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::FieldError;
+use crate::error::{check, FieldError};
+use crate::limits::MAX_RUNS;
 
 /// One axis of the grid.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -75,18 +76,41 @@ pub struct SweepPlot {
 impl SweepSpec {
     /// Reject an empty or malformed sweep.
     pub fn validate(&self) -> Result<(), FieldError> {
-        if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
-            return Err(FieldError::new("name", "expected a non-empty name without path separators"));
-        }
+        check::file_name("name", &self.name)?;
         if self.seeds.is_empty() {
             return Err(FieldError::new("seeds", "expected at least one seed"));
         }
+        let mut steps = Vec::with_capacity(self.grid.len());
         for (i, a) in self.grid.iter().enumerate() {
             if a.values.is_empty() {
                 return Err(FieldError::new(format!("grid[{i}].values"), "expected at least one value"));
             }
             if a.path.trim().is_empty() {
                 return Err(FieldError::new(format!("grid[{i}].path"), "expected a field path"));
+            }
+            let st =
+                super::rontree::parse_path(a.path.trim()).map_err(|e| FieldError::new(format!("grid[{i}].path"), e))?;
+            // `a.b[0]` and `a.b.0` are one field: two axes on it would
+            // overwrite each other.
+            if let Some(j) = steps.iter().position(|s| *s == st) {
+                return Err(FieldError::new(
+                    format!("grid[{i}].path"),
+                    format!("`{}` is the field of grid[{j}] too; give it one axis", a.path),
+                ));
+            }
+            steps.push(st);
+        }
+        let runs = self.grid.iter().try_fold(self.seeds.len(), |n, a| n.checked_mul(a.values.len()));
+        match runs {
+            Some(n) if n <= MAX_RUNS => {}
+            _ => {
+                return Err(FieldError::new(
+                    "grid",
+                    format!(
+                        "{} runs (grid points × seeds); at most {MAX_RUNS}",
+                        runs.map_or("more than 2^64".to_string(), |n| n.to_string())
+                    ),
+                ))
             }
         }
         for (i, p) in self.plots.iter().enumerate() {
@@ -117,9 +141,10 @@ impl SweepSpec {
         Ok(())
     }
 
-    /// Number of runs.
+    /// Number of runs (saturating; a validated sweep has at most
+    /// [`MAX_RUNS`]).
     pub fn len(&self) -> usize {
-        self.grid.iter().map(|a| a.values.len()).product::<usize>() * self.seeds.len()
+        self.grid.iter().fold(self.seeds.len(), |n, a| n.saturating_mul(a.values.len()))
     }
 
     /// True if the sweep has no runs.

@@ -480,7 +480,12 @@ impl Fault {
                 format!("no vehicle named `{}` (vehicles: {})", self.vehicle(), names.join(", ")),
             ));
         }
-        check::in_range(&format!("{v}.at_s"), self.at_s(), 0.0, duration_s)
+        check::in_range(&format!("{v}.at_s"), self.at_s(), 0.0, duration_s).map_err(|e| e.related_root("duration_s"))
+    }
+
+    /// The path of its time, as validation names it (`Lost.at_s`).
+    pub fn at_path(&self) -> String {
+        format!("{}.at_s", self.variant())
     }
 }
 
@@ -525,8 +530,8 @@ impl ShapeSpec {
         }
         check::non_negative("width_lookahead_m", self.width_lookahead_m)?;
         check::positive("width_step_m", self.width_step_m)?;
-        check::positive("check_every_s", self.check_every_s)?;
-        check::non_negative("transition_s", self.transition_s)
+        check::period_s("check_every_s", self.check_every_s)?;
+        check::time_s("transition_s", self.transition_s)
     }
 }
 
@@ -542,13 +547,14 @@ impl FilterSpec {
 
 /// `value` must be a whole multiple (≥ 1) of the tick `dt_s`.
 pub(crate) fn multiple_of_tick(path: &str, value: f64, dt_s: f64) -> Result<(), FieldError> {
-    check::positive(path, value)?;
+    check::period_s(path, value)?;
     let k = libm::round(value / dt_s);
     if k < 1.0 || (k * dt_s - value).abs() > 1e-9 * value.max(1.0) {
         return Err(FieldError::new(
             path,
             format!("expected a whole multiple of physics.dt_s = {dt_s} s, got {value}"),
-        ));
+        )
+        .related_root("physics.dt_s"));
     }
     Ok(())
 }
@@ -573,21 +579,28 @@ impl TeamSpec {
         }
         self.guidance.validate().map_err(|e| e.prefixed("guidance"))?;
         check::non_negative("coupling_gain_1ps", self.coupling_gain_1ps)?;
-        check::positive("coupling_max_age_s", self.coupling_max_age_s)?;
-        check::positive("reports.period_s", self.reports.period_s)?;
-        check::non_negative("reports.jitter_s", self.reports.jitter_s)?;
+        check::period_s("coupling_max_age_s", self.coupling_max_age_s)?;
+        check::period_s("reports.period_s", self.reports.period_s)?;
+        check::time_s("reports.jitter_s", self.reports.jitter_s)?;
         if self.reports.jitter_s >= self.reports.period_s {
-            return Err(FieldError::new("reports.jitter_s", "expected a jitter below reports.period_s"));
+            return Err(FieldError::new(
+                "reports.jitter_s",
+                format!(
+                    "expected a jitter below reports.period_s = {} s, got {}",
+                    self.reports.period_s, self.reports.jitter_s
+                ),
+            )
+            .related("reports.period_s"));
         }
         if self.reports.payload_bits == 0 {
             return Err(FieldError::new("reports.payload_bits", "expected at least 1 bit"));
         }
         if let CurrentEstimate::Own { time_constant_s } = self.current_estimate {
-            check::positive("current_estimate.Own.time_constant_s", time_constant_s)?;
+            check::period_s("current_estimate.Own.time_constant_s", time_constant_s)?;
         }
         self.filters.validate().map_err(|e| e.prefixed("filters"))?;
         multiple_of_tick("control_period_s", self.control_period_s, dt_s)?;
-        check::non_negative("convergence_s", self.convergence_s)?;
+        check::time_s("convergence_s", self.convergence_s)?;
         multiple_of_tick("metrics_every_s", self.metrics_every_s, dt_s)
     }
 }
@@ -597,8 +610,8 @@ impl LocalizationSpec {
     pub fn validate(&self, dt_s: f64) -> Result<(), FieldError> {
         self.rbf.validate().map_err(|e| e.prefixed("rbf"))?;
         check::in_range("report_noise_m", self.report_noise_m, 0.0, 100.0)?;
-        check::positive("stale_after_s", self.stale_after_s)?;
-        check::positive("rate_window_s", self.rate_window_s)?;
+        check::period_s("stale_after_s", self.stale_after_s)?;
+        check::period_s("rate_window_s", self.rate_window_s)?;
         check::in_range("loss_weight", self.loss_weight, 0.0, 1.0)?;
         if self.loss_weight == 0.0 {
             return Err(FieldError::new("loss_weight", "expected a weight in (0, 1]"));
@@ -622,8 +635,41 @@ impl Scenario {
         let dt = self.physics.dt_s;
         if let Some(t) = &self.team {
             t.validate(dt).map_err(|e| e.prefixed("team"))?;
-            if self.team_members().is_empty() {
+            let members = self.team_members();
+            if members.is_empty() {
                 return Err(FieldError::new("team", "no vehicle has `control: formation`"));
+            }
+            // The virtual leader must be a speed the members can hold: their
+            // guidance commands at most u_max through the water, their
+            // propellers give at most their top speed, and a current can
+            // add at most its own speed over ground.
+            let reach = self.current.speed_mps;
+            if t.leader_speed_mps > t.guidance.u_max_mps + reach {
+                return Err(FieldError::new(
+                    "team.leader_speed_mps",
+                    format!(
+                        "the virtual leader at {} m/s is faster than team.guidance.u_max_mps = {} m/s (plus the \
+                         current's {reach} m/s): the members cannot keep up",
+                        t.leader_speed_mps, t.guidance.u_max_mps
+                    ),
+                )
+                .related_root("team.guidance.u_max_mps"));
+            }
+            for &i in &members {
+                let v = &self.vehicles[i];
+                let Ok(model) = crate::vehicle::VehicleModel::new(&v.model) else { continue };
+                let top = crate::vehicle::top_speed_mps(&model);
+                if t.leader_speed_mps > top + reach {
+                    return Err(FieldError::new(
+                        "team.leader_speed_mps",
+                        format!(
+                            "the virtual leader at {} m/s is faster than `{}` can go: its top speed is {top:.2} m/s \
+                             at {} rpm (plus the current's {reach} m/s)",
+                            t.leader_speed_mps, v.name, v.model.propeller.rpm_max
+                        ),
+                    )
+                    .related_root(&format!("vehicles[{i}].model")));
+                }
             }
         }
         self.localization.validate(dt).map_err(|e| e.prefixed("localization"))?;
@@ -631,6 +677,23 @@ impl Scenario {
         let names: Vec<&str> = self.vehicles.iter().map(|v| v.name.as_str()).collect();
         for (i, f) in self.faults.iter().enumerate() {
             f.validate(&names, self.duration_s).map_err(|e| e.prefixed(&format!("faults[{i}]")))?;
+            // Nothing happens to a vehicle once it is lost.
+            let lost_before = self.faults.iter().enumerate().find(|(j, g)| {
+                *j != i
+                    && matches!(g, Fault::Lost { .. })
+                    && g.vehicle() == f.vehicle()
+                    && (g.at_s() < f.at_s() || (g.at_s() == f.at_s() && *j < i))
+            });
+            if let Some((j, g)) = lost_before {
+                return Err(FieldError::new(
+                    format!("faults[{i}].{}", f.at_path()),
+                    format!(
+                        "`{}` is already lost at {} s (faults[{j}]); a later fault of it means nothing",
+                        f.vehicle(),
+                        g.at_s()
+                    ),
+                ));
+            }
         }
         self.compare_scenario().map(|_| ())
     }

@@ -7,7 +7,6 @@
 use serde::{Deserialize, Serialize};
 
 use crate::acoustic::ChannelModel;
-use crate::error::{check, FieldError};
 use crate::learning::qlearn::QLearnParams;
 use crate::mac::MacConfig;
 use crate::net::topology::TopologyConfig;
@@ -299,9 +298,10 @@ pub enum TrafficPattern {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Sources {
-    /// Every node.
+    /// Every node (but a `node(d)` destination).
     All,
-    /// Every node but these.
+    /// Every node but these (and, as with `all`, but a `node(d)`
+    /// destination).
     AllExcept(Vec<u32>),
     /// Exactly these.
     Only(Vec<u32>),
@@ -381,177 +381,33 @@ impl Default for OutputConfig {
     }
 }
 
-fn in_box(path: &str, world: &WorldBox, p: [f64; 3]) -> Result<(), FieldError> {
-    for (i, v) in p.iter().enumerate() {
-        check::finite(&format!("{path}[{i}]"), *v)?;
-    }
-    if !world.contains(p) {
-        return Err(FieldError::new(
-            path,
-            format!("position {p:?} is outside the world box {:?} .. {:?}", world.min_m, world.max_m),
-        ));
-    }
-    Ok(())
-}
-
 impl Scenario {
     /// Number of static nodes after layouts are expanded.
     pub fn static_node_count(&self) -> usize {
-        self.nodes.len() + if self.link.is_some() { 2 } else { 0 } + self.disk.as_ref().map_or(0, |d| d.count)
+        self.nodes
+            .len()
+            .saturating_add(if self.link.is_some() { 2 } else { 0 })
+            .saturating_add(self.disk.as_ref().map_or(0, |d| d.count))
     }
 
     /// Number of network nodes: vehicles, then static nodes.
     pub fn node_count(&self) -> usize {
-        self.vehicles.len() + self.static_node_count()
+        self.vehicles.len().saturating_add(self.static_node_count())
     }
 
-    /// Reject meaningless values, with the field path.
-    pub fn validate(&self) -> Result<(), FieldError> {
-        if self.name.trim().is_empty() || self.name.contains(['/', '\\']) {
-            return Err(FieldError::new("name", "expected a non-empty name without path separators"));
-        }
-        check::in_range("duration_s", self.duration_s, 1e-9, 1e9)?;
-        if self.duration_s <= 0.0 {
-            return Err(FieldError::new("duration_s", "expected a duration > 0"));
-        }
-        for i in 0..3 {
-            check::finite(&format!("world.min_m[{i}]"), self.world.min_m[i])?;
-            check::finite(&format!("world.max_m[{i}]"), self.world.max_m[i])?;
-            if self.world.min_m[i] >= self.world.max_m[i] {
-                return Err(FieldError::new(format!("world.max_m[{i}]"), "must exceed world.min_m"));
-            }
-        }
-        self.channel.validate().map_err(|e| e.prefixed("channel"))?;
-        self.modem.validate().map_err(|e| e.prefixed("modem"))?;
-        self.mac.validate().map_err(|e| e.prefixed("mac"))?;
-        self.topology.validate().map_err(|e| e.prefixed("topology"))?;
-        if self.power_control.kind == PowerControlKind::QLearning {
-            self.power_control.learner.validate().map_err(|e| e.prefixed("power_control.learner"))?;
-            if self.mac.kind == crate::mac::MacKind::Aloha && !self.mac.ack {
-                return Err(FieldError::new(
-                    "power_control.kind",
-                    "q_learning learns from acknowledgements: use a handshake MAC or ALOHA with ack: true",
-                ));
-            }
-        }
-        for (i, n) in self.nodes.iter().enumerate() {
-            in_box(&format!("nodes[{i}].position_m"), &self.world, n.position_m)?;
-        }
+    /// Positions of the static nodes placed explicitly, m: `nodes`, then
+    /// the two of `link` (the random ones of `disk` follow in id order).
+    pub fn placed_static_positions(&self) -> Vec<[f64; 3]> {
+        let mut v: Vec<[f64; 3]> = self.nodes.iter().map(|n| n.position_m).collect();
         if let Some(l) = &self.link {
-            check::positive("link.distance_m", l.distance_m)?;
-            in_box("link.depth_m", &self.world, [0.0, 0.0, l.depth_m])?;
-            in_box("link.distance_m", &self.world, [l.distance_m, 0.0, l.depth_m])?;
+            v.push([0.0, 0.0, l.depth_m]);
+            v.push([l.distance_m, 0.0, l.depth_m]);
         }
-        if let Some(d) = &self.disk {
-            if d.count == 0 {
-                return Err(FieldError::new("disk.count", "expected at least one node"));
-            }
-            check::positive("disk.radius_m", d.radius_m)?;
-            in_box("disk.center_m", &self.world, d.center_m)?;
-            let c = d.center_m;
-            for corner in [[c[0] - d.radius_m, c[1] - d.radius_m, c[2]], [c[0] + d.radius_m, c[1] + d.radius_m, c[2]]] {
-                if !self.world.contains(corner) {
-                    return Err(FieldError::new("disk.radius_m", "the disk does not fit in the world box"));
-                }
-            }
-        }
-        check::positive("physics.dt_s", self.physics.dt_s)?;
-        if self.physics.dt_s >= self.duration_s {
-            return Err(FieldError::new("physics.dt_s", "the tick must be shorter than duration_s"));
-        }
-        if self.physics.sample_s < self.physics.dt_s || !self.physics.sample_s.is_finite() {
-            return Err(FieldError::new("physics.sample_s", "expected a stride of at least one tick (physics.dt_s)"));
-        }
-        check::in_range("current.speed_mps", self.current.speed_mps, 0.0, 10.0)?;
-        check::finite("current.toward_deg", self.current.toward_deg)?;
-        for (i, v) in self.vehicles.iter().enumerate() {
-            let at = format!("vehicles[{i}]");
-            if v.name.trim().is_empty() {
-                return Err(FieldError::new(format!("{at}.name"), "expected a name"));
-            }
-            if let Some(j) = self.vehicles[..i].iter().position(|w| w.name == v.name) {
-                return Err(FieldError::new(format!("{at}.name"), format!("same name as vehicles[{j}]")));
-            }
-            v.model.validate().map_err(|e| e.prefixed(&format!("{at}.model")))?;
-            in_box(&format!("{at}.position_m"), &self.world, v.position_m)?;
-            check::finite(&format!("{at}.heading_deg"), v.heading_deg)?;
-            check::in_range(&format!("{at}.speed_mps"), v.speed_mps, 0.0, v.model.limits.max_speed_mps)?;
-            match &v.control {
-                ControlSpec::Scripted(steps) => {
-                    for (k, st) in steps.iter().enumerate() {
-                        let p = format!("{at}.control[{k}]");
-                        check::non_negative(&format!("{p}.t_s"), st.t_s)?;
-                        if k > 0 && st.t_s <= steps[k - 1].t_s {
-                            return Err(FieldError::new(format!("{p}.t_s"), "script times must increase"));
-                        }
-                        check::finite(&format!("{p}.rpm"), st.rpm)?;
-                        check::finite(&format!("{p}.rudder_deg"), st.rudder_deg)?;
-                        check::finite(&format!("{p}.stern_deg"), st.stern_deg)?;
-                    }
-                }
-                ControlSpec::Formation => {
-                    if self.team.is_none() {
-                        return Err(FieldError::new(
-                            format!("{at}.control"),
-                            "a formation vehicle needs a `team` (path, shape, regions)",
-                        ));
-                    }
-                }
-            }
-        }
-        self.validate_team()?;
-        let n = self.node_count() as u32;
-        if n > u16::MAX as u32 - 1 {
-            return Err(FieldError::new("nodes", "at most 65534 nodes (16-bit addresses)"));
-        }
-        if let Some(t) = &self.traffic {
-            t.validate(n).map_err(|e| e.prefixed("traffic"))?;
-        }
-        if let Some(b) = self.output.bin_s {
-            check::positive("output.bin_s", b)?;
-        }
-        Ok(())
+        v
     }
 }
 
 impl TrafficConfig {
-    fn validate(&self, nodes: u32) -> Result<(), FieldError> {
-        match self.pattern {
-            TrafficPattern::Saturated => {
-                if self.offered_load.is_some() || self.rate_hz.is_some() {
-                    return Err(FieldError::new("pattern", "saturated traffic takes no rate_hz or offered_load"));
-                }
-            }
-            _ => match (self.offered_load, self.rate_hz) {
-                (Some(g), None) => check::positive("offered_load", g)?,
-                (None, Some(r)) => check::positive("rate_hz", r)?,
-                (Some(_), Some(_)) => {
-                    return Err(FieldError::new("rate_hz", "give either offered_load or rate_hz, not both"))
-                }
-                (None, None) => return Err(FieldError::new("offered_load", "give offered_load or rate_hz")),
-            },
-        }
-        if self.payload_bits == 0 {
-            return Err(FieldError::new("payload_bits", "expected at least 1 bit"));
-        }
-        check::non_negative("start_s", self.start_s)?;
-        let ids = match &self.sources {
-            Sources::All => vec![],
-            Sources::AllExcept(v) | Sources::Only(v) => v.clone(),
-        };
-        for (i, id) in ids.iter().enumerate() {
-            if *id >= nodes {
-                return Err(FieldError::new(format!("sources[{i}]"), format!("no node {id} (there are {nodes})")));
-            }
-        }
-        if let Destination::Node(d) = self.destination {
-            if d >= nodes {
-                return Err(FieldError::new("destination", format!("no node {d} (there are {nodes})")));
-            }
-        }
-        Ok(())
-    }
-
     /// Ids of the sending nodes among `n` nodes, ascending.
     pub fn source_ids(&self, n: u32) -> Vec<u32> {
         let dest = match self.destination {
@@ -560,7 +416,7 @@ impl TrafficConfig {
         };
         match &self.sources {
             Sources::All => (0..n).filter(|&i| Some(i) != dest).collect(),
-            Sources::AllExcept(ex) => (0..n).filter(|i| !ex.contains(i)).collect(),
+            Sources::AllExcept(ex) => (0..n).filter(|i| !ex.contains(i) && Some(*i) != dest).collect(),
             Sources::Only(v) => {
                 let mut v = v.clone();
                 v.sort_unstable();

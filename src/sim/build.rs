@@ -12,11 +12,7 @@ use crate::scenario::{Destination, PowerControlKind, Scenario, TrafficPattern};
 
 /// Positions of the static nodes: explicit `nodes`, then `link`, then `disk`.
 pub fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
-    let mut v: Vec<[f64; 3]> = scn.nodes.iter().map(|n| n.position_m).collect();
-    if let Some(l) = &scn.link {
-        v.push([0.0, 0.0, l.depth_m]);
-        v.push([l.distance_m, 0.0, l.depth_m]);
-    }
+    let mut v = scn.placed_static_positions();
     if let Some(d) = &scn.disk {
         let mut rng = stream_rng(scn.seed, 0, Purpose::Placement);
         for _ in 0..d.count {

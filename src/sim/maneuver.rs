@@ -21,6 +21,12 @@
 //! is left behind (stale ones from an earlier run are removed, so nothing
 //! complete-looking contradicts the failure).
 //!
+//! `--out` follows the rules of an output directory (`output::dir`): an
+//! existing `FILE.csv`, `FILE.svg` or their temporary names must be ones
+//! mauv wrote (a maneuver CSV header, the SVG marker); a directory, a
+//! device or a file of the user's there is refused with exit code 2 before
+//! anything runs.
+//!
 //! Turning circle: measured over the last full 360° of heading, which must
 //! start after the first 180° of the turn (so the acceleration from rest is
 //! excluded), by a least-squares circle fit (Kåsa) to the track in the
@@ -39,8 +45,9 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Matrix3, Vector3};
 
 use crate::kernel::{SimDuration, SimTime};
-use crate::output::plot::{write_svg, Chart, Series, Style};
-use crate::output::{atomic_write, temp_path};
+use crate::output::dir::check_own_file;
+use crate::output::plot::{write_svg, Chart, Series, Style, SVG_MARKER};
+use crate::output::{atomic_write, create_temp, temp_path};
 use crate::scenario::Source;
 use crate::vehicle::{
     check_state, step, wrap_pi, Command, Current, Integrator, VehicleModel, VehicleParams, VehicleState,
@@ -485,6 +492,17 @@ pub fn run(o: &ManeuverOptions) -> Result<ManeuverReport, Error> {
     let (_, model) = load_vehicle(&o.model)?;
     let plan = plan(o, &model)?;
     let svg_path = o.out.with_extension("svg");
+    // The rules of an output directory, for single files: mauv replaces
+    // only a CSV and SVG it wrote itself, never a directory, a device or a
+    // file of the user's.
+    check_own_file(&o.out, CSV_HEADER.as_bytes(), "a maneuver CSV")?;
+    check_own_file(&temp_path(&o.out), CSV_HEADER.as_bytes(), "a maneuver CSV")?;
+    check_own_file(&svg_path, SVG_MARKER.as_bytes(), "a maneuver track SVG")?;
+    check_own_file(&temp_path(&svg_path), SVG_MARKER.as_bytes(), "a maneuver track SVG")?;
+    if let Some(parent) = o.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| Error::Input(format!("--out {}: cannot create {}: {e}", o.out.display(), parent.display())))?;
+    }
     let name = model.name().to_string();
 
     let expected_rows = (plan.steps / plan.row_stride + 1) as usize;
@@ -588,7 +606,11 @@ impl Plan {
 fn fail(o: &ManeuverOptions, svg_path: &Path, mut csv: String, e: Error) -> Error {
     let _ = writeln!(csv, "# INCOMPLETE: {e}");
     let partial = temp_path(&o.out);
-    let note = match std::fs::write(&partial, csv.as_bytes()) {
+    let written = create_temp(&partial).and_then(|mut f| {
+        use std::io::Write as _;
+        f.write_all(csv.as_bytes()).map_err(|w| Error::io(format!("writing {}", partial.display()), w))
+    });
+    let note = match written {
         Ok(()) => format!("rows so far in {} (marked incomplete)", partial.display()),
         Err(w) => format!("could not write {}: {w}", partial.display()),
     };

@@ -12,11 +12,12 @@ use super::fleet::Fleet;
 use super::network::Network;
 use super::record::Recorder;
 use crate::kernel::SimTime;
+use crate::output::dir::{DirKind, OutDir, Reuse};
 use crate::output::formation::{self as team_out, TeamResults};
 use crate::output::netseries::{self, NetBin};
 use crate::output::summary::{ComparisonSummary, Summary};
 use crate::output::vehicles::{self, SampleRow};
-use crate::output::{atomic_write, temp_path};
+use crate::output::{create_temp, temp_path};
 use crate::scenario::{self, Scenario};
 use crate::Error;
 
@@ -38,13 +39,37 @@ pub struct RunOutput {
 
 /// Simulate `scn`; the text trace goes to `trace` if given. A failure
 /// during the run is returned as `Err` together with what was computed.
+///
+/// A panic inside (a bug: validation lets nothing through that should
+/// panic) is caught and returned as a run failure whose message starts
+/// with [`INTERNAL_ERROR`], so one bad run neither aborts the process nor
+/// takes a sweep's other runs with it.
 pub fn simulate(
     scn: &Scenario,
     trace: Option<Box<dyn Write>>,
     progress: Option<&ProgressBar>,
 ) -> Result<RunOutput, (Error, Box<RunOutput>)> {
-    simulate_with(scn, trace, progress, false)
+    let run = std::panic::AssertUnwindSafe(|| simulate_with(scn, trace, progress, false));
+    std::panic::catch_unwind(run).unwrap_or_else(|p| {
+        let what = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        let out = RunOutput {
+            summary: Summary { scenario: scn.name.clone(), seed: scn.seed, ..Summary::default() },
+            bins: Vec::new(),
+            bin_s: 0.0,
+            samples: Vec::new(),
+            vehicle_names: Vec::new(),
+            team: None,
+        };
+        Err((Error::Run(format!("{INTERNAL_ERROR} {what} (please report this scenario)")), Box::new(out)))
+    })
 }
+
+/// How a caught panic's message starts.
+pub const INTERNAL_ERROR: &str = "internal error:";
 
 /// [`simulate`], optionally forcing the spatial grid on for any population.
 fn simulate_with(
@@ -98,6 +123,7 @@ fn simulate_with(
         localization: Default::default(),
         comparison: None,
         error: failed.clone(),
+        warnings: scn.warnings().iter().map(|w| w.to_string()).collect(),
     };
     let names = fleet.names();
     let team = fleet.take_team().map(|t| t.finish(&names));
@@ -155,38 +181,18 @@ fn progress_bar(scn: &Scenario, quiet: bool) -> Option<ProgressBar> {
 }
 
 /// `mauv run`: load, validate, simulate, write. Returns the summary.
+/// Warnings (legal but probably mistaken settings) go to stderr, located.
+/// Nothing is written before the scenario (and its comparison) is known
+/// to be valid and the output directory to be one mauv may write.
 pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
-    let (scn, _src) = scenario::load(path, &opts.sets, opts.seed)?;
+    let (scn, src) = scenario::load(path, &opts.sets, opts.seed)?;
+    for w in scenario::located_warnings(&scn, &src) {
+        eprintln!("warning: {w}");
+    }
     let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
-    run_to_dir(&scn, &dir, opts.quiet)
+    let out = OutDir::open(&dir, DirKind::Run, Reuse::Replace)?;
+    run_to_dir(&scn, &out, opts.quiet)
 }
-
-/// Files a run writes; removed before a new run in the same directory.
-const STALE_OUTPUTS: [&str; 23] = [
-    "summary.json",
-    "trace.tr",
-    "trace.tr.incomplete",
-    "timeseries.csv",
-    "timeseries.csv.incomplete",
-    "network_timeseries.csv",
-    "throughput.svg",
-    "losses.svg",
-    "loss_ratio.svg",
-    "trajectories.svg",
-    "depth.svg",
-    "speed.svg",
-    "localization_error.svg",
-    "region_error.svg",
-    "comparison.svg",
-    "localization.csv",
-    "separation.svg",
-    "channel_width.svg",
-    "shape.svg",
-    "localization_comparison.svg",
-    "formation_comparison.svg",
-    "localization.csv.incomplete",
-    "tracks_along_path.svg",
-];
 
 /// The second run of a comparison: its label, overrides and output.
 struct Compared {
@@ -196,21 +202,17 @@ struct Compared {
     out: RunOutput,
 }
 
-/// Simulate `scn` and write every output into `dir`. With `compare`, the
-/// compared run goes first, into `dir/compare/` (without a trace), and this
-/// run's summary and plots then include the comparison; if the compared
-/// run fails, the command fails with its error.
-pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Error> {
-    // A comparison of an earlier run must not pass for this run's.
-    let old = dir.join("compare").join("summary.json");
-    if old.exists() {
-        fs::remove_file(&old).map_err(|e| Error::io(format!("removing {}", old.display()), e))?;
-    }
+/// Simulate `scn` and write every output into `dir` (open, so mauv's
+/// earlier files there are gone). With `compare`, the compared run goes
+/// first, into `dir/compare/` (without a trace), and this run's summary
+/// and plots then include the comparison; if the compared run fails, the
+/// command fails with its error.
+pub fn run_to_dir(scn: &Scenario, dir: &OutDir, quiet: bool) -> Result<Summary, Error> {
     let compared = match scn.compare_scenario().map_err(|e| Error::Input(format!("{}: {e}", scn.name)))? {
         Some(mut other) => {
             other.output.trace = false;
             let c = scn.compare.as_ref().expect("compare");
-            let out = run_once(&other, &dir.join("compare"), quiet, None)?;
+            let out = run_once(&other, &dir.sub("compare")?, quiet, None)?;
             Some(Compared { label: c.label.clone(), primary_label: c.primary_label.clone(), set: c.set.clone(), out })
         }
         None => None,
@@ -218,19 +220,11 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
     run_once(scn, dir, quiet, compared.as_ref()).map(|o| o.summary)
 }
 
-fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>) -> Result<RunOutput, Error> {
-    fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
-    // Outputs of an earlier run must not pass for this run's.
-    for stale in STALE_OUTPUTS {
-        let p = dir.join(stale);
-        if p.exists() {
-            fs::remove_file(&p).map_err(|e| Error::io(format!("removing {}", p.display()), e))?;
-        }
-    }
-    let trace_path = dir.join("trace.tr");
+fn run_once(scn: &Scenario, dir: &OutDir, quiet: bool, compared: Option<&Compared>) -> Result<RunOutput, Error> {
+    let trace_path = dir.file("trace.tr")?;
     let trace_tmp = temp_path(&trace_path);
     let trace: Option<Box<dyn Write>> = if scn.output.trace {
-        let f = fs::File::create(&trace_tmp).map_err(|e| Error::io(format!("creating {}", trace_tmp.display()), e))?;
+        let f = create_temp(&trace_tmp)?;
         Some(Box::new(BufWriter::with_capacity(1 << 16, f)))
     } else {
         None
@@ -249,9 +243,6 @@ fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>
             if scn.output.trace {
                 fs::rename(&trace_tmp, &trace_path)
                     .map_err(|e| Error::io(format!("renaming {}", trace_tmp.display()), e))?;
-            } else if trace_path.exists() {
-                // A trace from an earlier run would not match this summary.
-                fs::remove_file(&trace_path).ok();
             }
             Ok(out)
         }
@@ -260,16 +251,16 @@ fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>
             let mut s = out.summary.clone();
             s.complete = false;
             s.error = Some(e.to_string());
-            atomic_write(&dir.join("summary.json"), s.to_json().as_bytes())?;
+            dir.write("summary.json", s.to_json().as_bytes())?;
             if trace_tmp.exists() {
-                fs::rename(&trace_tmp, dir.join("trace.tr.incomplete")).ok();
+                fs::rename(&trace_tmp, dir.file("trace.tr.incomplete")?).ok();
             }
             if !out.vehicle_names.is_empty() {
-                vehicles::write_timeseries(&dir.join("timeseries.csv.incomplete"), &out.samples, &out.vehicle_names)?;
+                vehicles::write_timeseries(&dir.file("timeseries.csv.incomplete")?, &out.samples, &out.vehicle_names)?;
             }
             if let Some(t) = &out.team {
                 team_out::write_localization_csv(
-                    &dir.join("localization.csv.incomplete"),
+                    &dir.file("localization.csv.incomplete")?,
                     &t.loc_rows,
                     &out.vehicle_names,
                 )?;
@@ -300,14 +291,14 @@ fn comparison(this: &Summary, c: &Compared) -> ComparisonSummary {
     }
 }
 
-fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput, compared: Option<&Compared>) -> Result<(), Error> {
+fn write_outputs(dir: &OutDir, scn: &Scenario, out: &RunOutput, compared: Option<&Compared>) -> Result<(), Error> {
     let t_end = out.summary.sim_time_s;
-    netseries::write_csv(&dir.join("network_timeseries.csv"), &out.bins, out.bin_s, t_end)?;
+    netseries::write_csv(&dir.file("network_timeseries.csv")?, &out.bins, out.bin_s, t_end)?;
     if !out.vehicle_names.is_empty() {
-        vehicles::write_timeseries(&dir.join("timeseries.csv"), &out.samples, &out.vehicle_names)?;
+        vehicles::write_timeseries(&dir.file("timeseries.csv")?, &out.samples, &out.vehicle_names)?;
     }
     if let Some(t) = &out.team {
-        team_out::write_localization_csv(&dir.join("localization.csv"), &t.loc_rows, &out.vehicle_names)?;
+        team_out::write_localization_csv(&dir.file("localization.csv")?, &t.loc_rows, &out.vehicle_names)?;
     }
     if scn.output.plots {
         netseries::write_plots(dir, &scn.name, &out.bins, out.bin_s, t_end)?;
@@ -323,14 +314,20 @@ fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput, compared: Option<&
         }
     }
     // The summary goes last: its presence means the run is complete.
-    atomic_write(&dir.join("summary.json"), out.summary.to_json().as_bytes())
+    dir.write("summary.json", out.summary.to_json().as_bytes())
 }
 
 /// `mauv check`: load and validate; returns a one-paragraph description.
+/// Warnings go to stderr, located.
 pub fn check_file(path: &Path, sets: &[String]) -> Result<String, Error> {
-    let (scn, _) = scenario::load(path, sets, None)?;
+    let (scn, src) = scenario::load(path, sets, None)?;
+    for w in scenario::located_warnings(&scn, &src) {
+        eprintln!("warning: {w}");
+    }
+    let w = scn.work();
     Ok(format!(
-        "{}: ok — scenario `{}`, seed {}, {} s, {} vehicles and {} static nodes, MAC {}, modem {} ({} bit/s)",
+        "{}: ok — scenario `{}`, seed {}, {} s, {} vehicles and {} static nodes, MAC {}, modem {} ({} bit/s); \
+         about {:.2e} events",
         path.display(),
         scn.name,
         scn.seed,
@@ -339,7 +336,8 @@ pub fn check_file(path: &Path, sets: &[String]) -> Result<String, Error> {
         scn.static_node_count(),
         scn.mac.kind.name(),
         scn.modem.name,
-        scn.modem.bit_rate_bps
+        scn.modem.bit_rate_bps,
+        w.events
     ))
 }
 

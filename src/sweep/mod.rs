@@ -2,8 +2,9 @@
 //! (DESIGN.md §12).
 //!
 //! Layout of a sweep directory:
-//! - `sweep.json`: the manifest (name, number of runs, each run's id,
-//!   parameters, seed and hash); identical for every shard of a sweep.
+//! - `sweep.json`: the manifest (name, mauv version, the resolved base
+//!   scenario, each run's id, parameters, seed and hash, the sweep's
+//!   identity); identical for every shard of a sweep.
 //! - `runs/<id>-<hash>.json`: one result per finished run (status, error,
 //!   the selected columns, the digest). A run whose result file exists is
 //!   skipped on restart.
@@ -17,4 +18,7 @@
 mod plots;
 mod runner;
 
-pub use runner::{check_sweep, merge, run_sweep, Manifest, RunRecord, SweepOptions};
+pub use runner::{
+    check_sweep, merge, run_hash, run_sweep, worker_count, Manifest, ManifestRun, RunRecord, SweepOptions,
+    SweepOutcome, MAUV_VERSION,
+};

@@ -7,10 +7,9 @@
 //! `series` axes; grid axes named in neither are averaged over too.
 
 use std::collections::BTreeMap;
-use std::path::Path;
 
 use super::runner::{Manifest, RunRecord};
-use crate::output::atomic_write;
+use crate::output::dir::OutDir;
 use crate::output::plot::{write_svg, Chart, Series, Style};
 use crate::Error;
 
@@ -67,7 +66,7 @@ fn by_point(m: &Manifest, records: &[Option<RunRecord>]) -> Vec<PointMeans> {
 }
 
 /// Write `summary.csv` and the charts of `m.plots` into `dir`.
-pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
+pub fn write_summary(dir: &OutDir, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
     let points = by_point(m, records);
     let numeric: Vec<usize> = (0..m.columns.len()).filter(|&i| points.iter().any(|p| p.2[i].is_some())).collect();
     let mut csv = String::new();
@@ -95,7 +94,7 @@ pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) ->
         }
         csv.push('\n');
     }
-    atomic_write(&dir.join("summary.csv"), csv.as_bytes())?;
+    dir.write("summary.csv", csv.as_bytes())?;
 
     for p in &m.plots {
         let Some(xi) = m.axes.iter().position(|a| *a == p.x) else { continue };
@@ -135,7 +134,7 @@ pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) ->
                 chart.series.push(Series::styled(label, pts, Style::LinePoints));
             }
             let name = format!("{}_vs_{}.svg", file_stem(short(y)), file_stem(short(&p.x)));
-            write_svg(&dir.join(name), &chart)?;
+            write_svg(&dir.file(&name)?, &chart)?;
         }
     }
     Ok(())

@@ -1,4 +1,18 @@
 //! The sweep runner and merge.
+//!
+//! Identity: a run's hash covers everything that determines its result —
+//! the fully resolved scenario (base file with its includes, the sweep's
+//! `set`, the command line's `--set`, the grid point, the seed) and mauv's
+//! version — so a result on disk is reused only for exactly the run it
+//! came from. `sweep.json` records every hash and the resolved base; a
+//! directory whose manifest differs from the sweep being run is refused
+//! (exit 2) with what changed, unless `--restart` discards it.
+//!
+//! Every run record is validated before use (its id, hash, status, one
+//! value per column): on resume a bad one is run again, in a merge it is
+//! refused with the file named. Every grid point is built and validated
+//! before the first run, so a bad axis value is bad input (exit 2), not a
+//! column of failures.
 
 use std::fs;
 use std::io::IsTerminal;
@@ -10,10 +24,11 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::output::atomic_write;
+use crate::output::dir::{DirKind, OutDir, Reuse};
+use crate::output::summary::Summary;
 use crate::scenario::sweep::{SweepPlot, SweepSpec};
-use crate::scenario::{Scenario, Source};
-use crate::Error;
+use crate::scenario::{read_input_text, Scenario, Source};
+use crate::{Error, FieldError};
 
 /// Default `results.csv` columns (dotted paths into `summary.json`).
 pub const DEFAULT_COLUMNS: [&str; 12] = [
@@ -31,12 +46,17 @@ pub const DEFAULT_COLUMNS: [&str; 12] = [
     "digest",
 ];
 
+/// mauv's version, part of every run's identity.
+pub const MAUV_VERSION: &str = env!("CARGO_PKG_VERSION");
+
 /// One run of the manifest.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ManifestRun {
     /// Run id (index in expansion order).
     pub id: usize,
-    /// Hash of parameters and seed (16 hex digits).
+    /// Hash of the resolved scenario, seed included, and mauv's version
+    /// (16 hex digits).
     pub hash: String,
     /// `(path, value)` overrides of the grid point.
     pub params: Vec<(String, String)>,
@@ -46,9 +66,21 @@ pub struct ManifestRun {
 
 /// `sweep.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Manifest {
     /// Sweep name.
     pub name: String,
+    /// The mauv that wrote it.
+    pub mauv_version: String,
+    /// Hash of everything below: the sweep's identity (equal for every
+    /// shard of one sweep).
+    pub identity: String,
+    /// Overrides applied to every run before the grid's (the file's
+    /// `set`, then the command line's).
+    pub set: Vec<String>,
+    /// The base scenario with its includes and `set` resolved (as JSON):
+    /// what a changed file changed is named from it.
+    pub base: serde_json::Value,
     /// Grid axis paths (column headers).
     pub axes: Vec<String>,
     /// Result columns.
@@ -56,12 +88,12 @@ pub struct Manifest {
     /// Every run.
     pub runs: Vec<ManifestRun>,
     /// Charts to draw from the results.
-    #[serde(default)]
     pub plots: Vec<SweepPlot>,
 }
 
 /// `runs/<id>-<hash>.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RunRecord {
     /// Run id.
     pub id: usize,
@@ -78,11 +110,12 @@ pub struct RunRecord {
 }
 
 /// Options of `mauv sweep`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct SweepOptions {
     /// Output directory (default `out/<sweep name>`).
     pub out: Option<PathBuf>,
-    /// Worker threads (default: all cores).
+    /// Worker threads (default: all cores; capped at the runs left to do
+    /// and [`crate::limits::MAX_JOBS`]).
     pub jobs: Option<usize>,
     /// `(i, n)`: run only ids with `id % n == i`.
     pub shard: Option<(usize, usize)>,
@@ -90,21 +123,45 @@ pub struct SweepOptions {
     pub quiet: bool,
     /// Extra `--set` overrides for every run (after the file's `set`).
     pub sets: Vec<String>,
+    /// Discard the results of a different sweep in the directory instead
+    /// of refusing it.
+    pub restart: bool,
 }
 
-fn run_hash(params: &[(String, String)], seed: u64) -> String {
+/// What `mauv sweep` did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepOutcome {
+    /// The sweep directory.
+    pub dir: PathBuf,
+    /// Runs of the sweep.
+    pub runs: usize,
+    /// Runs whose result is now in the directory.
+    pub present: usize,
+    /// Of those, runs that failed during the run.
+    pub failed: usize,
+}
+
+fn hex16(h: blake3::Hash) -> String {
+    h.to_hex()[..16].to_string()
+}
+
+/// The identity of one run: the resolved scenario (its free-text
+/// `description` aside) with mauv's version. A scenario field that names a
+/// file whose content determines the result must have that content folded
+/// in here.
+pub fn run_hash(scn: &Scenario) -> String {
+    let mut s = scn.clone();
+    s.description.clear();
+    let text = ron::ser::to_string(&s).expect("a scenario serializes");
     let mut h = blake3::Hasher::new();
-    for (p, v) in params {
-        h.update(p.as_bytes());
-        h.update(b"=");
-        h.update(v.as_bytes());
-        h.update(b";");
-    }
-    h.update(format!("seed={seed}").as_bytes());
-    h.finalize().to_hex()[..16].to_string()
+    h.update(b"mauv ");
+    h.update(MAUV_VERSION.as_bytes());
+    h.update(b"\n");
+    h.update(text.as_bytes());
+    hex16(h.finalize())
 }
 
-fn manifest(spec: &SweepSpec) -> Manifest {
+fn columns_of(spec: &SweepSpec) -> Vec<String> {
     let mut columns: Vec<String> = if spec.columns.is_empty() {
         DEFAULT_COLUMNS.iter().map(|s| s.to_string()).collect()
     } else {
@@ -117,19 +174,13 @@ fn manifest(spec: &SweepSpec) -> Manifest {
             }
         }
     }
-    let runs = (0..spec.len())
-        .map(|id| {
-            let (params, seed) = spec.point(id);
-            ManifestRun { id, hash: run_hash(&params, seed), params, seed }
-        })
-        .collect();
-    Manifest {
-        name: spec.name.clone(),
-        axes: spec.grid.iter().map(|a| a.path.clone()).collect(),
-        columns,
-        runs,
-        plots: spec.plots.clone(),
-    }
+    columns
+}
+
+fn identity_of(m: &Manifest) -> String {
+    let mut m = m.clone();
+    m.identity = String::new();
+    hex16(blake3::hash(serde_json::to_string(&m).expect("manifest serializes").as_bytes()))
 }
 
 /// Text of a JSON value for a CSV cell: numbers in Rust's shortest
@@ -158,37 +209,222 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-fn load_spec(path: &Path) -> Result<(SweepSpec, Source), Error> {
-    let src = Source::load(path)?;
-    let spec: SweepSpec = src.deserialize()?;
-    spec.validate().map_err(|e| src.field_error(&e))?;
-    Ok((spec, src))
+/// The sweep file, validated, with its base scenario (not yet resolved).
+struct Loaded {
+    spec: SweepSpec,
+    base: Source,
+    base_path: PathBuf,
 }
 
-/// Build the scenario of one run: base + fixed sets + grid point + seed.
-fn scenario_of(base: &Source, spec: &SweepSpec, run: &ManifestRun) -> Result<Scenario, Error> {
-    let mut src = base.clone();
-    for s in &spec.set {
-        src.apply_set(s)?;
+fn load(path: &Path, sets: &[String]) -> Result<Loaded, Error> {
+    let src = Source::load(path)?;
+    let mut spec: SweepSpec = src.deserialize()?;
+    spec.validate().map_err(|e| src.field_error(&e))?;
+    let known = Summary::scalar_paths();
+    let unknown = |c: &str| !known.iter().any(|k| k == c);
+    for (i, c) in spec.columns.iter().enumerate() {
+        if unknown(c) {
+            let e = FieldError::new(
+                format!("columns[{i}]"),
+                format!("`{c}` is not a number, text or flag of summary.json (e.g. network.delivery_ratio)"),
+            );
+            return Err(src.field_error(&e));
+        }
     }
-    for (p, v) in &run.params {
+    for (i, p) in spec.plots.iter().enumerate() {
+        for (k, y) in p.y.iter().enumerate() {
+            if unknown(y) {
+                let e = FieldError::new(format!("plots[{i}].y[{k}]"), format!("`{y}` is not a field of summary.json"));
+                return Err(src.field_error(&e));
+            }
+        }
+    }
+    spec.set.extend(sets.iter().cloned());
+    let base_path = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
+    let base = Source::load(&base_path)?;
+    Ok(Loaded { spec, base, base_path })
+}
+
+/// The base with the sweep's fixed overrides.
+fn base_source(l: &Loaded) -> Result<Source, Error> {
+    let mut b = l.base.clone();
+    for s in &l.spec.set {
+        b.apply_set(s)?;
+    }
+    Ok(b)
+}
+
+/// Build the scenario of one grid point (`params`, seed left as in the
+/// file): base + fixed sets + the point.
+fn point_scenario(base: &Source, params: &[(String, String)]) -> Result<(Scenario, Source), Error> {
+    let mut src = base.clone();
+    for (p, v) in params {
         src.apply_set(&format!("{p}={v}"))?;
     }
-    let mut scn: Scenario = src.deserialize()?;
-    scn.seed = run.seed;
+    let scn: Scenario = src.deserialize()?;
     scn.validate().map_err(|e| src.field_error(&e))?;
-    Ok(scn)
+    Ok((scn, src))
 }
 
-fn record_path(dir: &Path, run: &ManifestRun) -> PathBuf {
-    dir.join("runs").join(format!("{:05}-{}.json", run.id, run.hash))
+/// Resolve every run: the base must be a valid scenario, every grid point
+/// must build a valid one (the error names the run and its overrides);
+/// each run's hash covers its resolved scenario. Also returns the distinct
+/// warnings of the points (located).
+fn resolve(path: &Path, l: &Loaded) -> Result<(Manifest, Vec<String>), Error> {
+    let base = base_source(l)?;
+    // The base itself must be a valid scenario: a broken base is bad
+    // input, not a column of failed runs.
+    let resolved_base: Scenario = base.deserialize()?;
+    resolved_base.validate().map_err(|e| base.field_error(&e))?;
+    let spec = &l.spec;
+    let per_point = spec.seeds.len();
+    let mut runs = Vec::with_capacity(spec.len());
+    let mut warnings: Vec<String> = Vec::new();
+    for id in (0..spec.len()).step_by(per_point) {
+        let (params, _) = spec.point(id);
+        let (mut scn, src) = point_scenario(&base, &params).map_err(|e| {
+            let point: Vec<String> = params.iter().map(|(p, v)| format!("{p}={v}")).collect();
+            let at = if point.is_empty() { String::new() } else { format!(" ({})", point.join(", ")) };
+            Error::Input(format!("{}: run {id}{at}: {e}", path.display()))
+        })?;
+        for w in crate::scenario::located_warnings(&scn, &src) {
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
+        for k in 0..per_point {
+            let (_, seed) = spec.point(id + k);
+            scn.seed = seed;
+            runs.push(ManifestRun { id: id + k, hash: run_hash(&scn), params: params.clone(), seed });
+        }
+    }
+    let mut m = Manifest {
+        name: spec.name.clone(),
+        mauv_version: MAUV_VERSION.to_string(),
+        identity: String::new(),
+        set: spec.set.clone(),
+        base: serde_json::to_value(&resolved_base).expect("a scenario serializes"),
+        axes: spec.grid.iter().map(|a| a.path.clone()).collect(),
+        columns: columns_of(spec),
+        runs,
+        plots: spec.plots.clone(),
+    };
+    m.identity = identity_of(&m);
+    Ok((m, warnings))
 }
 
-fn execute(base: &Source, spec: &SweepSpec, m: &Manifest, run: &ManifestRun) -> RunRecord {
+/// Differences between two JSON values, as `path: old → new` (at most
+/// `max`).
+fn json_diff(a: &serde_json::Value, b: &serde_json::Value, at: &str, out: &mut Vec<String>, max: usize) {
+    use serde_json::Value::Object;
+    if out.len() >= max || a == b {
+        return;
+    }
+    match (a, b) {
+        (Object(x), Object(y)) => {
+            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for k in keys {
+                let p = if at.is_empty() { k.clone() } else { format!("{at}.{k}") };
+                let n = serde_json::Value::Null;
+                json_diff(x.get(k).unwrap_or(&n), y.get(k).unwrap_or(&n), &p, out, max);
+            }
+        }
+        _ => out.push(format!("`{at}`: {a} → {b}")),
+    }
+}
+
+/// What differs between the manifest on disk (`old`) and this sweep's.
+fn describe_change(old: &Manifest, new: &Manifest) -> String {
+    let mut what = Vec::new();
+    if old.mauv_version != new.mauv_version {
+        what.push(format!("mauv version {} → {}", old.mauv_version, new.mauv_version));
+    }
+    if old.name != new.name {
+        what.push(format!("name `{}` → `{}`", old.name, new.name));
+    }
+    let mut fields = Vec::new();
+    json_diff(&old.base, &new.base, "", &mut fields, 5);
+    if !fields.is_empty() {
+        what.push(format!("the resolved base scenario (base file, its includes, `set`): {}", fields.join(", ")));
+    }
+    if old.set != new.set {
+        what.push(format!("set {:?} → {:?}", old.set, new.set));
+    }
+    if old.axes != new.axes {
+        what.push(format!("grid axes {:?} → {:?}", old.axes, new.axes));
+    }
+    let params = |m: &Manifest| m.runs.iter().map(|r| (r.params.clone(), r.seed)).collect::<Vec<_>>();
+    if old.axes == new.axes && params(old) != params(new) {
+        what.push(format!("grid values or seeds ({} runs → {})", old.runs.len(), new.runs.len()));
+    }
+    if old.columns != new.columns {
+        what.push(format!("columns {:?} → {:?}", old.columns, new.columns));
+    }
+    if old.plots != new.plots {
+        what.push("plots".to_string());
+    }
+    if what.is_empty() {
+        let changed = old.runs.iter().zip(&new.runs).filter(|(a, b)| a.hash != b.hash).count();
+        what.push(format!("the resolved scenarios of {changed} runs"));
+    }
+    what.join("; ")
+}
+
+fn read_manifest(path: &Path) -> Result<Manifest, Error> {
+    let text = read_input_text(path)?;
+    serde_json::from_str(&text).map_err(|e| {
+        Error::Input(format!("{}: not a sweep manifest of this mauv ({MAUV_VERSION}): {e}", path.display()))
+    })
+}
+
+fn record_name(run: &ManifestRun) -> String {
+    format!("{:05}-{}.json", run.id, run.hash)
+}
+
+/// Why `rec` (read from its file) is not a valid result of `run`.
+fn check_record(rec: &RunRecord, run: &ManifestRun, m: &Manifest) -> Result<(), String> {
+    if rec.id != run.id || rec.hash != run.hash {
+        return Err(format!("holds run {} ({}), not run {} ({})", rec.id, rec.hash, run.id, run.hash));
+    }
+    if rec.values.len() != m.columns.len() {
+        return Err(format!("{} values for {} columns", rec.values.len(), m.columns.len()));
+    }
+    match (rec.status.as_str(), &rec.error) {
+        ("ok", None) => {}
+        ("failed", Some(e)) if !e.trim().is_empty() => {}
+        ("ok", Some(_)) => return Err("status `ok` with an error".to_string()),
+        ("failed", _) => return Err("status `failed` without the error".to_string()),
+        (s, _) => return Err(format!("status `{s}`, expected `ok` or `failed`")),
+    }
+    if !(rec.wall_time_s.is_finite() && rec.wall_time_s >= 0.0) {
+        return Err(format!("wall time {} s", rec.wall_time_s));
+    }
+    Ok(())
+}
+
+/// The record of `run` in `dir/runs`, if there is a file: `Ok(None)`
+/// without one, `Err((path, why))` when it is not a valid record.
+fn read_record(dir: &Path, run: &ManifestRun, m: &Manifest) -> Result<Option<RunRecord>, (PathBuf, String)> {
+    let p = dir.join("runs").join(record_name(run));
+    if fs::symlink_metadata(&p).is_err() {
+        return Ok(None);
+    }
+    let text = read_input_text(&p).map_err(|e| (p.clone(), e.to_string()))?;
+    let rec: RunRecord = serde_json::from_str(&text).map_err(|e| (p.clone(), format!("not a run record: {e}")))?;
+    check_record(&rec, run, m).map_err(|why| (p.clone(), why))?;
+    Ok(Some(rec))
+}
+
+fn execute(base: &Source, m: &Manifest, run: &ManifestRun) -> RunRecord {
     let started = Instant::now();
-    let result = scenario_of(base, spec, run).and_then(|scn| match crate::sim::simulate(&scn, None, None) {
-        Ok(out) => Ok(out.summary),
-        Err((e, _)) => Err(e),
+    let result = point_scenario(base, &run.params).and_then(|(mut scn, _)| {
+        scn.seed = run.seed;
+        match crate::sim::simulate(&scn, None, None) {
+            Ok(out) => Ok(out.summary),
+            Err((e, _)) => Err(e),
+        }
     });
     let (status, error, values) = match result {
         Ok(summary) => {
@@ -207,20 +443,7 @@ fn execute(base: &Source, spec: &SweepSpec, m: &Manifest, run: &ManifestRun) -> 
     }
 }
 
-fn read_records(dir: &Path, m: &Manifest) -> Result<Vec<Option<RunRecord>>, Error> {
-    let mut out = vec![None; m.runs.len()];
-    for run in &m.runs {
-        let p = record_path(dir, run);
-        if let Ok(text) = fs::read_to_string(&p) {
-            let r: RunRecord = serde_json::from_str(&text)
-                .map_err(|e| Error::Input(format!("{}: not a run record: {e}", p.display())))?;
-            out[run.id] = Some(r);
-        }
-    }
-    Ok(out)
-}
-
-fn write_tables(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
+fn write_tables(out: &OutDir, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
     let mut csv = String::from("id,hash,seed");
     for a in &m.axes {
         csv.push(',');
@@ -251,89 +474,102 @@ fn write_tables(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) -> Resu
         csv.push('\n');
         timing.push_str(&format!("{},{},{}\n", run.id, run.hash, r.wall_time_s));
     }
-    atomic_write(&dir.join("results.csv"), csv.as_bytes())?;
-    atomic_write(&dir.join("timing.csv"), timing.as_bytes())?;
+    out.write("results.csv", csv.as_bytes())?;
+    out.write("timing.csv", timing.as_bytes())?;
     if records.iter().all(|r| r.is_some()) {
-        super::plots::write_summary(dir, m, records)?;
+        super::plots::write_summary(out, m, records)?;
     }
     Ok(())
 }
 
+fn manifest_json(m: &Manifest) -> String {
+    serde_json::to_string_pretty(m).expect("manifest serializes") + "\n"
+}
+
+/// Worker threads for `todo` runs: `requested` (default: the machine's
+/// cores), but never more than the runs to do nor
+/// [`crate::limits::MAX_JOBS`], and at least one.
+pub fn worker_count(requested: Option<usize>, todo: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    requested.unwrap_or(cores).min(todo).min(crate::limits::MAX_JOBS).max(1)
+}
+
 /// `mauv check` on a sweep file: the spec, its base with the fixed sets
-/// and `sets`, and every grid point must build a valid scenario (seeds
-/// change nothing that is validated, so each point is built once). Runs
-/// nothing; the error names the run and its overrides.
+/// and `sets`, and every grid point must build a valid scenario. Runs
+/// nothing; the error names the run and its overrides. Warnings go to
+/// stderr.
 pub fn check_sweep(path: &Path, sets: &[String]) -> Result<String, Error> {
-    let (mut spec, _) = load_spec(path)?;
-    spec.set.extend(sets.iter().cloned());
-    let base_path = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
-    let base = Source::load(&base_path)?;
-    let m = manifest(&spec);
-    let per_point = spec.seeds.len().max(1);
-    for run in m.runs.iter().step_by(per_point) {
-        scenario_of(&base, &spec, run).map_err(|e| {
-            let point: Vec<String> = run.params.iter().map(|(p, v)| format!("{p}={v}")).collect();
-            let at = if point.is_empty() { String::new() } else { format!(" ({})", point.join(", ")) };
-            Error::Input(format!("{}: run {}{at}: {e}", path.display(), run.id))
-        })?;
+    let l = load(path, sets)?;
+    let (m, warnings) = resolve(path, &l)?;
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
+    let per_point = l.spec.seeds.len();
     Ok(format!(
         "{}: ok — sweep `{}` over {}, {} runs ({} grid points × {} seeds)",
         path.display(),
-        spec.name,
-        base_path.display(),
+        l.spec.name,
+        l.base_path.display(),
         m.runs.len(),
         m.runs.len() / per_point,
-        spec.seeds.len()
+        per_point
     ))
 }
 
-/// `mauv sweep`: run (the shard of) a sweep into a directory; returns the
-/// directory and the number of runs now present there.
-pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, usize), Error> {
-    let (mut spec, _) = load_spec(path)?;
-    spec.set.extend(opts.sets.iter().cloned());
-    let base_path = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
-    let base = Source::load(&base_path)?;
-    // The base itself must be a valid scenario: a broken base is bad input,
-    // not a column of failed runs.
-    {
-        let mut b = base.clone();
-        for s in &spec.set {
-            b.apply_set(s)?;
-        }
-        let scn: Scenario = b.deserialize()?;
-        scn.validate().map_err(|e| b.field_error(&e))?;
-    }
+/// `mauv sweep`: run (the shard of) a sweep into a directory. Bad input
+/// (the file, any grid point, a directory holding another sweep) is an
+/// error before anything runs or is written; runs that fail during the
+/// run are recorded and counted in the outcome.
+pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<SweepOutcome, Error> {
+    let l = load(path, &opts.sets)?;
     if let Some((i, n)) = opts.shard {
         if n == 0 || i >= n {
             return Err(Error::Input(format!("--shard {i}/{n}: expected I/N with 0 <= I < N")));
         }
     }
-    let m = manifest(&spec);
-    let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&spec.name));
-    fs::create_dir_all(dir.join("runs")).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
+    if opts.jobs == Some(0) {
+        return Err(Error::Input("--jobs 0: expected at least one worker".into()));
+    }
+    let (m, warnings) = resolve(path, &l)?;
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    let base = base_source(&l)?;
+    let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&l.spec.name));
+    let reuse = if opts.restart { Reuse::Replace } else { Reuse::Keep };
+    let out = OutDir::open(&dir, DirKind::Sweep, reuse)?;
     let manifest_path = dir.join("sweep.json");
-    let text = serde_json::to_string_pretty(&m).expect("manifest serializes") + "\n";
-    if let Ok(old) = fs::read_to_string(&manifest_path) {
-        if old != text {
+    if out.owns("sweep.json") && manifest_path.exists() {
+        let old = read_manifest(&manifest_path)
+            .map_err(|e| Error::Input(format!("{e}; rerun with --restart to discard the directory's results")))?;
+        if old.identity != m.identity || old != m {
             return Err(Error::Input(format!(
-                "{}: holds a different sweep; use another --out or remove it",
-                dir.display()
+                "{}: holds the results of a different sweep — changed: {}; rerun with --restart to discard them, \
+                 or use another --out",
+                dir.display(),
+                describe_change(&old, &m)
             )));
         }
     }
-    atomic_write(&manifest_path, text.as_bytes())?;
+    out.write("sweep.json", manifest_json(&m).as_bytes())?;
+    let runs_dir = out.sub("runs")?;
 
-    let existing = read_records(&dir, &m)?;
+    let mut existing: Vec<Option<RunRecord>> = vec![None; m.runs.len()];
+    for run in &m.runs {
+        match read_record(&dir, run, &m) {
+            Ok(r) => existing[run.id] = r,
+            Err((p, why)) => eprintln!("warning: {}: {why}; running it again", p.display()),
+        }
+    }
     let todo: Vec<&ManifestRun> = m
         .runs
         .iter()
         .filter(|r| opts.shard.is_none_or(|(i, n)| r.id % n == i))
         .filter(|r| existing[r.id].is_none())
         .collect();
+    let jobs = worker_count(opts.jobs, todo.len());
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.unwrap_or(0))
+        .num_threads(jobs)
         .build()
         .map_err(|e| Error::Run(format!("thread pool: {e}")))?;
     let show = !opts.quiet && std::io::stderr().is_terminal();
@@ -345,7 +581,7 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
                 .expect("template")
                 .progress_chars("=> "),
         );
-        pb.set_message(spec.name.clone());
+        pb.set_message(l.spec.name.clone());
         Some(pb)
     } else {
         None
@@ -361,9 +597,9 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
             } else {
                 None
             };
-            let rec = execute(&base, &spec, &m, run);
+            let rec = execute(&base, &m, run);
             let json = serde_json::to_string_pretty(&rec).expect("record serializes") + "\n";
-            if let Err(e) = atomic_write(&record_path(&dir, run), json.as_bytes()) {
+            if let Err(e) = runs_dir.write(&record_name(run), json.as_bytes()) {
                 first_error.lock().expect("lock").get_or_insert(e);
             }
             if let Some(s) = spinner {
@@ -380,38 +616,64 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
     if let Some(e) = first_error.into_inner().expect("lock") {
         return Err(e);
     }
-    let records = read_records(&dir, &m)?;
-    write_tables(&dir, &m, &records)?;
+    let records: Vec<Option<RunRecord>> = m.runs.iter().map(|run| read_record(&dir, run, &m).ok().flatten()).collect();
+    write_tables(&out, &m, &records)?;
     let present = records.iter().filter(|r| r.is_some()).count();
     let failed = records.iter().flatten().filter(|r| r.status != "ok").count();
-    Ok((dir, present, failed))
+    Ok(SweepOutcome { dir, runs: m.runs.len(), present, failed })
 }
 
-/// `mauv merge`: combine shard directories into `out/results.csv`; refuses
-/// (bad input) when the manifests differ or a run is missing.
+/// `mauv merge`: combine shard directories of one sweep into `out`.
+/// Refuses (bad input) shards of different sweeps, an invalid record
+/// (named), two shards disagreeing on a run, a missing run, and an `out`
+/// that is one of the shards.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
-    let mut manifest: Option<(String, Manifest)> = None;
-    for d in dirs {
-        let p = d.join("sweep.json");
-        let text = fs::read_to_string(&p).map_err(|e| Error::Input(format!("{}: cannot read: {e}", p.display())))?;
-        match &manifest {
-            None => {
-                let m: Manifest = serde_json::from_str(&text)
-                    .map_err(|e| Error::Input(format!("{}: not a sweep manifest: {e}", p.display())))?;
-                manifest = Some((text, m));
-            }
-            Some((t, _)) if *t != text => {
-                return Err(Error::Input(format!("{}: manifest differs from {}", p.display(), dirs[0].display())))
-            }
-            _ => {}
+    let Some(first) = dirs.first() else {
+        return Err(Error::Input("merge: no directories given".into()));
+    };
+    let m = read_manifest(&first.join("sweep.json"))?;
+    if identity_of(&m) != m.identity {
+        return Err(Error::Input(format!("{}: the manifest does not match its identity (edited?)", first.display())));
+    }
+    for d in &dirs[1..] {
+        let other = read_manifest(&d.join("sweep.json"))?;
+        if other != m {
+            return Err(Error::Input(format!(
+                "{}: a shard of another sweep than {} — differs in: {}",
+                d.display(),
+                first.display(),
+                describe_change(&m, &other)
+            )));
         }
     }
-    let (text, m) = manifest.ok_or_else(|| Error::Input("merge: no directories given".into()))?;
-    let mut all: Vec<Option<RunRecord>> = vec![None; m.runs.len()];
+    let canon = |p: &Path| fs::canonicalize(p).ok();
+    if let Some(o) = canon(out) {
+        if let Some(d) = dirs.iter().find(|d| canon(d).as_ref() == Some(&o)) {
+            return Err(Error::Input(format!(
+                "--out {}: is the shard {}; merge into another directory",
+                out.display(),
+                d.display()
+            )));
+        }
+    }
+    let mut all: Vec<Option<(RunRecord, PathBuf)>> = vec![None; m.runs.len()];
     for d in dirs {
-        for (i, r) in read_records(d, &m)?.into_iter().enumerate() {
-            if all[i].is_none() {
-                all[i] = r;
+        for run in &m.runs {
+            let rec = read_record(d, run, &m).map_err(|(p, why)| Error::Input(format!("{}: {why}", p.display())))?;
+            let Some(rec) = rec else { continue };
+            let path = d.join("runs").join(record_name(run));
+            match &all[run.id] {
+                None => all[run.id] = Some((rec, path)),
+                Some((prev, prev_path)) => {
+                    if prev.status != rec.status || prev.values != rec.values || prev.error != rec.error {
+                        return Err(Error::Input(format!(
+                            "{}: run {} disagrees with {} (same run, different results)",
+                            path.display(),
+                            run.id,
+                            prev_path.display()
+                        )));
+                    }
+                }
             }
         }
     }
@@ -426,12 +688,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, Error> {
             if missing.len() > 10 { ", …" } else { "" }
         )));
     }
-    fs::create_dir_all(out.join("runs")).map_err(|e| Error::io(format!("creating {}", out.display()), e))?;
-    atomic_write(&out.join("sweep.json"), text.as_bytes())?;
-    for (run, rec) in m.runs.iter().zip(&all) {
+    let records: Vec<Option<RunRecord>> = all.into_iter().map(|r| r.map(|(rec, _)| rec)).collect();
+    let od = OutDir::open(out, DirKind::Sweep, Reuse::Replace)?;
+    od.write("sweep.json", manifest_json(&m).as_bytes())?;
+    let runs_dir = od.sub("runs")?;
+    for (run, rec) in m.runs.iter().zip(&records) {
         let json = serde_json::to_string_pretty(rec.as_ref().expect("complete")).expect("serializes") + "\n";
-        atomic_write(&record_path(out, run), json.as_bytes())?;
+        runs_dir.write(&record_name(run), json.as_bytes())?;
     }
-    write_tables(out, &m, &all)?;
+    write_tables(&od, &m, &records)?;
     Ok(m.runs.len())
 }

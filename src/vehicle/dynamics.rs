@@ -273,9 +273,62 @@ pub(crate) fn derivative_in(
     StateDerivative { eta_dot: Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z), nu_dot, actuators_dot }
 }
 
+/// The top speed through the water, m/s: the surge speed at which the
+/// propeller at `rpm_max`, in straight and level motion in still water
+/// (no sway, heave or rotation, fins at zero), no longer accelerates the
+/// vehicle — the root of ν̇_u, found by bisection over
+/// `[0, limits.max_speed_mps]`. The small pitch and heave of the true
+/// steady run are left out, so this is within a few per mille of a
+/// simulated straight run at `rpm_max`.
+pub fn top_speed_mps(model: &VehicleModel) -> f64 {
+    let p = model.params();
+    let rpm = p.propeller.rpm_max;
+    let command = Command { rpm, rudder_rad: 0.0, stern_rad: 0.0 };
+    let accel = |u: f64| {
+        let mut s = VehicleState::at_rest();
+        s.nu[0] = u;
+        s.actuators.rpm = rpm;
+        derivative(model, &s, &command, &Current::NONE).nu_dot[0]
+    };
+    let (mut lo, mut hi) = (0.0, p.limits.max_speed_mps);
+    if !(accel(lo) > 0.0) {
+        return 0.0;
+    }
+    if accel(hi) > 0.0 {
+        return hi;
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if accel(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn top_speed_is_where_a_straight_run_at_full_rpm_settles() {
+        // Independent of the bisection: integrate a straight run from rest
+        // at rpm_max for 200 s (well past the surge time constants).
+        let m = crate::vehicle::test_models::remus();
+        let top = top_speed_mps(&m);
+        let rpm = m.params().propeller.rpm_max;
+        let cmd = Command { rpm, rudder_rad: 0.0, stern_rad: 0.0 };
+        let mut s = VehicleState::at_rest();
+        for _ in 0..10_000 {
+            s = crate::vehicle::step(&m, &s, &cmd, &Current::NONE, 0.02, crate::vehicle::Integrator::Rk4);
+        }
+        let u = s.nu[0];
+        assert!((top - u).abs() < 0.01 * u, "top speed {top} m/s, simulated {u} m/s");
+        // Fossen's REMUS 100 reaches about 2.55 m/s at 1525 rpm.
+        assert!((top - 2.55).abs() < 0.05, "{top}");
+    }
 
     #[test]
     fn rotation_is_orthonormal_and_zyx() {

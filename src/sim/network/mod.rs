@@ -465,6 +465,12 @@ impl Network {
             now = t;
             if self.queue.popped() % 4096 == 0 {
                 progress(t);
+                if self.queue.popped() >= crate::limits::MAX_RUN_EVENTS {
+                    self.fail(format!(
+                        "stopped after {} events, the most one run may process (limits::MAX_RUN_EVENTS)",
+                        self.queue.popped()
+                    ));
+                }
             }
             match item {
                 Popped::Event(Event::ArrivalEnd { rx, tx }) => self.run_train(t, rx, tx, end, progress),
