@@ -385,20 +385,26 @@ fn every_time_is_checked_at_validation_with_its_path() {
 #[test]
 fn resources_have_bounds_and_the_message_says_which() {
     let q = quick();
-    bad(&q, &["output.bin_s=1e-9"], &["field `output.bin_s`", "at most 1e6"]);
+    bad(&q, &["output.bin_s=1e-9"], &["t.ron (in `--set output.bin_s=1e-9`): field `output.bin_s`", "at most 1e6"]);
     bad(
         &q,
         &["disk=Some((count: 18446744073709551615, radius_m: 10.0, center_m: (0.0, 0.0, 40.0)))"],
-        &["field `disk.count`", "at most 65534"],
+        &["t.ron (in `--set disk=", "field `disk.count`", "at most 65534"],
     );
-    bad(&q, &["traffic.rate_hz=1e5"], &["field `traffic.rate_hz`", "bound of 2e9"]);
-    bad(&q, &["mac.retry_limit=4294967295"], &["field `mac.retry_limit`", "at most 1000"]);
-    bad_file("moving_vehicles.ron", &["physics.dt_s=1e-9"], &["physics.dt_s", "bound of 2e9"]);
+    bad(&q, &["traffic.rate_hz=1e5"], &["(in `--set traffic.rate_hz=1e5`): field `traffic.rate_hz`", "bound of 2e9"]);
+    bad(
+        &q,
+        &["mac.retry_limit=4294967295"],
+        &["(in `--set mac.retry_limit=", "field `mac.retry_limit`", "at most 1000"],
+    );
+    bad_file("moving_vehicles.ron", &["physics.dt_s=1e-9"], &["(in `--set physics.dt_s=1e-9`)", "bound of 2e9"]);
     bad_file(
         "moving_vehicles.ron",
         &["physics.sample_s=1e-6", "physics.dt_s=1e-6"],
-        &["physics.sample_s", "at most 1e7"],
+        &["(in `--set physics.sample_s=1e-6`): field `physics.sample_s`", "at most 1e7"],
     );
+    // The tick must keep the integration stable (as `maneuver --dt`).
+    bad_file("moving_vehicles.ron", &["physics.dt_s=0.5"], &["(in `--set physics.dt_s=0.5`)", "unstable"]);
     // 63 and 64 axes of two values: beyond the run bound, exit 2, no panic.
     let t = common::tempdir("hostile-axes");
     for n in [63, 64] {

@@ -150,8 +150,11 @@ impl PathSpec {
                 check::finite("FoldingLines.heading_rad", *heading_rad)?;
                 check::positive("FoldingLines.leg_m", *leg_m)?;
                 check::positive("FoldingLines.spacing_m", *spacing_m)?;
-                if *legs == 0 {
-                    return Err(FieldError::new("FoldingLines.legs", "expected at least one leg"));
+                if *legs == 0 || *legs > MAX_LEGS {
+                    return Err(FieldError::new(
+                        "FoldingLines.legs",
+                        format!("expected 1 to {MAX_LEGS} legs, got {legs}"),
+                    ));
                 }
                 check::finite("FoldingLines.depth_m", *depth_m)?;
                 check::non_negative("FoldingLines.corner_radius_m", *corner_radius_m)
@@ -159,6 +162,9 @@ impl PathSpec {
         }
     }
 }
+
+/// Most legs of a folding-lines pattern (each is a waypoint pair).
+pub const MAX_LEGS: usize = 100_000;
 
 /// The waypoints of a folding-lines pattern (module docs).
 pub fn folding_waypoints(

@@ -522,13 +522,17 @@ impl Default for CompareSpec {
     }
 }
 
+/// Most samples of one channel-width check.
+const MAX_WIDTH_SAMPLES: f64 = 1e5;
+
 impl ShapeSpec {
     fn validate(&self) -> Result<(), FieldError> {
         check::positive("spacing_m", self.spacing_m)?;
         if let Some(s) = &self.switching {
             s.validate().map_err(|e| e.prefixed("switching"))?;
         }
-        check::non_negative("width_lookahead_m", self.width_lookahead_m)?;
+        check::in_range("spacing_m", self.spacing_m, 0.0, crate::limits::MAX_DISTANCE_M)?;
+        check::in_range("width_lookahead_m", self.width_lookahead_m, 0.0, crate::limits::MAX_DISTANCE_M)?;
         check::positive("width_step_m", self.width_step_m)?;
         check::period_s("check_every_s", self.check_every_s)?;
         check::time_s("transition_s", self.transition_s)
@@ -638,6 +642,19 @@ impl Scenario {
             let members = self.team_members();
             if members.is_empty() {
                 return Err(FieldError::new("team", "no vehicle has `control: formation`"));
+            }
+            // A width check samples the path from the rearmost slot (at
+            // most one spacing per member behind) to the look-ahead.
+            let sh = &t.shape;
+            let samples = (sh.width_lookahead_m + members.len() as f64 * sh.spacing_m) / sh.width_step_m;
+            if sh.switching.is_some() && samples > MAX_WIDTH_SAMPLES {
+                return Err(FieldError::new(
+                    "team.shape.width_step_m",
+                    format!(
+                        "{samples:.3e} width samples per check ((width_lookahead_m + members × spacing_m) / \
+                         width_step_m); at most {MAX_WIDTH_SAMPLES:e}"
+                    ),
+                ));
             }
             // The virtual leader must be a speed the members can hold: their
             // guidance commands at most u_max through the water, their

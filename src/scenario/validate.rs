@@ -212,7 +212,21 @@ impl Scenario {
                 return Err(FieldError::new(format!("{at}.name"), format!("same name as vehicles[{j}]")));
             }
             v.model.validate().map_err(|e| e.prefixed(&format!("{at}.model")))?;
-            crate::vehicle::VehicleModel::new(&v.model).map_err(|e| e.prefixed(&format!("{at}.model")))?;
+            let model = crate::vehicle::VehicleModel::new(&v.model).map_err(|e| e.prefixed(&format!("{at}.model")))?;
+            // The explicit integrators are stable only for a tick below the
+            // fastest actuator lag (as `mauv maneuver --dt` requires).
+            let max_dt = model.max_stable_dt_s();
+            if self.physics.dt_s > max_dt {
+                return Err(FieldError::new(
+                    "physics.dt_s",
+                    format!(
+                        "the tick physics.dt_s = {} s exceeds {max_dt} s, the fastest actuator time constant of \
+                         `{}`'s model: the integration would be unstable",
+                        self.physics.dt_s, v.name
+                    ),
+                )
+                .related_root(&format!("{at}.model")));
+            }
             in_box(&format!("{at}.position_m"), &self.world, v.position_m)?;
             check::finite(&format!("{at}.heading_deg"), v.heading_deg)?;
             let max = v.model.limits.max_speed_mps;
