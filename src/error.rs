@@ -186,7 +186,7 @@ pub mod check {
 
     /// A rate, 1/s, whose period `1 / value` must be a valid period.
     pub fn rate_hz(path: &str, value: f64) -> Result<(), FieldError> {
-        if value.is_finite() && value >= 1.0 / MAX_TIME_S && value <= 1.0 / MIN_PERIOD_S {
+        if (1.0 / MAX_TIME_S..=1.0 / MIN_PERIOD_S).contains(&value) {
             Ok(())
         } else {
             Err(FieldError::new(

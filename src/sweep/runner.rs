@@ -491,7 +491,7 @@ fn manifest_json(m: &Manifest) -> String {
 /// [`crate::limits::MAX_JOBS`], and at least one.
 pub fn worker_count(requested: Option<usize>, todo: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    requested.unwrap_or(cores).min(todo).min(crate::limits::MAX_JOBS).max(1)
+    requested.unwrap_or(cores).min(todo).clamp(1, crate::limits::MAX_JOBS)
 }
 
 /// `mauv check` on a sweep file: the spec, its base with the fixed sets

@@ -291,7 +291,8 @@ pub fn top_speed_mps(model: &VehicleModel) -> f64 {
         derivative(model, &s, &command, &Current::NONE).nu_dot[0]
     };
     let (mut lo, mut hi) = (0.0, p.limits.max_speed_mps);
-    if !(accel(lo) > 0.0) {
+    let a0 = accel(lo);
+    if a0.is_nan() || a0 <= 0.0 {
         return 0.0;
     }
     if accel(hi) > 0.0 {
