@@ -16,8 +16,8 @@ pub use noise::{
     noise_psd_db, shipping_noise_db, thermal_noise_db, total_noise_psd_db, turbulence_noise_db, wind_noise_db,
 };
 pub use propagation::{
-    capacity_bps, francois_garrison_db_per_km, mackenzie_sound_speed, path_loss_db, propagation_delay_s, simpson,
-    snr_density_linear, source_level_db, thorp_db_per_km,
+    arrival_delays_s, capacity_bps, francois_garrison_db_per_km, mackenzie_sound_speed, path_loss_db,
+    propagation_delay_s, simpson, snr_density_linear, source_level_db, thorp_db_per_km,
 };
 
 /// `10 log10(x)`.

@@ -130,6 +130,30 @@ pub fn propagation_delay_s(
     tau
 }
 
+/// Delays in seconds of a frame's first and last bit, `(τ_start, τ_end)`
+/// (DESIGN.md §3): the first bit leaves the sender at `sender_at_start`
+/// (time 0), the last bit leaves `airtime_s` later from `sender_at_end`
+/// (the sender's position then: it moved during the frame), and each
+/// reaches a receiver whose position `t` seconds after the first bit left
+/// is `receiver_pos_at(t)`. Each delay is its own solve of
+/// `|p_r(t_i + τ_i) − p_s(t_i)| = c τ_i` ([`propagation_delay_s`]), so the
+/// frame lasts `airtime_s + τ_end − τ_start` at the receiver: compressed
+/// when the two close, stretched when they open (Doppler time scaling,
+/// `T·(c − v_s)/(c + v_r)` with closing speeds `v_s` of the sender and
+/// `v_r` of the receiver). Two frames one sender sends back to back share
+/// the solve at their common instant, so they stay back to back.
+pub fn arrival_delays_s(
+    sender_at_start: [f64; 3],
+    sender_at_end: [f64; 3],
+    airtime_s: f64,
+    receiver_pos_at: impl Fn(f64) -> [f64; 3],
+    sound_speed_mps: f64,
+) -> (f64, f64) {
+    let first = propagation_delay_s(sender_at_start, &receiver_pos_at, sound_speed_mps);
+    let last = propagation_delay_s(sender_at_end, |t| receiver_pos_at(airtime_s + t), sound_speed_mps);
+    (first, last)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -206,5 +230,73 @@ mod tests {
         // Moving toward the sender: τ = 1500 / (1500 + 2).
         let tau = propagation_delay_s([0.0, 0.0, 0.0], |t| [1500.0 - 2.0 * t, 0.0, 0.0], c);
         assert!((tau - 1500.0 / 1502.0).abs() < 1e-12);
+    }
+
+    /// Delays of a frame of `t_air` s on the x axis: sender from 0 at
+    /// `v_s`, receiver from `d0` at `v_r` (m/s, +x).
+    fn collinear(v_s: f64, v_r: f64, d0: f64, t_air: f64) -> (f64, f64) {
+        let c = 1500.0;
+        let s0 = [0.0, 0.0, 30.0];
+        let s1 = [v_s * t_air, 0.0, 30.0];
+        arrival_delays_s(s0, s1, t_air, |t| [d0 + v_r * t, 0.0, 30.0], c)
+    }
+
+    #[test]
+    fn received_duration_is_compressed_or_stretched_by_motion() {
+        let c = 1500.0;
+        let t_air = 0.361328125;
+        for v in [0.5, 1.0, 1.5, 2.5, 5.0, 10.0] {
+            for sign in [1.0, -1.0] {
+                let v = sign * v; // +: closing, −: opening
+                                  // Sender only: T (1 − v/c), the formula, exactly.
+                let (a, b) = collinear(v, 0.0, 1200.0, t_air);
+                let got = t_air + b - a;
+                let want = t_air * (1.0 - v / c);
+                assert!((got / want - 1.0).abs() < 1e-9, "sender v={v}: {got} vs {want}");
+                // Receiver only, moving toward the sender at v: T c/(c + v).
+                let (a, b) = collinear(0.0, -v, 1200.0, t_air);
+                let got = t_air + b - a;
+                let want = t_air * c / (c + v);
+                assert!((got / want - 1.0).abs() < 1e-9, "receiver v={v}: {got} vs {want}");
+                // Both, closing at v each: T (c − v)/(c + v).
+                let (a, b) = collinear(v, -v, 1200.0, t_air);
+                let got = t_air + b - a;
+                let want = t_air * (c - v) / (c + v);
+                assert!((got / want - 1.0).abs() < 1e-9, "both v={v}: {got} vs {want}");
+            }
+        }
+    }
+
+    #[test]
+    fn back_to_back_frames_of_one_sender_never_overlap() {
+        // A sender crossing the receiver's bow at 2.5 m/s while the
+        // receiver runs at 1.5 m/s on a perpendicular course: the range
+        // rate changes sign during the train of frames. Each frame's end
+        // and the next frame's start are solves at the same instant, so
+        // they coincide; no frame overlaps its successor.
+        let c = 1500.0;
+        let vs = [2.5, 0.0, 0.0];
+        let vr = [0.0, 1.5, 0.0];
+        let s_at = |t: f64| [-400.0 + vs[0] * t, 0.0, 20.0];
+        let r_at = |t: f64| [0.0, -300.0 + vr[1] * t, 25.0];
+        let airs = [0.095703125, 0.11328125, 0.361328125, 0.08984375];
+        let mut t = 0.0;
+        let mut last_end: Option<f64> = None;
+        for k in 0..400 {
+            let air = airs[k % airs.len()];
+            let t0 = t;
+            let (a, b) = arrival_delays_s(s_at(t0), s_at(t0 + air), air, |x| r_at(t0 + x), c);
+            // Each solve satisfies its own light-cone equation.
+            assert!((dist(r_at(t0 + a), s_at(t0)) - c * a).abs() < 1e-9);
+            assert!((dist(r_at(t0 + air + b), s_at(t0 + air)) - c * b).abs() < 1e-9);
+            let (start, end) = (t0 + a, t0 + air + b);
+            if let Some(e) = last_end {
+                assert!(start >= e - 1e-12, "frame {k} starts {} s before its predecessor ends", e - start);
+                assert!((start - e).abs() < 1e-12, "back-to-back frames stay back to back");
+            }
+            assert!(end > start);
+            last_end = Some(end);
+            t += air;
+        }
     }
 }

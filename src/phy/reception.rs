@@ -124,6 +124,8 @@ pub struct Reception {
 
 #[derive(Clone, Debug)]
 struct Arrival {
+    /// The sender, when known (`u32::MAX`: not).
+    src: u32,
     tx: u64,
     signal: f64,
     start: SimTime,
@@ -145,7 +147,24 @@ pub struct RxState {
 impl RxState {
     /// An arrival of transmission `tx` with power `signal` over `[start, end)`.
     pub fn announce(&mut self, tx: u64, signal: f64, start: SimTime, end: SimTime) {
-        self.arrivals.push(Arrival { tx, signal, start, end, decided: false });
+        self.arrivals.push(Arrival { src: u32::MAX, tx, signal, start, end, decided: false });
+    }
+
+    /// An arrival from sender `src` over `[start, end)`, kept behind the
+    /// same sender's earlier arrivals: one source's sound reaches a point
+    /// in the order it was emitted (sender and receiver are far slower
+    /// than sound), so a start that the sender's extrapolated track puts
+    /// before the end of its previous frame (a kink of the track at a
+    /// vehicle tick: nanoseconds to microseconds) is moved to that end.
+    /// Returns the start used.
+    pub fn announce_after_own(&mut self, src: u32, tx: u64, signal: f64, start: SimTime, end: SimTime) -> SimTime {
+        let behind = self.arrivals.iter().filter(|a| a.src == src).map(|a| a.end).max();
+        let start = match behind {
+            Some(e) if e > start => e.min(end),
+            _ => start,
+        };
+        self.arrivals.push(Arrival { src, tx, signal, start, end, decided: false });
+        start
     }
 
     /// The node transmits over `[start, end)`.
@@ -337,6 +356,21 @@ mod tests {
         assert!(s.finish(4, SimTime(100)).is_none());
         assert!(!s.busy(SimTime(100)));
         assert_eq!(s.kept(), 0, "everything decided and past is pruned");
+    }
+
+    #[test]
+    fn one_senders_arrivals_stay_in_emission_order() {
+        let mut s = RxState::default();
+        s.announce_after_own(7, 1, 1.0, SimTime(0), SimTime(100));
+        // A track kink puts the next frame of sender 7 3 ns early: it is
+        // kept behind the first; another sender's frame is not touched.
+        assert_eq!(s.announce_after_own(7, 2, 1.0, SimTime(97), SimTime(180)), SimTime(100));
+        assert_eq!(s.announce_after_own(8, 3, 1.0, SimTime(150), SimTime(200)), SimTime(150));
+        let r1 = s.finish(1, SimTime(100)).unwrap();
+        assert!(!r1.overlapped);
+        let r2 = s.finish(2, SimTime(180)).unwrap();
+        assert_eq!((r2.start, r2.end), (SimTime(100), SimTime(180)));
+        assert!(r2.overlapped, "sender 8's frame does overlap");
     }
 
     #[test]

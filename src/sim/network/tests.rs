@@ -35,8 +35,8 @@ fn modem() -> ModemParams {
 }
 
 /// A frame from a static sender reaches a receiver moving away at
-/// 2 m/s after τ = d₀ / (c − v): the delay runs to the receiver's
-/// position at arrival, not at transmission.
+/// 2 m/s: each bit's delay runs to the receiver's position when that
+/// bit arrives, not at transmission (the frame's end: its last bit).
 #[test]
 fn delay_runs_to_the_receivers_position_at_arrival() {
     let modem = modem();
@@ -86,11 +86,14 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
         f.data_bits = 1000;
         f.bits()
     };
-    let tau = 1500.0 / (1500.0 - 2.0);
-    let expect =
-        SimDuration::from_secs_f64(tau).as_nanos() + SimDuration::from_secs_f64(bits as f64 / 1000.0).as_nanos();
+    // The last bit leaves at T = airtime and meets the receiver at
+    // x = 1500 + 2 (T + τ): τ = (1500 + 2 T) / (1500 − 2); the frame
+    // ends arriving at T + τ.
+    let air = SimDuration::from_secs_f64(bits as f64 / 1000.0);
+    let tau_end = (1500.0 + 2.0 * air.as_secs_f64()) / (1500.0 - 2.0);
+    let expect = air.as_nanos() + SimDuration::from_secs_f64(tau_end).as_nanos();
     assert_eq!((t * 1e9).round() as u64, expect, "{rx}");
     // The static-receiver delay would have been exactly 1 s: the
-    // difference is the receiver's motion during propagation.
-    assert!(expect - SimDuration::from_secs_f64(bits as f64 / 1000.0).as_nanos() > 1_001_000_000);
+    // difference is the receiver's motion during propagation and frame.
+    assert!(expect - air.as_nanos() > 1_001_000_000);
 }

@@ -86,6 +86,9 @@ impl Network {
             node.rx.transmit(now, now + airtime);
         }
         let c = self.timing.sound_speed_mps;
+        // The last bit leaves from where the sender is then (DESIGN §3).
+        let p_s_end = kin.pos_at(now + airtime);
+        let sender_moves = kin.vel != [0.0; 3];
         let mut pending = 1u32;
         let dst = f.dst;
         let mut dst_reached = false;
@@ -125,8 +128,23 @@ impl Network {
             let (delay, gain) = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
             let signal = self.budget.rx_power_gain(level, gain);
             let start = now + delay;
-            self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
-            train.push((start + airtime, k as u64, r));
+            let end = if sender_moves || rk.vel != [0.0; 3] {
+                // First and last bit each from its own solve: motion
+                // compresses or stretches the arrival.
+                let tau_end = if rk.vel == [0.0; 3] {
+                    distance(p_s_end, rk.pos) / c
+                } else {
+                    let t_end = now + airtime;
+                    propagation_delay_s(p_s_end, |t| rk.pos_at(t_end + SimDuration::from_secs_f64(t)), c)
+                };
+                let end = now + airtime + SimDuration::from_secs_f64_trusted(tau_end);
+                self.nodes[r as usize].rx.announce_after_own(n, slot_id as u64, signal, start, end);
+                end
+            } else {
+                self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
+                start + airtime
+            };
+            train.push((end, k as u64, r));
             self.stats.audience += 1;
             self.stats.in_flight += 1;
             pending += 1;
