@@ -43,6 +43,7 @@ pub fn cfg(kind: MacKind) -> MacConfig {
         backoff_max_s: 0.0,
         cw_min_slots: 1,
         cw_max_slots: 64,
+        defer_cw_slots: 1,
         queue_limit: 8,
     }
 }

@@ -76,6 +76,7 @@ impl Aloha {
         f.final_dst = p.dst;
         f.data_bits = p.payload_bits;
         f.created_ns = p.created.as_nanos();
+        f.packet = p.uid;
         f
     }
 
@@ -133,6 +134,7 @@ impl Aloha {
             FrameKind::Data if f.is_for(self.me) => {
                 if self.is_new(f.origin, f.seq) {
                     out.push(MacAction::Deliver {
+                        uid: f.packet,
                         origin: f.origin,
                         seq: f.seq,
                         created: crate::kernel::SimTime::from_nanos(f.created_ns),
@@ -231,6 +233,7 @@ mod tests {
             backoff_max_s: 1.0,
             cw_min_slots: 2,
             cw_max_slots: 8,
+            defer_cw_slots: 4,
             queue_limit: 4,
         }
     }

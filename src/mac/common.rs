@@ -14,10 +14,16 @@
 //!   same exchange's origin replaces it: a fresh RTS from that origin
 //!   (heard, or addressed to this node) proves the old exchange over, and
 //!   a relay's overtime report (reservation 0) ends it; a packet it held back
-//!   then waits a random backoff drawn from the current window (below), so
-//!   that the nodes a reservation silenced do not all start at its end;
+//!   then waits a random backoff of `b` slots, `b` uniform in `[0, W − 1]`
+//!   from the node's own stream, `W = max(defer_cw_slots, current window)`,
+//!   so that the nodes a reservation silenced do not all start at its end;
 //!   a reservation heard during a backoff cancels it (redrawn at the end of
 //!   the deferral);
+//! - a destination or relay that has sent its last frame of another
+//!   node's exchange holds its own packets back until that exchange's
+//!   reservation ends, as the neighbours its CTS and BTS silenced do, and
+//!   then draws the same backoff: otherwise its queued packet and the
+//!   source's next one would both start the instant the ACK is over;
 //! - after the `k`-th timeout of the head packet (`k ≥ 1`) the node waits
 //!   `b · slot`, `b` uniform in `[0, W_k − 1]`,
 //!   `W_k = min(cw_min_slots · 2^k, cw_max_slots)` ([`contention_window`]);
@@ -184,8 +190,14 @@ impl Core {
         false
     }
 
+    /// Arm a backoff of `b · slot`, `b` uniform in `[0, W − 1]` from the
+    /// node's own stream: `W` the retry window, or after a hold (`redraw`)
+    /// at least `defer_cw_slots`.
     fn draw_backoff(&mut self, ctx: &MacCtx, rng: &mut StreamRng, slot: SimDuration, out: &mut Vec<MacAction>) {
-        let w = contention_window(&self.cfg, self.failures);
+        let mut w = contention_window(&self.cfg, self.failures);
+        if self.redraw {
+            w = w.max(self.cfg.defer_cw_slots.max(1));
+        }
         let b = rng.random_range(0..w) as u64;
         if b > 0 {
             self.backoff_armed = true;
@@ -216,8 +228,8 @@ impl Core {
             return false;
         }
         if self.redraw {
-            self.redraw = false;
             self.draw_backoff(ctx, rng, slot, out);
+            self.redraw = false;
             return !self.backoff_armed;
         }
         true
@@ -342,6 +354,7 @@ impl Core {
         if self.delivered[i] != Some(f.seq) {
             self.delivered[i] = Some(f.seq);
             out.push(MacAction::Deliver {
+                uid: f.packet,
                 origin: f.origin,
                 seq: f.seq,
                 created: SimTime::from_nanos(f.created_ns),
@@ -364,6 +377,7 @@ mod tests {
             backoff_max_s: 0.0,
             cw_min_slots: min,
             cw_max_slots: max,
+            defer_cw_slots: 1,
             queue_limit: 4,
         }
     }

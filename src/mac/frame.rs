@@ -107,6 +107,12 @@ pub struct Frame {
     pub created_ns: u64,
     /// Aggregated per-hop records (linear CTS and ACK).
     pub hops: Vec<HopInfo>,
+    /// The packet ledger's id of the packet a DATA frame carries
+    /// (simulation bookkeeping, like ns-3's packet uid: not on the wire,
+    /// neither encoded nor counted in [`Frame::bits`], and read by no MAC
+    /// decision; MACs copy it from the packet or the received DATA so
+    /// that a delivery names its packet). 0 on other frames.
+    pub packet: u64,
 }
 
 /// Why a byte string is not a frame.
@@ -168,6 +174,7 @@ impl Frame {
             reserve_until_ns: 0,
             created_ns: 0,
             hops: Vec::new(),
+            packet: 0,
         }
     }
 

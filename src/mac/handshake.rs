@@ -76,6 +76,8 @@ struct Exchange {
     seq: u16,
     data_bits: u32,
     created_ns: u64,
+    /// Ledger id of the packet (learnt from the DATA by the other hops).
+    packet: u64,
     /// Start of step 0 in this node's view (slotted flavours).
     t0: SimTime,
     /// Airtime of each step's frame.
@@ -192,8 +194,18 @@ impl Handshake {
         data_bits: u32,
         t0: SimTime,
     ) -> Exchange {
-        let mut ex =
-            Exchange { origin, final_dst, relay, seq, data_bits, created_ns: 0, t0, air: Vec::new(), busy: Vec::new() };
+        let mut ex = Exchange {
+            origin,
+            final_dst,
+            relay,
+            seq,
+            data_bits,
+            created_ns: 0,
+            packet: 0,
+            t0,
+            air: Vec::new(),
+            busy: Vec::new(),
+        };
         let bts = t.airtime(frame_bits(FrameKind::Bts, 0, 0));
         let relayed = relay.is_some();
         for &(kind, from, _) in ex.steps() {
@@ -266,6 +278,7 @@ impl Handshake {
         }
         if kind == Data {
             f.created_ns = ex.created_ns;
+            f.packet = ex.packet;
         }
         if kind == Cts && self.flavor.slotted() {
             f.reserve_until_ns = ex.end(guard(ctx.timing)).as_nanos();
@@ -293,6 +306,7 @@ impl Handshake {
             f.final_dst = BROADCAST;
             f.data_bits = p.payload_bits;
             f.created_ns = p.created.as_nanos();
+            f.packet = p.uid;
             self.core.transmit(ctx, f, Tx::Bcast, out);
             return;
         }
@@ -301,9 +315,10 @@ impl Handshake {
         } else {
             None
         };
-        let (dst, bits, created) = (p.dst, p.payload_bits, p.created.as_nanos());
+        let (dst, bits, created, uid) = (p.dst, p.payload_bits, p.created.as_nanos(), p.uid);
         let mut ex = self.exchange(ctx.timing, me, dst, relay, self.core.seq, bits, ctx.now);
         ex.created_ns = created;
+        ex.packet = uid;
         let f = self.step_frame(ctx, &ex, 0, Vec::new());
         self.core.transmit(ctx, f, Tx::Step(0), out);
         self.part = Some(Part { ex, me_as: S, phase: Phase::Send { step: 0, overtime: false } });
@@ -359,6 +374,16 @@ impl Handshake {
             if let Some(until) = self.reservation(ctx, f) {
                 self.core.hear(ctx, f.origin, until, out);
             }
+        } else if f.kind == Rts && f.final_dst == me && f.origin != me && self.part.is_none() {
+            // The first hop of a relayed exchange for this node: the relay
+            // forwards the RTS in the next slot. Hold own packets until
+            // the forwarded RTS is due (its arrival releases the hold), so
+            // that this node is free to answer it.
+            if let Some((ex, 0)) = self.announced(ctx, f) {
+                let g = guard(ctx.timing);
+                let due = ex.start(2, g) + ctx.timing.p_max + EPS;
+                self.core.hear(ctx, f.origin, due, out);
+            }
         }
     }
 
@@ -372,6 +397,7 @@ impl Handshake {
         let kind = part.ex.steps()[i].0;
         if kind == Data {
             part.ex.created_ns = f.created_ns;
+            part.ex.packet = f.packet;
             if me == part.ex.final_dst {
                 self.core.deliver(f, out);
             }
@@ -523,7 +549,7 @@ impl Handshake {
         let steps = part.ex.steps();
         let next = (step + 1..steps.len()).find(|&i| steps[i].2 == part.me_as);
         let (Some(i), false) = (next, overtime) else {
-            self.part = None;
+            self.leave(ctx, out);
             return;
         };
         let timer = match (steps[i].0, part.me_as) {
@@ -551,8 +577,22 @@ impl Handshake {
                 self.part.as_mut().expect("part").phase = Phase::Send { step: i + 1, overtime: true };
                 self.core.send_at(ctx, ctx.now, f, Tx::Step(i + 1), out);
             }
-            _ => self.part = None,
+            _ => self.leave(ctx, out),
         }
+    }
+
+    /// Leave the current exchange. A destination or relay keeps the
+    /// exchange's reservation for its own packets (see `common`): until
+    /// the slot grid's end, or, unslotted, one Pmax after its last frame
+    /// (when that frame is over at every neighbour). A fresh RTS from the
+    /// origin ends it, as it ends every neighbour's deferral.
+    fn leave(&mut self, ctx: &MacCtx, out: &mut Vec<MacAction>) {
+        let Some(part) = self.part.take() else { return };
+        if part.me_as == S {
+            return;
+        }
+        let until = if self.flavor.slotted() { part.ex.end(guard(ctx.timing)) } else { ctx.now + ctx.timing.p_max };
+        self.core.hear(ctx, part.ex.origin, until, out);
     }
 
     fn on_timer(&mut self, ctx: &MacCtx, kind: TimerKind, rng: &mut StreamRng, out: &mut Vec<MacAction>) {

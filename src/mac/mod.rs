@@ -145,6 +145,8 @@ pub enum MacAction {
     /// first time: hand the packet `uid` (from `origin`, created at
     /// `created`) to the layer above.
     Deliver {
+        /// The packet's ledger id (from the DATA frame's `packet`).
+        uid: u64,
         /// Originator.
         origin: NodeId,
         /// Originator's sequence number.
@@ -224,6 +226,15 @@ pub struct MacConfig {
     /// window even below `cw_min_slots`).
     #[serde(default = "default_cw_max")]
     pub cw_max_slots: u32,
+    /// Handshake protocols: the window, in backoff slots, from which a
+    /// packet held back by a deferral (or by its node's part in another
+    /// node's exchange) draws its backoff when the hold ends — or the
+    /// retry window when that is wider. Every node that deferred on one
+    /// reservation wakes at its end, so this window is what keeps them
+    /// apart: with `W` slots two of them start together with probability
+    /// `1/W`.
+    #[serde(default = "default_defer_cw")]
+    pub defer_cw_slots: u32,
     /// Transmit queue capacity, packets.
     #[serde(default = "default_queue")]
     pub queue_limit: usize,
@@ -241,6 +252,9 @@ fn default_cw_min() -> u32 {
 fn default_cw_max() -> u32 {
     64
 }
+fn default_defer_cw() -> u32 {
+    4
+}
 fn default_queue() -> usize {
     64
 }
@@ -254,6 +268,9 @@ impl MacConfig {
         }
         if self.cw_max_slots == 0 {
             return Err(FieldError::new("cw_max_slots", "expected at least 1 slot"));
+        }
+        if self.defer_cw_slots == 0 {
+            return Err(FieldError::new("defer_cw_slots", "expected at least 1 slot"));
         }
         if self.queue_limit == 0 {
             return Err(FieldError::new("queue_limit", "expected room for at least 1 packet"));

@@ -25,7 +25,9 @@ impl Losses {
     }
 }
 
-/// Packets given up at their origin, by reason.
+/// Packets that ended undelivered, by reason (the packet ledger's
+/// fates: a packet delivered at its destination is never here, even when
+/// its origin gave it up because the ACK did not come back).
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Drops {
     /// Retry limit reached.
@@ -34,6 +36,16 @@ pub struct Drops {
     pub queue_full: u64,
     /// Modem silenced by a fault.
     pub silenced: u64,
+    /// Sent for the last time with no acknowledgement to come (ALOHA
+    /// without ACK, broadcast) and not decoded by the final receiver.
+    pub not_received: u64,
+}
+
+impl Drops {
+    /// Sum over reasons.
+    pub fn total(&self) -> u64 {
+        self.retry_limit + self.queue_full + self.silenced + self.not_received
+    }
 }
 
 /// Frame sizes of the run's frame types, bits (from their fields): the
@@ -94,17 +106,32 @@ pub struct NetworkSummary {
     pub frames_sent: u64,
     /// Frames transmitted by type.
     pub frames_by_kind: FramesByKind,
-    /// Packets offered to the MACs.
+    /// Packets offered to the MACs; a broadcast packet counts once per
+    /// receiver in range of its origin when it was generated (DESIGN §6).
+    /// `packets_generated = data_delivered + drops.total() +
+    /// packets_in_flight`.
     pub packets_generated: u64,
-    /// Distinct packets whose DATA left their origin at least once.
+    /// Distinct packets whose DATA left their origin at least once (same
+    /// units).
     pub data_sent: u64,
-    /// Distinct packets delivered at their final destination.
+    /// Packets delivered at their final destination, each once (same
+    /// units), whether or not the ACK made it back.
     pub data_delivered: u64,
-    /// `data_delivered / packets_generated`.
+    /// Delivered unicast packets whose ACK had not come back to the
+    /// origin by the end of the run (the origin gave up or still retries).
+    pub delivered_unacknowledged: u64,
+    /// Packets neither delivered nor dropped at the end: queued, in
+    /// service, or their last DATA still in the water.
+    pub packets_in_flight: u64,
+    /// `data_delivered / packets_generated`: for broadcast, the fraction
+    /// of (packet, receiver in range) pairs delivered.
     pub delivery_ratio: f64,
-    /// Delivered payload bits per simulated second.
+    /// Delivered payload bits per simulated second (a broadcast's bits
+    /// once per receiver that decoded it).
     pub throughput_bps: f64,
-    /// Delivered DATA airtime per simulated time (ALOHA's S).
+    /// Delivered DATA airtime per simulated time (ALOHA's S): a packet's
+    /// airtime counts once when it reached its destination (a broadcast:
+    /// at least one receiver).
     pub normalized_throughput: f64,
     /// Offered load actually generated: DATA airtime of the generated
     /// packets per simulated time (ALOHA's G).

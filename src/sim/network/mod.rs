@@ -22,6 +22,7 @@
 //!   still runs (and times out), its frames reach nobody, and it is left
 //!   out of every audience.
 
+mod ledger;
 mod power;
 mod stats;
 #[cfg(test)]
@@ -30,6 +31,7 @@ mod traffic;
 mod transmit;
 mod types;
 
+pub use ledger::{Fate, Ledger, Totals};
 pub use power::PowerCtl;
 pub use stats::template_frame_bits;
 pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, TrafficSource};
@@ -75,8 +77,6 @@ struct NetNode {
     tx_time: SimDuration,
     /// Time spent decoding detected frames (receive energy is charged for it).
     rx_time: SimDuration,
-    /// (final destination, seq) of the last DATA this node originated.
-    last_data: Option<u64>,
     /// The order of this node's last arrival train (see
     /// `transmit::sort_train`): static senders repeat it.
     train_order: Vec<u32>,
@@ -170,6 +170,8 @@ pub struct Network {
     saturated_of_node: Vec<Option<u32>>,
     data_header_bits: u32,
     stats: Stats,
+    /// One fate per packet.
+    ledger: Ledger,
     bins: Vec<Bin>,
     bin: SimDuration,
     /// The bin counted last: `[start, end)` in ns and its index.
@@ -231,7 +233,6 @@ impl Network {
                 tx_energy_j: 0.0,
                 tx_time: SimDuration::ZERO,
                 rx_time: SimDuration::ZERO,
-                last_data: None,
                 train_order: Vec::new(),
             });
         }
@@ -261,6 +262,7 @@ impl Network {
             saturated_of_node,
             data_header_bits: Frame::new(FrameKind::Data, 0, 1).header_bits(),
             stats: Stats::default(),
+            ledger: Ledger::default(),
             bins: vec![Bin::default(); nbins],
             bin: setup.bin,
             bin_at: (1, 0, 0),
@@ -330,6 +332,28 @@ impl Network {
     /// Start collecting the frames every node decodes (see [`Network::drain_heard`]).
     pub fn collect_heard(&mut self) {
         self.heard.get_or_insert_with(Vec::new);
+    }
+
+    /// The fate of packet `uid` so far (at final receiver `node` for a
+    /// broadcast; for unicast `node` must be its destination): see
+    /// [`Fate`]. `None` for an unknown packet or a node that is no final
+    /// receiver of it.
+    pub fn fate(&self, uid: u64, node: NodeId) -> Option<Fate> {
+        self.ledger.fate(uid, node, |r| self.data_in_water(uid, r))
+    }
+
+    /// The ledger's totals now (see [`Ledger::totals`]).
+    pub fn ledger_totals(&self) -> Totals {
+        self.ledger.totals(|uid, r| self.data_in_water(uid, r))
+    }
+
+    /// Is a DATA frame of packet `uid` still arriving at `node`?
+    fn data_in_water(&self, uid: u64, node: NodeId) -> bool {
+        self.txs.iter().flatten().any(|s| {
+            s.frame.kind == FrameKind::Data
+                && s.frame.packet == uid
+                && s.train[s.next as usize..].iter().any(|&(_, _, r)| r == node)
+        })
     }
 
     /// Frames decoded since the last call, in order of reception.
@@ -418,21 +442,27 @@ impl Network {
             MacAction::CancelTimer(kind) => {
                 self.queue.cancel_timer(&(n as u64 * TIMER_KINDS + kind as u64));
             }
-            MacAction::Deliver { origin, seq, created, payload_bits } => {
+            MacAction::Deliver { uid, origin, seq, created, payload_bits } => {
                 let lat = now.saturating_since(created);
-                self.stats.delivered += 1;
-                self.stats.delivered_bits += payload_bits as u64;
-                self.stats.delivered_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
-                self.stats.latency_sum_s += lat.as_secs_f64();
-                let b = self.bin_of(now);
-                b.delivered += 1;
-                b.delivered_bits += payload_bits as u64;
+                // The ledger counts each (packet, final receiver) once.
+                if let Some(first) = self.ledger.deliver_unit(uid, n) {
+                    self.stats.delivered += 1;
+                    self.stats.delivered_bits += payload_bits as u64;
+                    if first {
+                        // Channel time carrying a delivered DATA, once per packet.
+                        self.stats.delivered_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
+                    }
+                    self.stats.latency_sum_s += lat.as_secs_f64();
+                    let b = self.bin_of(now);
+                    b.delivered += 1;
+                    b.delivered_bits += payload_bits as u64;
+                }
                 self.rec.deliver(now, n, origin, seq, payload_bits, lat);
             }
             MacAction::Done { uid, fate } => {
-                self.stats.count_fate(fate);
+                self.ledger.done(uid, fate);
                 self.rec.done(now, n, uid, fate);
-                self.packet_done(now, n, fate);
+                self.packet_done(now, n, uid, fate);
             }
         }
     }

@@ -2,8 +2,8 @@
 
 use super::Network;
 use crate::kernel::{SimDuration, SimTime};
-use crate::mac::{DropReason, Frame, FrameKind, PacketFate};
-use crate::output::summary::{Drops, FrameBits, FramesByKind, Losses, NetworkSummary, Receptions};
+use crate::mac::{Frame, FrameKind};
+use crate::output::summary::{FrameBits, FramesByKind, Losses, NetworkSummary, Receptions};
 use crate::phy::LossReason;
 
 /// Counters behind [`NetworkSummary`].
@@ -19,7 +19,6 @@ pub(super) struct Stats {
     pub delivered_airtime: SimDuration,
     pub latency_sum_s: f64,
     pub losses: [u64; 5],
-    pub drops: Drops,
     pub audience: u64,
     pub received: u64,
     pub in_flight: u64,
@@ -56,15 +55,6 @@ impl Stats {
         };
         self.first_bits[i].get_or_insert(bits);
         self.frames_sent += 1;
-    }
-
-    pub fn count_fate(&mut self, fate: PacketFate) {
-        match fate {
-            PacketFate::Dropped(DropReason::RetryLimit) => self.drops.retry_limit += 1,
-            PacketFate::Dropped(DropReason::QueueFull) => self.drops.queue_full += 1,
-            PacketFate::Dropped(DropReason::Silenced) => self.drops.silenced += 1,
-            PacketFate::Sent | PacketFate::Acked => {}
-        }
     }
 }
 
@@ -104,16 +94,21 @@ impl Network {
         let l = |r: LossReason| s.losses[r.index()];
         let t = template_frame_bits(payload_bits);
         let fb = |i: usize, d: u32| s.first_bits[i].unwrap_or(d);
+        // Packets and their fates come from the ledger (DESIGN §6).
+        let lt = self.ledger_totals();
+        debug_assert_eq!(lt.generated, s.generated);
         NetworkSummary {
             mac: mac.to_string(),
             power_control: if self.nodes.iter().any(|n| n.power.learns()) { "q_learning" } else { "fixed_max" }
                 .to_string(),
             frames_sent: s.frames_sent,
             frames_by_kind: s.frames.clone(),
-            packets_generated: s.generated,
-            data_sent: s.data_sent,
-            data_delivered: s.delivered,
-            delivery_ratio: if s.generated > 0 { s.delivered as f64 / s.generated as f64 } else { 0.0 },
+            packets_generated: lt.generated,
+            data_sent: lt.sent,
+            data_delivered: lt.delivered,
+            delivered_unacknowledged: lt.delivered_unacknowledged,
+            packets_in_flight: lt.in_flight,
+            delivery_ratio: if lt.generated > 0 { lt.delivered as f64 / lt.generated as f64 } else { 0.0 },
             throughput_bps: s.delivered_bits as f64 / secs,
             normalized_throughput: s.delivered_airtime.as_secs_f64() / secs,
             offered_load: s.generated_airtime.as_secs_f64() / secs,
@@ -131,7 +126,7 @@ impl Network {
                 bit_errors: l(LossReason::BitErrors),
                 out_of_range: l(LossReason::OutOfRange),
             },
-            drops: s.drops.clone(),
+            drops: lt.drops,
             receptions: Receptions { audience: s.audience, received: s.received, lost, pending: s.in_flight },
             frame_bits: FrameBits {
                 rts: fb(0, t.rts),

@@ -48,6 +48,7 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
         backoff_max_s: 1.0,
         cw_min_slots: 2,
         cw_max_slots: 8,
+        defer_cw_slots: 4,
         queue_limit: 4,
     };
     let nodes = vec![

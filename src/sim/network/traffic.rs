@@ -80,9 +80,17 @@ impl Network {
     ) -> u64 {
         let uid = self.next_packet;
         self.next_packet += 1;
-        self.stats.generated += 1;
+        // A broadcast counts once per receiver in range now (DESIGN §6).
+        let mut receivers = std::mem::take(&mut self.in_range);
+        receivers.clear();
+        if dst == BROADCAST {
+            self.in_range_of(now, node, &mut receivers);
+        }
+        let units = self.ledger.generate(uid, dst, &receivers);
+        self.in_range = receivers;
+        self.stats.generated += units as u64;
         self.stats.generated_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
-        self.bin_of(now).generated += 1;
+        self.bin_of(now).generated += units as u64;
         self.rec.generate(now, node, uid, dst, payload_bits);
         let relays = relays.unwrap_or_else(|| self.relays_for(now, node, dst));
         let p = Packet { uid, origin: node, dst, created: now, payload_bits, relays };
@@ -108,11 +116,17 @@ impl Network {
     }
 
     /// A packet of `n` ended: close its power-control step; a saturated
-    /// source makes the next one.
-    pub(super) fn packet_done(&mut self, now: SimTime, n: NodeId, fate: PacketFate) {
+    /// source makes the next one. The learner's outcome is the ledger's:
+    /// a packet given up after its retries but delivered (its ACK was
+    /// lost on the way back) is no failure of the power its DATA went
+    /// out at.
+    pub(super) fn packet_done(&mut self, now: SimTime, n: NodeId, uid: u64, fate: PacketFate) {
         match fate {
             PacketFate::Acked => self.nodes[n as usize].power.close(true),
-            PacketFate::Dropped(crate::mac::DropReason::RetryLimit) => self.nodes[n as usize].power.close(false),
+            PacketFate::Dropped(crate::mac::DropReason::RetryLimit) => {
+                let delivered = self.ledger.delivered(uid);
+                self.nodes[n as usize].power.close(delivered)
+            }
             // No feedback (no ACK), or a packet that never reached service.
             PacketFate::Sent | PacketFate::Dropped(_) => {}
         }

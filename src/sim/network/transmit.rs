@@ -63,13 +63,9 @@ impl Network {
         let uid = self.next_uid;
         self.next_uid += 1;
         self.rec.tx(now, n, uid, &f, bits, level);
-        if f.kind == FrameKind::Data {
+        if f.kind == FrameKind::Data && f.origin == n {
             // Count each packet once, not its retransmissions.
-            let key = Some(((f.final_dst as u64) << 16) | f.seq as u64);
-            if f.origin == n && self.nodes[n as usize].last_data != key {
-                self.nodes[n as usize].last_data = key;
-                self.stats.data_sent += 1;
-            }
+            self.stats.data_sent += self.ledger.data_sent(f.packet) as u64;
         }
         self.stats.count_frame(f.kind, bits);
         self.stats.tx_power_time += power_w * airtime.as_secs_f64();
