@@ -15,7 +15,9 @@
 //! then by kind:
 //! - RTS: `origin u16 | final_dst u16 | data_bits u32`
 //! - CTS: `origin u16 | final_dst u16 | data_bits u32 | reserve_until_ns u64 | hops`
-//! - BTS: `reserve_until_ns u64`
+//! - BTS: `origin u16 | final_dst u16 | reserve_until_ns u64` (its
+//!   receivers key the reservation by the exchange's origin and recognise
+//!   their own exchange by its ends, so the BTS carries and pays for them)
 //! - DATA: `origin u16 | final_dst u16 | data_bits u32 | created_ns u64`, then the payload (not encoded here: only its length counts)
 //! - ACK: `origin u16 | final_dst u16 | hops`
 //!
@@ -183,7 +185,7 @@ impl Frame {
         let specific = match self.kind {
             FrameKind::Rts => 2 + 2 + 4,
             FrameKind::Cts => 2 + 2 + 4 + 8 + 1 + HOP_BYTES * self.hops.len(),
-            FrameKind::Bts => 8,
+            FrameKind::Bts => 2 + 2 + 8,
             FrameKind::Data => 2 + 2 + 4 + 8,
             FrameKind::Ack => 2 + 2 + 1 + HOP_BYTES * self.hops.len(),
         };
@@ -232,13 +234,8 @@ impl Frame {
             }
             Ok(())
         };
-        match self.kind {
-            FrameKind::Rts | FrameKind::Cts | FrameKind::Data | FrameKind::Ack => {
-                b.extend_from_slice(&id(self.origin)?);
-                b.extend_from_slice(&id(self.final_dst)?);
-            }
-            FrameKind::Bts => {}
-        }
+        b.extend_from_slice(&id(self.origin)?);
+        b.extend_from_slice(&id(self.final_dst)?);
         match self.kind {
             FrameKind::Rts => b.extend_from_slice(&self.data_bits.to_le_bytes()),
             FrameKind::Cts => {
@@ -270,12 +267,8 @@ impl Frame {
         f.stamp_ns = r.u64()?;
         f.pos = r.vec3()?;
         f.vel = r.vec3()?;
-        f.origin = f.src;
-        f.final_dst = f.dst;
-        if kind != FrameKind::Bts {
-            f.origin = r.u16()? as NodeId;
-            f.final_dst = r.u16()? as NodeId;
-        }
+        f.origin = r.u16()? as NodeId;
+        f.final_dst = r.u16()? as NodeId;
         match kind {
             FrameKind::Rts => f.data_bits = r.u32()?,
             FrameKind::Cts => {
@@ -371,10 +364,6 @@ mod tests {
         if matches!(kind, FrameKind::Cts | FrameKind::Ack) {
             f.hops = vec![HopInfo { node: 5, pos: [1.0, 2.0, 3.0], vel: [0.1, 0.2, 0.3] }];
         }
-        if kind == FrameKind::Bts {
-            f.origin = f.src;
-            f.final_dst = f.dst;
-        }
         f
     }
 
@@ -392,7 +381,7 @@ mod tests {
     fn sizes_follow_from_fields() {
         // Common 39 bytes + kind-specific + 2 bytes CRC.
         assert_eq!(Frame::new(FrameKind::Rts, 0, 1).header_bytes(), 39 + 8 + 2);
-        assert_eq!(Frame::new(FrameKind::Bts, 0, BROADCAST).header_bytes(), 39 + 8 + 2);
+        assert_eq!(Frame::new(FrameKind::Bts, 0, BROADCAST).header_bytes(), 39 + 12 + 2);
         assert_eq!(Frame::new(FrameKind::Ack, 0, 1).header_bytes(), 39 + 5 + 2);
         let mut cts = Frame::new(FrameKind::Cts, 0, 1);
         assert_eq!(cts.header_bytes(), 39 + 17 + 2);
@@ -404,19 +393,55 @@ mod tests {
         assert_eq!(d.bits(), 8 * (39 + 16 + 2) + 1000);
     }
 
+    /// The common part of `sample(kind)`, byte by byte.
+    fn common_bytes(kind: u8) -> Vec<u8> {
+        let mut b = vec![kind, 3, 0, 7, 0, 0x34, 0x12];
+        b.extend_from_slice(&[0x7B, 0x2F, 0x68, 0x59, 0, 0, 0, 0]); // 1_500_000_123 ns
+        b.extend_from_slice(&[0x00, 0x00, 0xC0, 0x3F]); // 1.5
+        b.extend_from_slice(&[0x00, 0x00, 0x10, 0xC0]); // -2.25
+        b.extend_from_slice(&[0x00, 0x00, 0xF0, 0x41]); // 30.0
+        b.extend_from_slice(&[0x00, 0x00, 0x80, 0x3F]); // 1.0
+        b.extend_from_slice(&[0x00, 0x00, 0x00, 0x3F]); // 0.5
+        b.extend_from_slice(&[0x00, 0x00, 0x00, 0xBE]); // -0.125
+        b.extend_from_slice(&[2, 0, 9, 0]); // origin 2, final_dst 9
+        b
+    }
+
+    /// The hop record of `sample`: node 5 at (1, 2, 3) m, (0.1, 0.2, 0.3) m/s.
+    fn hop_bytes() -> Vec<u8> {
+        let mut b = vec![1, 5, 0];
+        for v in [1.0f32, 2.0, 3.0, 0.1, 0.2, 0.3] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        b
+    }
+
     #[test]
-    fn fixed_bytes_of_a_bts() {
-        let mut f = Frame::new(FrameKind::Bts, 0x0102, BROADCAST);
-        f.seq = 1;
-        f.stamp_ns = 2;
-        f.reserve_until_ns = 0x0A0B;
-        let b = f.encode().unwrap();
-        assert_eq!(&b[..7], &[5, 0x02, 0x01, 0xFF, 0xFF, 0x01, 0x00]);
-        assert_eq!(&b[7..15], &[2, 0, 0, 0, 0, 0, 0, 0]);
-        assert!(b[15..39].iter().all(|&x| x == 0));
-        assert_eq!(&b[39..47], &[0x0B, 0x0A, 0, 0, 0, 0, 0, 0]);
-        let crc = crc16(&b[..47]);
-        assert_eq!(&b[47..], &crc.to_le_bytes());
+    fn fixed_bytes_of_every_kind() {
+        let until = [0x00, 0x1A, 0x71, 0x18, 0x02, 0, 0, 0]; // 9_000_000_000 ns
+        let bits800 = [0x20, 0x03, 0, 0];
+        let cases: [(FrameKind, Vec<u8>); 5] = [
+            (FrameKind::Rts, bits800.to_vec()),
+            (FrameKind::Cts, [&bits800[..], &until[..], &hop_bytes()].concat()),
+            (FrameKind::Data, [&bits800[..], &[42, 0, 0, 0, 0, 0, 0, 0][..]].concat()),
+            (FrameKind::Ack, hop_bytes()),
+            (FrameKind::Bts, until.to_vec()),
+        ];
+        for (kind, tail) in cases {
+            let f = sample(kind);
+            let mut want = common_bytes(kind as u8);
+            want.extend_from_slice(&tail);
+            let crc = crc16(&want);
+            want.extend_from_slice(&crc.to_le_bytes());
+            let got = f.encode().unwrap();
+            assert_eq!(got, want, "{kind:?}");
+            assert_eq!(got.len(), f.header_bytes(), "{kind:?}: size from the fields");
+            assert_eq!(Frame::decode(&want).unwrap(), f, "{kind:?}");
+        }
+        // The BTS's receivers key reservations by its origin and see their
+        // own exchange by its ends: they are on the wire and decoded.
+        let bts = Frame::decode(&sample(FrameKind::Bts).encode().unwrap()).unwrap();
+        assert_eq!((bts.origin, bts.final_dst, bts.seq, bts.reserve_until_ns), (2, 9, 0x1234, 9_000_000_000));
     }
 
     #[test]

@@ -138,9 +138,9 @@ mod tests {
             + 7 * 1_000_000_000
             + 500_000_000;
         assert_eq!(saturated_cycle(&t, 1024, true, 750.0).as_nanos(), relayed);
-        // Direct = contending: bare CTS 464 b = 0.11328125 s, BTS 392 b,
+        // Direct = contending: bare CTS 464 b = 0.11328125 s, BTS 424 b,
         // bare ACK 368 b = 0.08984375 s.
-        let direct = 95_703_125 + 113_281_250 + 95_703_125 + 361_328_125 + 89_843_750 + 3_000_000_000 + 200_000_000;
+        let direct = 95_703_125 + 113_281_250 + 103_515_625 + 361_328_125 + 89_843_750 + 3_000_000_000 + 200_000_000;
         assert_eq!(saturated_cycle(&t, 1024, false, 300.0).as_nanos(), direct);
         let u = saturated_utilization(&t, 1024, true, 750.0);
         assert!((u - 361_328_125.0 / relayed as f64).abs() < 1e-15);
