@@ -45,6 +45,7 @@ pub fn cfg(kind: MacKind) -> MacConfig {
         cw_max_slots: 64,
         defer_cw_slots: 1,
         queue_limit: 8,
+        relay_attempts: 2,
     }
 }
 

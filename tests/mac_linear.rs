@@ -1,6 +1,6 @@
 //! The paper's linear (relay) protocol: S → R → D on the slot grid, with
 //! aggregated CTS/ACK hop records, relay and source timeouts, relay
-//! reselection — scripted three-node exchanges with hand-computed
+//! reselection and the fall-back to a direct exchange — scripted three-node exchanges with hand-computed
 //! nanoseconds (schedule table in `mauv::mac::linear`).
 
 #[path = "mac_harness.rs"]
@@ -181,11 +181,13 @@ fn a_silent_relay_is_replaced_by_the_next_candidate() {
     net.run_until(ns(80.0));
     let x = x(RATE, 1024, 0.0);
     let s = grid(&x, 0);
-    assert_eq!(net.fired_at(S, TimerKind::CtsTimeout), vec![s[4] + 1]);
+    // Relay 1 gets its `relay_attempts` (2) attempts, then candidate 3.
     let rts: Vec<_> = net.sent(Some(S)).into_iter().filter(|t| t.1 == Rts).collect();
-    assert_eq!(rts.iter().map(|t| t.2).collect::<Vec<_>>(), vec![R, 3]);
-    // Node 3 heard S's first RTS and deferred; S's fresh RTS ends that.
-    let s2 = grid(&x, rts[1].0);
+    assert_eq!(rts.iter().map(|t| t.2).collect::<Vec<_>>(), vec![R, R, 3]);
+    let to = net.fired_at(S, TimerKind::CtsTimeout);
+    assert_eq!(to, vec![s[4] + 1, grid(&x, rts[1].0)[4] + 1]);
+    // Node 3 heard S's earlier RTS and deferred; S's fresh RTS ends that.
+    let s2 = grid(&x, rts[2].0);
     assert_eq!(net.times(3, Rts), vec![s2[1]]);
     assert_eq!(net.times(3, Cts), vec![s2[3]]);
     let tau = ns((750.0f64 * 750.0 + 300.0 * 300.0).sqrt() / C);
@@ -257,8 +259,16 @@ fn lost_ack_at_the_source_times_out_at_the_reservation_end() {
     assert_eq!(net.done[0].3, PacketFate::Acked);
 }
 
+/// CTS timeout of a direct (contending) attempt started at `t0`: one ns
+/// into the DATA slot.
+fn direct_cts_deadline(x: &X, t0: u64) -> u64 {
+    t0 + x.rts + x.g + x.cts0 + x.bts + x.g + 1
+}
+
 #[test]
 fn retry_exhaustion_through_a_dead_relay_drops() {
+    // D is beyond S's direct range: after the relay's two attempts the
+    // direct attempts reach nobody either.
     let mut net = line(2150.0, 0.0, 8);
     net.lose(|_, rx, _| rx == R);
     net.packet(0, S, D, 1024, &[R]);
@@ -266,11 +276,44 @@ fn retry_exhaustion_through_a_dead_relay_drops() {
     let x = x(RATE, 1024, 0.0);
     let rts = net.times(S, Rts);
     let to = net.fired_at(S, TimerKind::CtsTimeout);
+    let dst: Vec<NodeId> = net.sent(Some(S)).iter().map(|t| t.2).collect();
+    assert_eq!(dst, vec![R, R, D, D]);
     assert_eq!(rts.len(), 4);
-    for k in 0..4 {
+    for k in 0..2 {
         assert_eq!(to[k], grid(&x, rts[k])[4] + 1);
     }
+    for k in 2..4 {
+        assert_eq!(to[k], direct_cts_deadline(&x, rts[k]));
+    }
     assert_eq!(net.done, vec![(to[3], S, 0, PacketFate::Dropped(DropReason::RetryLimit))]);
+}
+
+#[test]
+fn a_silenced_relay_falls_back_to_a_direct_exchange() {
+    // D at 1400 m is within S's range; the only candidate relay's modem
+    // is dead (it neither hears nor is heard). Two attempts through it,
+    // then the contending exchange straight to D delivers.
+    let mut net = line(1400.0, 0.0, 4);
+    net.lose(|f, rx, _| rx == R || f.src == R);
+    net.packet(0, S, D, 1024, &[R]);
+    net.run_until(ns(200.0));
+    let x = x(RATE, 1024, 0.0);
+    let rts = net.times(S, Rts);
+    assert_eq!(net.sent(Some(S)).iter().filter(|t| t.1 == Rts).map(|t| t.2).collect::<Vec<_>>(), vec![R, R, D]);
+    assert_eq!(net.fired_at(S, TimerKind::CtsTimeout), vec![grid(&x, 0)[4] + 1, grid(&x, rts[1])[4] + 1]);
+    // The direct exchange, frame for frame the contending one.
+    let t0 = rts[2];
+    let t1 = t0 + x.rts + x.g;
+    assert_eq!(net.times(D, Cts), vec![t1]);
+    assert_eq!(net.times(D, mauv::mac::FrameKind::Bts), vec![t1 + x.cts0]);
+    let t2 = t1 + x.cts0 + x.bts + x.g;
+    assert_eq!(net.times(S, Data), vec![t2]);
+    let t3 = t2 + x.data + x.g;
+    assert_eq!(net.times(D, Ack), vec![t3]);
+    assert_eq!(net.delivered.len(), 1);
+    assert_eq!(net.done, vec![(t3 + x.ack0 + ns(1400.0 / C), S, 0, PacketFate::Acked)]);
+    // The dead relay never got a frame out.
+    assert!(net.times(R, Rts).is_empty() && net.times(R, Cts).is_empty());
 }
 
 #[test]

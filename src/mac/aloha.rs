@@ -235,6 +235,7 @@ mod tests {
             cw_max_slots: 8,
             defer_cw_slots: 4,
             queue_limit: 4,
+            relay_attempts: 2,
         }
     }
 

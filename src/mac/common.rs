@@ -379,6 +379,7 @@ mod tests {
             cw_max_slots: max,
             defer_cw_slots: 1,
             queue_limit: 4,
+            relay_attempts: 2,
         }
     }
 

@@ -155,13 +155,26 @@ pub struct Handshake {
     flavor: Flavor,
     core: Core,
     part: Option<Part>,
-    /// Linear: index into the head packet's `relays` of the relay in use.
+    /// Linear: index into the head packet's `relays` of the relay in use
+    /// (`relays.len()`: all failed, the packet goes direct).
     relay_idx: usize,
+    /// Failed attempts of the head packet through the relay in use.
+    relay_failures: u32,
+    /// Failed attempts a relay gets before the next candidate (or the
+    /// direct exchange) takes over.
+    relay_attempts: u32,
 }
 
 impl Handshake {
     pub(crate) fn new(flavor: Flavor, me: NodeId, cfg: &MacConfig) -> Handshake {
-        Handshake { flavor, core: Core::new(me, cfg), part: None, relay_idx: 0 }
+        Handshake {
+            flavor,
+            core: Core::new(me, cfg),
+            part: None,
+            relay_idx: 0,
+            relay_failures: 0,
+            relay_attempts: cfg.relay_attempts.max(1),
+        }
     }
 
     fn me(&self) -> NodeId {
@@ -311,7 +324,7 @@ impl Handshake {
             return;
         }
         let relay = if self.flavor.linear() && !p.relays.is_empty() {
-            Some(p.relays[self.relay_idx % p.relays.len()]).filter(|&r| r != me && r != p.dst)
+            p.relays.get(self.relay_idx).copied().filter(|&r| r != me && r != p.dst)
         } else {
             None
         };
@@ -336,13 +349,23 @@ impl Handshake {
     }
 
     /// A timeout or a relay's overtime report ends the source's attempt.
-    fn source_failed(&mut self, ctx: &MacCtx, rng: &mut StreamRng, reselect: bool, out: &mut Vec<MacAction>) {
+    /// An attempt through a relay counts against that relay: after
+    /// `relay_attempts` failed attempts through it the next candidate
+    /// takes over, and once every candidate has failed the packet goes
+    /// direct for the attempts it has left (DESIGN §6: never one relay
+    /// forever).
+    fn source_failed(&mut self, ctx: &MacCtx, rng: &mut StreamRng, relayed: bool, out: &mut Vec<MacAction>) {
         self.part = None;
-        if reselect {
-            self.relay_idx += 1;
+        if relayed {
+            self.relay_failures += 1;
+            if self.relay_failures >= self.relay_attempts {
+                self.relay_idx += 1;
+                self.relay_failures = 0;
+            }
         }
         if self.core.fail(ctx, rng, Self::backoff_slot(ctx.timing), out) {
             self.relay_idx = 0;
+            self.relay_failures = 0;
         }
     }
 
@@ -405,12 +428,13 @@ impl Handshake {
         if part.me_as == S {
             let complete = !linear || f.hops.iter().any(|h| h.node == part.ex.final_dst);
             if !complete {
-                self.source_failed(ctx, rng, false, out);
+                self.source_failed(ctx, rng, true, out);
                 return;
             }
             if i + 1 == part.ex.steps().len() {
                 self.part = None;
                 self.relay_idx = 0;
+                self.relay_failures = 0;
                 self.core.finish(PacketFate::Acked, out);
                 return;
             }
@@ -568,8 +592,10 @@ impl Handshake {
         let part = self.part.as_ref().expect("missed within a part");
         let kind = part.ex.steps()[i].0;
         match (part.me_as, kind) {
-            // No CTS at all: the relay (if any) is silent, try the next.
-            (S, _) => self.source_failed(ctx, rng, kind == Cts, out),
+            (S, _) => {
+                let relayed = part.ex.relay.is_some();
+                self.source_failed(ctx, rng, relayed, out)
+            }
             // The relay reports the destination's silence upstream.
             (R, Cts | Ack) => {
                 let mut f = self.step_frame(ctx, &part.ex, i + 1, vec![self.own_record(ctx)]);

@@ -238,6 +238,11 @@ pub struct MacConfig {
     /// Transmit queue capacity, packets.
     #[serde(default = "default_queue")]
     pub queue_limit: usize,
+    /// Linear protocol: failed attempts a packet makes through one relay
+    /// candidate before it tries the next one; when every candidate has
+    /// failed, the packet's remaining attempts go direct.
+    #[serde(default = "default_relay_attempts")]
+    pub relay_attempts: u32,
 }
 
 fn default_retries() -> u32 {
@@ -255,6 +260,9 @@ fn default_cw_max() -> u32 {
 fn default_defer_cw() -> u32 {
     4
 }
+fn default_relay_attempts() -> u32 {
+    2
+}
 fn default_queue() -> usize {
     64
 }
@@ -271,6 +279,9 @@ impl MacConfig {
         }
         if self.defer_cw_slots == 0 {
             return Err(FieldError::new("defer_cw_slots", "expected at least 1 slot"));
+        }
+        if self.relay_attempts == 0 {
+            return Err(FieldError::new("relay_attempts", "expected at least 1 attempt"));
         }
         if self.queue_limit == 0 {
             return Err(FieldError::new("queue_limit", "expected room for at least 1 packet"));

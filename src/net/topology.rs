@@ -6,9 +6,12 @@
 //! relayed through it (linear topology); otherwise it goes direct
 //! (one-to-many contending topology). A scenario can force either.
 //!
-//! Candidates are ranked by the longer of their two hops (shortest first:
-//! the relay that best splits the path), ties by node id, so the source
-//! can reselect the next one after a timeout.
+//! Candidates are ranked by what the source can know ([`rank_relays`]):
+//! the expected success of the two hops at their estimated lengths and
+//! the delivery it has observed through each, then by the longer of
+//! their two hops (shortest first: the relay that best splits the path),
+//! ties by node id, so the source can move to the next one after
+//! failures, and finally go direct.
 
 use serde::{Deserialize, Serialize};
 
@@ -90,8 +93,56 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 /// Ranked relay candidates for a packet from `src` to `dst`; empty means
 /// direct (contending). `others` are `(id, position)` of the nodes the
-/// source knows about (its neighbour table), excluding both ends.
+/// source knows about (its neighbour table), excluding both ends. The
+/// geometric rule alone: [`rank_relays`] with every hop certain and
+/// nothing observed.
 pub fn select_relays(cfg: &TopologyConfig, src: [f64; 3], dst: [f64; 3], others: &[(NodeId, [f64; 3])]) -> Vec<NodeId> {
+    let cands: Vec<Candidate> =
+        others.iter().map(|&(id, pos)| Candidate { id, pos, delivered: 0, failed: 0 }).collect();
+    rank_relays(cfg, src, dst, &cands, |_| 1.0)
+}
+
+/// What a source knows of a possible relay: its estimated position (from
+/// the source's neighbour table) and the source's own record of attempts
+/// through it (acknowledged, failed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Candidate {
+    /// The node.
+    pub id: NodeId,
+    /// Its estimated position, m (NED).
+    pub pos: [f64; 3],
+    /// Attempts through it that were acknowledged.
+    pub delivered: u32,
+    /// Attempts through it that failed.
+    pub failed: u32,
+}
+
+/// Relay candidates ranked on what the source can know (DESIGN.md §6):
+/// estimated positions, the expected success of a hop at its estimated
+/// length `hop_success(d)` (`1 − P_error` of the DATA frame from the
+/// channel model, 0 beyond range), and the observed delivery through each
+/// candidate.
+///
+/// Rule: a candidate is eligible by the geometry of the module doc (the
+/// cone, nearer than the destination, both hops within `max_hop_m`). Its
+/// expected delivery is `hop_success(|S−R|) · hop_success(|R−D|) ·
+/// (a + 1)/(a + f + 2)` with `a` acknowledged and `f` failed attempts
+/// through it (Laplace's rule: ½ before any attempt, so a relay that
+/// keeps failing sinks below fresh ones, and one that works rises).
+/// Candidates are ranked by it, best first; ties by the longer hop
+/// (shorter first), then id. In `Auto` mode the packet is relayed only
+/// when the destination is farther than `linear_range_m` *and* the best
+/// candidate's two-hop success (without the observed factor) is at least
+/// the direct link's `hop_success(|S−D|)`: the PER decides, not the
+/// range cut-off. The MAC tries the candidates in this order and goes
+/// direct when every one has failed (see `mac::linear`).
+pub fn rank_relays(
+    cfg: &TopologyConfig,
+    src: [f64; 3],
+    dst: [f64; 3],
+    others: &[Candidate],
+    hop_success: impl Fn(f64) -> f64,
+) -> Vec<NodeId> {
     if cfg.mode == TopologyMode::ForceContending {
         return Vec::new();
     }
@@ -104,18 +155,30 @@ pub fn select_relays(cfg: &TopologyConfig, src: [f64; 3], dst: [f64; 3], others:
         return Vec::new();
     }
     let cos_max = libm::cos(cfg.cone_half_angle_deg.to_radians());
-    let mut cands: Vec<(f64, NodeId)> = others
+    // (expected delivery, two-hop success, longer hop, id)
+    let mut cands: Vec<(f64, f64, f64, NodeId)> = others
         .iter()
-        .filter_map(|&(id, p)| {
-            let sp = sub(p, src);
+        .filter_map(|c| {
+            let sp = sub(c.pos, src);
             let a = norm(sp);
-            let b = norm(sub(dst, p));
+            let b = norm(sub(dst, c.pos));
             let in_cone = a > 0.0 && dot(sp, sd) / (a * d) >= cos_max;
-            (in_cone && a < d && a <= cfg.max_hop_m && b <= cfg.max_hop_m).then_some((a.max(b), id))
+            if !(in_cone && a < d && a <= cfg.max_hop_m && b <= cfg.max_hop_m) {
+                return None;
+            }
+            let path = hop_success(a) * hop_success(b);
+            let seen = (c.delivered as f64 + 1.0) / ((c.delivered + c.failed) as f64 + 2.0);
+            Some((path * seen, path, a.max(b), c.id))
         })
         .collect();
-    cands.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-    cands.into_iter().map(|(_, id)| id).collect()
+    if cfg.mode == TopologyMode::Auto {
+        let direct = hop_success(d);
+        if !cands.iter().any(|c| c.1 >= direct) {
+            return Vec::new();
+        }
+    }
+    cands.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.2.total_cmp(&y.2)).then(x.3.cmp(&y.3)));
+    cands.into_iter().map(|c| c.3).collect()
 }
 
 #[cfg(test)]
@@ -150,5 +213,36 @@ mod tests {
         assert_eq!(select_relays(&lin, [0.0; 3], [1000.0, 0.0, 0.0], &others), vec![3]);
         let con = TopologyConfig { mode: TopologyMode::ForceContending, ..TopologyConfig::default() };
         assert!(select_relays(&con, [0.0; 3], [3000.0, 0.0, 0.0], &[(3, [1500.0, 0.0, 0.0])]).is_empty());
+    }
+
+    #[test]
+    fn per_and_observed_delivery_rank_the_candidates() {
+        let cfg = TopologyConfig::default();
+        let mk = |id, x: f64, y: f64, ok, fail| Candidate { id, pos: [x, y, 0.0], delivered: ok, failed: fail };
+        // A link model: certain up to 1600 m, then falling to 0 at 3000 m.
+        let hop = |d: f64| ((3000.0 - d) / 1400.0).clamp(0.0, 1.0);
+        // Destination at 2800 m: direct success 1/7.
+        let mid = mk(3, 1400.0, 0.0, 0, 0);
+        let near = mk(5, 500.0, 0.0, 0, 0); // second hop 2300 m: 0.5
+        let r = rank_relays(&cfg, [0.0; 3], [2800.0, 0.0, 0.0], &[near, mid], hop);
+        assert_eq!(r, vec![3, 5]);
+        // The midpoint relay failed four times out of four: 1/6 < 0.5·1/2.
+        let failing = mk(3, 1400.0, 0.0, 0, 4);
+        let r = rank_relays(&cfg, [0.0; 3], [2800.0, 0.0, 0.0], &[near, failing], hop);
+        assert_eq!(r, vec![5, 3]);
+        // Auto mode relays only when a two-hop path is at least as likely
+        // to get through as the direct link. Past the knee of the PER
+        // curve it is (1 · 1 against 0.93 at 1700 m)...
+        let cfg_near = TopologyConfig { linear_range_m: 1000.0, ..TopologyConfig::default() };
+        let on_path = mk(7, 850.0, 0.0, 0, 0);
+        assert_eq!(rank_relays(&cfg_near, [0.0; 3], [1700.0, 0.0, 0.0], &[on_path], hop), vec![7]);
+        // ...but with a success that decays exponentially in distance two
+        // hops never beat one (|S−R| + |R−D| ≥ |S−D|): direct.
+        let expo = |d: f64| libm::exp(-d / 2000.0);
+        let beside = mk(9, 850.0, 100.0, 0, 0);
+        assert!(rank_relays(&cfg_near, [0.0; 3], [1700.0, 0.0, 0.0], &[beside], expo).is_empty());
+        // Forced, it relays whatever the link model says.
+        let forced = TopologyConfig { mode: TopologyMode::ForceLinear, ..cfg_near };
+        assert_eq!(rank_relays(&forced, [0.0; 3], [1700.0, 0.0, 0.0], &[on_path], expo), vec![7]);
     }
 }

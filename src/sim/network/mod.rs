@@ -24,6 +24,7 @@
 
 mod ledger;
 mod power;
+mod relays;
 mod stats;
 #[cfg(test)]
 mod tests;
@@ -199,6 +200,8 @@ pub struct Network {
     train_scratch: Vec<(SimTime, u64, NodeId)>,
     /// Scratch list of nodes in range (traffic to a random neighbour).
     in_range: Vec<NodeId>,
+    /// What each node knows for choosing relays (linear MAC only).
+    relay_view: relays::RelayView,
 }
 
 /// Populations above this use the spatial grid to cull receivers (when
@@ -236,6 +239,7 @@ impl Network {
                 train_order: Vec::new(),
             });
         }
+        let relay_view = relays::RelayView::new(n, setup.mac_kind == MacKind::Linear, setup.topology.is_some());
         let nbins = (setup.end.as_nanos() / setup.bin.as_nanos().max(1) + 1) as usize;
         let mut saturated_of_node = vec![None; n];
         for (i, s) in setup.sources.iter().enumerate() {
@@ -280,6 +284,7 @@ impl Network {
             train_pool: Vec::new(),
             train_scratch: Vec::new(),
             in_range: Vec::new(),
+            relay_view,
         };
         let pos: Vec<[f64; 3]> = net.place.iter().map(|x| x.kin.pos).collect();
         let cell_m = setup.modem.max_range_m + GRID_SLACK_M;
@@ -461,6 +466,7 @@ impl Network {
             }
             MacAction::Done { uid, fate } => {
                 self.ledger.done(uid, fate);
+                self.relay_view.done(n, fate);
                 self.rec.done(now, n, uid, fate);
                 self.packet_done(now, n, uid, fate);
             }

@@ -50,6 +50,7 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
         cw_max_slots: 8,
         defer_cw_slots: 4,
         queue_limit: 4,
+        relay_attempts: 2,
     };
     let nodes = vec![
         Kinematics { pos: [0.0, 0.0, 10.0], vel: [0.0; 3], t_ref: SimTime::ZERO },

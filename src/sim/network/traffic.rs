@@ -6,7 +6,7 @@ use rand::RngExt;
 use super::{distance, exp_interval, Arrivals, DestRule, Event, Network};
 use crate::kernel::{NodeId, SimTime};
 use crate::mac::{MacInput, MacKind, Packet, PacketFate, BROADCAST};
-use crate::net::topology::select_relays;
+use crate::net::topology::rank_relays;
 
 impl Network {
     pub(super) fn traffic(&mut self, now: SimTime, source: u32) {
@@ -92,27 +92,49 @@ impl Network {
         self.stats.generated_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
         self.bin_of(now).generated += units as u64;
         self.rec.generate(now, node, uid, dst, payload_bits);
-        let relays = relays.unwrap_or_else(|| self.relays_for(now, node, dst));
+        let relays = relays.unwrap_or_else(|| self.relays_for(now, node, dst, payload_bits));
         let p = Packet { uid, origin: node, dst, created: now, payload_bits, relays };
         self.mac_input(now, node, MacInput::Packet(p));
         uid
     }
 
-    /// Relay candidates by the topology rule, from true positions; only for
-    /// the linear protocol and unicast packets.
-    fn relays_for(&self, now: SimTime, node: NodeId, dst: NodeId) -> Vec<NodeId> {
+    /// Relay candidates by the topology rule, on what `node` knows: the
+    /// positions its decoded frames stamped, dead-reckoned to now, its
+    /// record of attempts through each relay, and the expected success of
+    /// each hop at its estimated length ([`rank_relays`]). Only for the
+    /// linear protocol and unicast packets; a destination the node has
+    /// never heard gets no relay.
+    fn relays_for(&self, now: SimTime, node: NodeId, dst: NodeId, payload_bits: u32) -> Vec<NodeId> {
         let Some(cfg) = &self.topology else { return Vec::new() };
         if dst == BROADCAST || self.mac_kind != MacKind::Linear {
             return Vec::new();
         }
+        let Some(dpos) = self.relay_view.estimate(node, dst, now) else { return Vec::new() };
         let src = self.place[node as usize].kin.pos_at(now);
-        let dpos = self.place[dst as usize].kin.pos_at(now);
-        let others: Vec<(NodeId, [f64; 3])> = (0..self.nodes.len() as NodeId)
-            .filter(|&i| i != node && i != dst && !self.place[i as usize].silent(now))
-            .map(|i| (i, self.place[i as usize].kin.pos_at(now)))
-            .filter(|(_, p)| distance(*p, src) <= self.modem.max_range_m)
-            .collect();
-        select_relays(cfg, src, dpos, &others)
+        let others = self.relay_view.candidates(node, dst, now);
+        rank_relays(cfg, src, dpos, &others, |d| self.hop_success(d, payload_bits))
+    }
+
+    /// Expected success of one hop of `distance_m` for a DATA frame with
+    /// `payload_bits`: `1 − P_error` at maximum power from the channel
+    /// model, 0 below the detection threshold or beyond range. What a
+    /// node can expect of a link from its estimated length alone.
+    pub fn hop_success(&self, distance_m: f64, payload_bits: u32) -> f64 {
+        if distance_m > self.modem.max_range_m {
+            return 0.0;
+        }
+        let loss = self.channel.path_loss_db(distance_m.max(1e-3), self.modem.carrier_khz);
+        let snr = self.budget.rx_power(self.modem.max_level(), loss) / self.budget.noise_power;
+        if snr < self.budget.detect_snr {
+            return 0.0;
+        }
+        1.0 - self.budget.packet_error(snr, self.data_header_bits + payload_bits)
+    }
+
+    /// `node`'s record of attempts through relay `relay`: (acknowledged,
+    /// failed).
+    pub fn relay_record(&self, node: NodeId, relay: NodeId) -> (u32, u32) {
+        self.relay_view.record(node, relay)
     }
 
     /// A packet of `n` ended: close its power-control step; a saturated

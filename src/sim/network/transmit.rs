@@ -63,6 +63,9 @@ impl Network {
         let uid = self.next_uid;
         self.next_uid += 1;
         self.rec.tx(now, n, uid, &f, bits, level);
+        if f.kind == FrameKind::Rts && f.origin == n {
+            self.relay_view.attempt(n, &f);
+        }
         if f.kind == FrameKind::Data && f.origin == n {
             // Count each packet once, not its retransmissions.
             self.stats.data_sent += self.ledger.data_sent(f.packet) as u64;
@@ -216,6 +219,7 @@ impl Network {
                 self.bin_of(now).received += 1;
                 // The frame is borrowed from its slot, not cloned.
                 let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
+                self.relay_view.heard(rx, frame);
                 if let Some(h) = self.heard.as_mut() {
                     h.push(Heard {
                         at: now,

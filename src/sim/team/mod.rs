@@ -45,7 +45,7 @@
 //!
 //! With `team.topology_follows_shape` and the `linear` MAC, every report
 //! picks its relays by the shape: in line shape the relay candidates are
-//! chosen by `net::topology::select_relays` in `ForceLinear` mode from the
+//! chosen by `net::topology::rank_relays` in `ForceLinear` mode from the
 //! sender's neighbour table (the vehicle in between relays), in triangle
 //! shape the report goes direct (the one-to-many topology: the same slotted
 //! handshake with CML guards, without BTS frames). The MAC kind itself is
@@ -130,7 +130,7 @@ use crate::kernel::{stream_rng, NodeId, Purpose, SimDuration, SimTime, StreamRng
 use crate::learning::rbf::LocalizationRbf;
 use crate::mac::{Frame, FrameKind, HopInfo, MacKind};
 use crate::net::neighbors::{NeighborTable, TableParams};
-use crate::net::topology::{select_relays, TopologyConfig, TopologyMode};
+use crate::net::topology::{rank_relays, Candidate, TopologyConfig, TopologyMode};
 use crate::scenario::{Coupling, CurrentEstimate, LocalizationSpec, ReportPattern, Scenario, ShapeSpec};
 use crate::vehicle::dynamics::{current_in_body, Attitude};
 use crate::vehicle::{allocate_in_current, ned_velocity_mps, Command, Current, VehicleModel, VehicleState};
@@ -608,8 +608,11 @@ impl Team {
         Some((raw + c, raw))
     }
 
-    /// Relay candidates for a report from member k to member `dst`.
-    fn relays_for(&self, k: usize, dst: usize, now: SimTime, me: &Own) -> Vec<NodeId> {
+    /// Relay candidates for a report from member k to member `dst`, on
+    /// what k knows: the estimates in its neighbour table, its record of
+    /// attempts through each relay, and the expected success of each hop
+    /// at its estimated length (`net::topology::rank_relays`).
+    fn relays_for(&self, net: &Network, k: usize, dst: usize, now: SimTime, me: &Own) -> Vec<NodeId> {
         if self.mac_kind != MacKind::Linear {
             return Vec::new();
         }
@@ -623,14 +626,17 @@ impl Team {
         };
         let dnode = self.members[dst] as NodeId;
         let Some((dpos, _)) = self.estimate(k, dnode, now, me) else { return Vec::new() };
-        let others: Vec<(NodeId, [f64; 3])> = (0..self.members.len())
+        let src = self.agents[k].node;
+        let others: Vec<Candidate> = (0..self.members.len())
             .filter(|&j| j != k && j != dst)
             .filter_map(|j| {
                 let n = self.members[j] as NodeId;
-                self.estimate(k, n, now, me).map(|(p, _)| (n, [p.x, p.y, p.z]))
+                let (delivered, failed) = net.relay_record(src, n);
+                self.estimate(k, n, now, me).map(|(p, _)| Candidate { id: n, pos: [p.x, p.y, p.z], delivered, failed })
             })
             .collect();
-        select_relays(&cfg, [me.p.x, me.p.y, me.p.z], [dpos.x, dpos.y, dpos.z], &others)
+        let bits = self.report_bits;
+        rank_relays(&cfg, [me.p.x, me.p.y, me.p.z], [dpos.x, dpos.y, dpos.z], &others, |d| net.hop_success(d, bits))
     }
 
     /// Member vehicle `v`'s command at tick `k_tick` (`now`): sends its
@@ -652,7 +658,7 @@ impl Team {
         if now >= self.agents[k].report_at {
             let targets = self.agents[k].report_to.clone();
             for dst in targets {
-                let relays = self.relays_for(k, dst, now, &me);
+                let relays = self.relays_for(net, k, dst, now, &me);
                 let (src, dnode) = (self.agents[k].node, self.members[dst] as NodeId);
                 net.generate_packet(now, src, dnode, self.report_bits, Some(relays));
             }
