@@ -2,7 +2,9 @@
 //! every MAC, with and without power control, and moving vehicles. Each
 //! run must close its reception ledger (every arrival at a receiver in
 //! range received, lost with a reason, or still in the water at the end)
-//! and keep every number in its summary finite. Not a criterion bench: a
+//! and its packet ledger (`packets_generated = data_delivered + Σ drops +
+//! packets_in_flight`), keep every ratio in [0, 1] and every number in
+//! its summary finite. Not a criterion bench: a
 //! plain program, run with `cargo bench --bench soak` (about a minute);
 //! `MAUV_SOAK_SEEDS=N` sets the seeds per case (default 20).
 
@@ -18,6 +20,22 @@ fn finite(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
             }
         }
         _ => {}
+    }
+}
+
+/// Every `*_ratio`, `*_fraction` and `normalized_throughput` in [0, 1].
+fn ratios(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
+    if let serde_json::Value::Object(m) = v {
+        for (k, x) in m {
+            let p = format!("{path}.{k}");
+            let ratio = k.ends_with("_ratio") || k.ends_with("_fraction") || k == "normalized_throughput";
+            if let (true, Some(f)) = (ratio, x.as_f64()) {
+                if !(0.0..=1.0).contains(&f) {
+                    bad.push(format!("{p} = {f}"));
+                }
+            }
+            ratios(x, &p, bad);
+        }
     }
 }
 
@@ -38,6 +56,16 @@ fn main() {
                 ],
             ));
         }
+        cases.push((
+            "quickstart.ron",
+            vec![
+                format!("mac.kind={mac}"),
+                "traffic.destination=broadcast".into(),
+                "mac.ack=false".into(),
+                "duration_s=5000.0".into(),
+                "output.trace=false".into(),
+            ],
+        ));
         cases.push((
             "quickstart.ron",
             vec![
@@ -72,6 +100,18 @@ fn main() {
             if r.lost != s.network.losses.total() {
                 failures.push(format!("{file} {sets:?} seed {seed}: losses by reason do not sum"));
             }
+            let n = &s.network;
+            if n.packets_generated != n.data_delivered + n.drops.total() + n.packets_in_flight {
+                failures.push(format!(
+                    "{file} {sets:?} seed {seed}: packets {} != delivered {} + drops {:?} + in flight {}",
+                    n.packets_generated, n.data_delivered, n.drops, n.packets_in_flight
+                ));
+            }
+            let mut bad = Vec::new();
+            ratios(&serde_json::to_value(&s).unwrap(), "summary", &mut bad);
+            if !bad.is_empty() {
+                failures.push(format!("{file} {sets:?} seed {seed}: ratios outside [0, 1] {bad:?}"));
+            }
             let mut bad = Vec::new();
             finite(&serde_json::to_value(&s).unwrap(), "summary", &mut bad);
             if !bad.is_empty() {
@@ -90,5 +130,5 @@ fn main() {
         }
         std::process::exit(1);
     }
-    println!("soak: every ledger closes, every summary number is finite");
+    println!("soak: every reception and packet ledger closes, every ratio in [0, 1], every summary number is finite");
 }

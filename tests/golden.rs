@@ -40,6 +40,22 @@ fn experiments() -> Vec<String> {
     v
 }
 
+/// Every `*_ratio`, `*_fraction` and `normalized_throughput` outside [0, 1].
+fn ratios(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
+    if let serde_json::Value::Object(m) = v {
+        for (k, x) in m {
+            let p = format!("{path}.{k}");
+            let ratio = k.ends_with("_ratio") || k.ends_with("_fraction") || k == "normalized_throughput";
+            if let (true, Some(f)) = (ratio, x.as_f64()) {
+                if !(0.0..=1.0).contains(&f) {
+                    bad.push(format!("{p} = {f} is outside [0, 1]"));
+                }
+            }
+            ratios(x, &p, bad);
+        }
+    }
+}
+
 #[test]
 fn golden_digests() {
     let bless = std::env::var("MAUV_BLESS").is_ok_and(|v| v == "1");
@@ -52,6 +68,15 @@ fn golden_digests() {
         let stem = name.trim_end_matches(".ron");
         let golden = common::root().join("tests/golden").join(format!("{stem}.digest"));
         let s = common::simulate(&common::experiment(&name), &[]);
+        // Every shipped experiment keeps its ratios in [0, 1] and closes
+        // its packet ledger (DESIGN §6).
+        let n = &s.network;
+        if n.packets_generated != n.data_delivered + n.drops.total() + n.packets_in_flight {
+            failures.push(format!("{name}: packet ledger does not close: {n:?}"));
+        }
+        let mut bad = Vec::new();
+        ratios(&serde_json::to_value(&s).unwrap(), &name, &mut bad);
+        failures.extend(bad);
         if bless {
             fs::write(&golden, format!("{}\n", s.digest)).unwrap();
             continue;

@@ -271,3 +271,48 @@ fn saturated_cycle_matches_the_closed_form() {
         assert!(net.done.iter().all(|d| d.3 == PacketFate::Acked));
     }
 }
+
+#[test]
+fn nodes_released_by_one_reservation_draw_their_own_backoffs() {
+    use mauv::kernel::{stream_rng, Purpose};
+    use rand::RngExt;
+    // Four nodes hidden from S hear D's CTS and BTS and each get a packet
+    // for D during the exchange: they all wake at the reservation end and
+    // each waits b slots, b uniform in [0, defer_cw_slots − 1] from its
+    // own stream — not a common start.
+    let mut cfg = cfg(MacKind::Contending);
+    cfg.defer_cw_slots = 8;
+    let pos = [[0.0, 0.0, 0.0], [1000.0, 0.0, 0.0], [2200.0, 0.0, 0.0], [2100.0, 300.0, 0.0], [2150.0, -300.0, 0.0], [2300.0, 200.0, 0.0]];
+    let seed = 7;
+    let mut net = Net::new(&cfg, RATE, RANGE, C, 0.0, &pos, seed);
+    net.packet(0, 0, 1, 1024, &[]);
+    let x = x(RATE, 1024, 1000.0, 0.0);
+    let (t1, _, _, end) = grid(&x, 0);
+    let heard = t1 + x.cts + x.bts + ns(1400.0 / C);
+    for w in 2..6 {
+        net.packet(heard, w, 1, 256, &[]);
+    }
+    net.run_until(ns(200.0));
+    let slot = x.rts + x.g;
+    let draws: Vec<u64> = (2..6u64)
+        .map(|w| stream_rng(seed, w, Purpose::MacBackoff).random_range(0..8u32) as u64)
+        .collect();
+    assert!(draws.windows(2).any(|p| p[0] != p[1]), "the seed gives distinct draws: {draws:?}");
+    for (i, w) in (2..6).enumerate() {
+        // At the end each node arms its backoff for its own draw (a draw
+        // of 0 starts at once; a node that hears another's RTS first
+        // defers again and redraws later).
+        let armed: Vec<u64> =
+            net.armed.iter().filter(|a| a.0 == end && a.1 == w && a.2 == TimerKind::Backoff).map(|a| a.3).collect();
+        if draws[i] == 0 {
+            assert!(armed.is_empty());
+            assert_eq!(net.times(w, Rts)[0], end, "node {w}");
+        } else {
+            assert_eq!(armed, vec![end + draws[i] * slot], "node {w}");
+        }
+    }
+    let first = *draws.iter().min().unwrap();
+    let starts: Vec<u64> = (2..6).map(|w| net.times(w, Rts)[0]).collect();
+    assert_eq!(*starts.iter().min().unwrap(), end + first * slot);
+    assert_eq!(net.done.len(), 5, "every packet ends");
+}

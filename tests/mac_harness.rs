@@ -2,9 +2,13 @@
 //! `mac_*` tests (included with `#[path]`; compiled on its own it has no
 //! tests).
 //!
-//! Static nodes; a frame sent at `t` by `n` ends arriving at every node
-//! within `range_m` at `t + delay(d) + airtime` (the MAC's own rounding,
-//! which is the simulator's); it is lost when it overlaps another arrival
+//! Static nodes by default; a frame sent at `t` by `n` ends arriving at
+//! every node within `range_m` at `t + delay(d) + airtime` (the MAC's own
+//! rounding, which is the simulator's). Nodes given a velocity
+//! ([`Net::moving`]) move in straight lines from their positions at time
+//! 0; a frame then arrives over `[t + τ_first, t + T + τ_last]`, each
+//! delay solved for its own bit (`mauv::acoustic::arrival_delays_s`), and
+//! a receiver is in range when `c·τ_first ≤ range_m`. A frame is lost when it overlaps another arrival
 //! at that node (collision), when the receiver transmits during it
 //! (half-duplex), or when the test's loss rule says so. Events at the same
 //! instant run in the order they were scheduled; timers are keyed by
@@ -77,7 +81,10 @@ type LossRule = Box<dyn FnMut(&Frame, NodeId, u64) -> bool>;
 pub struct Net {
     pub timing: MacTiming,
     pub range_m: f64,
+    /// Positions at time 0, m.
     pub pos: Vec<[f64; 3]>,
+    /// Velocities, m/s (zero: static).
+    pub vel: Vec<[f64; 3]>,
     macs: Vec<Box<dyn Mac>>,
     rngs: Vec<StreamRng>,
     queue: BTreeMap<(u64, u64), Ev>,
@@ -92,6 +99,8 @@ pub struct Net {
     pub done: Vec<(u64, NodeId, u64, PacketFate)>,
     /// Timers that fired while armed: (time, node, kind).
     pub fired: Vec<(u64, NodeId, TimerKind)>,
+    /// Timers armed: (time, node, kind, deadline).
+    pub armed: Vec<(u64, NodeId, TimerKind, u64)>,
     arrivals: Vec<Vec<(u64, u64, usize)>>,
     tx_until: Vec<u64>,
     lose: LossRule,
@@ -111,6 +120,7 @@ impl Net {
             timing: MacTiming::new(rate, range_m, c, ta_s),
             range_m,
             pos: pos.to_vec(),
+            vel: vec![[0.0; 3]; n],
             macs: (0..n).map(|i| mac::build(cfg, i as NodeId)).collect(),
             rngs: (0..n).map(|i| stream_rng(seed, i as u64, Purpose::MacBackoff)).collect(),
             queue: BTreeMap::new(),
@@ -122,6 +132,7 @@ impl Net {
             delivered: Vec::new(),
             done: Vec::new(),
             fired: Vec::new(),
+            armed: Vec::new(),
             arrivals: vec![Vec::new(); n],
             tx_until: vec![0; n],
             lose: Box::new(|_, _, _| false),
@@ -135,6 +146,31 @@ impl Net {
     pub fn on_line(kind: MacKind, rate: f64, range_m: f64, ta_s: f64, xs: &[f64], seed: u64) -> Net {
         let pos: Vec<[f64; 3]> = xs.iter().map(|&x| [x, 0.0, 0.0]).collect();
         Net::new(&cfg(kind), rate, range_m, 1500.0, ta_s, &pos, seed)
+    }
+
+    /// Give the nodes velocities (m/s), from time 0 on.
+    pub fn moving(mut self, vel: &[[f64; 3]]) -> Net {
+        assert_eq!(vel.len(), self.pos.len());
+        self.vel = vel.to_vec();
+        self
+    }
+
+    /// Position of `n` at `t_ns`, m.
+    pub fn pos_at(&self, n: NodeId, t_ns: u64) -> [f64; 3] {
+        let (p, v) = (self.pos[n as usize], self.vel[n as usize]);
+        let t = t_ns as f64 * 1e-9;
+        [p[0] + v[0] * t, p[1] + v[1] * t, p[2] + v[2] * t]
+    }
+
+    /// Arrival intervals `[start, end)` in ns of every frame at every
+    /// node, as (tx index, receiver, start, end).
+    pub fn arrivals(&self) -> Vec<(usize, NodeId, u64, u64)> {
+        let mut v = Vec::new();
+        for (r, a) in self.arrivals.iter().enumerate() {
+            v.extend(a.iter().map(|&(s, e, i)| (i, r as NodeId, s, e)));
+        }
+        v.sort();
+        v
     }
 
     /// Drop every reception for which `rule(frame, receiver, time)` holds.
@@ -217,8 +253,13 @@ impl Net {
 
     fn input(&mut self, n: NodeId, input: MacInput) {
         let mut out = Vec::new();
-        let ctx =
-            MacCtx { now: SimTime(self.now), me: n, pos: self.pos[n as usize], vel: [0.0; 3], timing: &self.timing };
+        let ctx = MacCtx {
+            now: SimTime(self.now),
+            me: n,
+            pos: self.pos_at(n, self.now),
+            vel: self.vel[n as usize],
+            timing: &self.timing,
+        };
         self.macs[n as usize].handle(&ctx, input, &mut self.rngs[n as usize], &mut out);
         for a in out {
             self.apply(n, a);
@@ -242,25 +283,45 @@ impl Net {
                 );
                 f.src = n;
                 f.stamp_ns = now;
-                f.pos = self.pos[n as usize].map(|x| x as f32);
-                f.vel = [0.0; 3];
+                f.pos = self.pos_at(n, now).map(|x| x as f32);
+                f.vel = self.vel[n as usize].map(|x| x as f32);
                 let air = self.timing.airtime(f.bits()).as_nanos();
                 self.tx_until[n as usize] = now + air;
                 let idx = self.txs.len();
                 self.txs.push(TxRec { t: now, node: n, end: now + air, frame: f });
                 self.schedule(now + air, Ev::TxDone(n));
+                let c = self.timing.sound_speed_mps;
                 for r in 0..self.pos.len() as NodeId {
-                    let d = self.distance(n, r);
-                    if r == n || d > self.range_m {
+                    if r == n {
                         continue;
                     }
-                    let start = now + self.timing.delay(d).as_nanos();
-                    self.arrivals[r as usize].push((start, start + air, idx));
-                    self.schedule(start + air, Ev::RxEnd { rx: r, tx: idx });
+                    let (start, end) = if self.vel[n as usize] == [0.0; 3] && self.vel[r as usize] == [0.0; 3] {
+                        let d = self.distance(n, r);
+                        if d > self.range_m {
+                            continue;
+                        }
+                        let start = now + self.timing.delay(d).as_nanos();
+                        (start, start + air)
+                    } else {
+                        let (first, last) = mauv::acoustic::arrival_delays_s(
+                            self.pos_at(n, now),
+                            self.pos_at(n, now + air),
+                            air as f64 * 1e-9,
+                            |t| self.pos_at(r, now + ns(t)),
+                            c,
+                        );
+                        if c * first > self.range_m {
+                            continue;
+                        }
+                        (now + ns(first), now + air + ns(last))
+                    };
+                    self.arrivals[r as usize].push((start, end, idx));
+                    self.schedule(end, Ev::RxEnd { rx: r, tx: idx });
                 }
             }
             MacAction::SetTimer(k, at) => {
                 assert!(at.as_nanos() >= now, "node {n} set {k:?} in the past");
+                self.armed.push((now, n, k, at.as_nanos()));
                 self.seq += 1;
                 let s = self.seq;
                 self.queue.insert((at.as_nanos(), s), Ev::Timer(n, k, s));

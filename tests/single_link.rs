@@ -95,7 +95,9 @@ fn frame_sizes_follow_from_fields() {
     // Common header 39 B + fields + CRC 2 B (see mac::frame).
     assert_eq!(b.rts, 8 * (39 + 8 + 2));
     assert_eq!(b.cts, 8 * (39 + 17 + 2));
-    assert_eq!(b.bts, 8 * (39 + 8 + 2));
+    // The BTS carries origin and final destination (2 + 2 B) and the
+    // reservation end (8 B): `network.frame_bits` counts what it carries.
+    assert_eq!(b.bts, 8 * (39 + 12 + 2));
     assert_eq!(b.ack, 8 * (39 + 5 + 2));
     assert_eq!(b.data, 8 * (39 + 16 + 2) + PAYLOAD);
     // The linear protocol sends direct exchanges as the contending one

@@ -71,7 +71,9 @@ fn dead_reckoning_drifts_by_current_times_age() {
     let path = line_scenario(&dir);
     let water = team(&load(&path, &["localization.rbf_compensation=false"]));
     let ground = team(&load(&path, &["localization.rbf_compensation=false", "localization.report_velocity=ground"]));
-    let settled = |r: &&mauv::output::formation::LocRow| r.t_s > 40.0;
+    // After the formation has settled (its speed and heading transients,
+    // which ground-velocity dead reckoning cannot follow, last past 40 s).
+    let settled = |r: &&mauv::output::formation::LocRow| r.t_s > 60.0;
     let mut n = 0;
     for r in water.loc_rows.iter().filter(settled) {
         // Straight and level at constant speed: truth − prediction is the

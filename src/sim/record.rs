@@ -136,14 +136,24 @@ impl Recorder {
         }
     }
 
-    /// A packet reaches its final destination `node`.
-    pub fn deliver(&mut self, now: SimTime, node: NodeId, origin: NodeId, seq: u16, bits: u32, latency: SimDuration) {
+    /// Packet `puid` reaches its final destination `node`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn deliver(
+        &mut self,
+        now: SimTime,
+        node: NodeId,
+        puid: u64,
+        origin: NodeId,
+        seq: u16,
+        bits: u32,
+        latency: SimDuration,
+    ) {
         self.digest.record(4, now).u32(node).u32(origin).u32(seq as u32).u64(latency.as_nanos());
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();
             let lat = SimTime::from_nanos(latency.as_nanos());
-            let _ = write!(self.line, "r {now} _{node}_ AGT --- o={origin} seq={seq} DATA {bits} lat={lat}");
+            let _ = write!(self.line, "r {now} _{node}_ AGT --- p{puid} DATA {bits} o={origin} seq={seq} lat={lat}");
             self.emit();
         }
     }

@@ -462,7 +462,7 @@ impl Network {
                     b.delivered += 1;
                     b.delivered_bits += payload_bits as u64;
                 }
-                self.rec.deliver(now, n, origin, seq, payload_bits, lat);
+                self.rec.deliver(now, n, uid, origin, seq, payload_bits, lat);
             }
             MacAction::Done { uid, fate } => {
                 self.ledger.done(uid, fate);
