@@ -282,7 +282,14 @@ fn nodes_released_by_one_reservation_draw_their_own_backoffs() {
     // own stream — not a common start.
     let mut cfg = cfg(MacKind::Contending);
     cfg.defer_cw_slots = 8;
-    let pos = [[0.0, 0.0, 0.0], [1000.0, 0.0, 0.0], [2200.0, 0.0, 0.0], [2100.0, 300.0, 0.0], [2150.0, -300.0, 0.0], [2300.0, 200.0, 0.0]];
+    let pos = [
+        [0.0, 0.0, 0.0],
+        [1000.0, 0.0, 0.0],
+        [2200.0, 0.0, 0.0],
+        [2100.0, 300.0, 0.0],
+        [2150.0, -300.0, 0.0],
+        [2300.0, 200.0, 0.0],
+    ];
     let seed = 7;
     let mut net = Net::new(&cfg, RATE, RANGE, C, 0.0, &pos, seed);
     net.packet(0, 0, 1, 1024, &[]);
@@ -294,9 +301,8 @@ fn nodes_released_by_one_reservation_draw_their_own_backoffs() {
     }
     net.run_until(ns(200.0));
     let slot = x.rts + x.g;
-    let draws: Vec<u64> = (2..6u64)
-        .map(|w| stream_rng(seed, w, Purpose::MacBackoff).random_range(0..8u32) as u64)
-        .collect();
+    let draws: Vec<u64> =
+        (2..6u64).map(|w| stream_rng(seed, w, Purpose::MacBackoff).random_range(0..8u32) as u64).collect();
     assert!(draws.windows(2).any(|p| p[0] != p[1]), "the seed gives distinct draws: {draws:?}");
     for (i, w) in (2..6).enumerate() {
         // At the end each node arms its backoff for its own draw (a draw

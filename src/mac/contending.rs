@@ -54,9 +54,12 @@
 //! deferring node answers no RTS, nor does a node busy in another
 //! exchange; a fresh RTS from the source a destination is serving
 //! supersedes that exchange. A
-//! packet that a deferral held back draws a backoff from the window at its
-//! end. A node keeps deferrals heard during its own exchange for its next
-//! contention (only the BTS of its own exchange is reset).
+//! packet that a deferral held back draws a backoff at its end, `b` RTS
+//! slots with `b` uniform in `[0, W − 1]` from the node's own stream, `W =
+//! max(defer_cw_slots, retry window)`; the destination keeps its own
+//! exchange's reservation for its own packets until `t_end`, as its
+//! neighbours do. A node keeps deferrals heard during its own exchange for
+//! its next contention (only the BTS of its own exchange is reset).
 //!
 //! # Saturated single link
 //! The cycle from one RTS to the next is

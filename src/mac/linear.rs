@@ -57,11 +57,17 @@
 //!   only its own record, no D record, reservation 0; S reads an
 //!   aggregate without D's record as the destination's failure;
 //! - R without the DATA, or D without it, forgets the exchange silently;
-//! - S without any CTS (the relay is silent) counts a failure and
-//!   *reselects*: the next attempt uses the next candidate of
-//!   `Packet::relays` (cyclically); after an overtime report or a missing
-//!   ACK it counts a failure and resends through the same relay.
+//! - every failed attempt through a relay (no CTS at all: the relay is
+//!   silent; an overtime report: the destination is; a missing ACK)
+//!   counts against that relay: after `mac.relay_attempts` failed
+//!   attempts the source moves to the next candidate of `Packet::relays`
+//!   (best first, see `net::topology::rank_relays`), and when every
+//!   candidate has failed it sends its remaining attempts direct, as a
+//!   contending exchange — a packet never retries one relay forever.
 //!   Backoff and retry limit as in `contending`.
+//! - a node that overhears the first hop of a relayed exchange whose
+//!   final destination it is holds its own packets back until the
+//!   forwarded RTS is due, so that it is free to answer it.
 //!
 //! The relay forwards only towards the final destination (one relay per
 //! exchange; no chains of relays). Deferral as in `contending` (RTS →
