@@ -35,7 +35,7 @@ mod types;
 pub use ledger::{Fate, Ledger, Totals};
 pub use power::PowerCtl;
 pub use stats::template_frame_bits;
-pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, TrafficSource};
+pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, LostFrame, NetworkSetup, TrafficSource};
 
 use rand::RngExt;
 
@@ -192,6 +192,9 @@ pub struct Network {
     per_brackets: Vec<crate::phy::PerBrackets>,
     /// Frames decoded since the owner last drained them (when collected).
     heard: Option<Vec<Heard>>,
+    /// Frames lost at a receiver since the owner last drained them (when
+    /// collected).
+    lost: Option<Vec<LostFrame>>,
     /// Emptied action buffers, reused by the MAC calls.
     action_pool: Vec<Vec<MacAction>>,
     /// Emptied arrival trains, reused by the transmissions.
@@ -280,6 +283,7 @@ impl Network {
             link_memo: vec![Vec::new(); n],
             per_brackets: Vec::new(),
             heard: None,
+            lost: None,
             action_pool: Vec::new(),
             train_pool: Vec::new(),
             train_scratch: Vec::new(),
@@ -359,6 +363,19 @@ impl Network {
                 && s.frame.packet == uid
                 && s.train[s.next as usize..].iter().any(|&(_, _, r)| r == node)
         })
+    }
+
+    /// Start collecting the frames lost at each receiver (see
+    /// [`Network::drain_lost`]).
+    pub fn collect_lost(&mut self) {
+        self.lost.get_or_insert_with(Vec::new);
+    }
+
+    /// Frames lost at a receiver in range since the last call, in order
+    /// (what each node observed of each neighbour's frames that it could
+    /// not decode).
+    pub fn drain_lost(&mut self) -> Vec<LostFrame> {
+        self.lost.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
     /// Frames decoded since the last call, in order of reception.

@@ -4,7 +4,7 @@
 
 use rand::RngExt;
 
-use super::{call_mac, distance, Event, Heard, LinkMemo, Network, TxSlot};
+use super::{call_mac, distance, Event, Heard, LinkMemo, LostFrame, Network, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
@@ -251,6 +251,10 @@ impl Network {
             RxOutcome::Lost(r) => {
                 self.stats.losses[r.index()] += 1;
                 self.bin_of(now).lost[r.index()] += 1;
+                if let Some(l) = self.lost.as_mut() {
+                    let f = &self.txs[tx as usize].as_ref().expect("live tx").frame;
+                    l.push(LostFrame { at: now, rx, src: f.src, kind: f.kind, reason: r });
+                }
             }
         }
         self.release(tx);

@@ -120,6 +120,22 @@ pub struct Heard {
     pub hops: Vec<HopInfo>,
 }
 
+/// A frame that reached a node's receiver and was lost there, as the
+/// receiver observes it (per-neighbour loss statistics: DESIGN.md §7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LostFrame {
+    /// When the arrival ended.
+    pub at: SimTime,
+    /// The receiving node.
+    pub rx: NodeId,
+    /// The transmitting node.
+    pub src: NodeId,
+    /// Frame type.
+    pub kind: FrameKind,
+    /// Why it was lost (collision, bit errors, half-duplex, below threshold).
+    pub reason: crate::phy::LossReason,
+}
+
 /// Static description the network is built from.
 pub struct NetworkSetup<'a> {
     /// Modem of every node.
