@@ -118,7 +118,7 @@ impl Ledger {
     /// [`Ledger::deliver`], telling for a new unit whether it is the
     /// packet's first delivered unit (`Some(true)`).
     pub fn deliver_unit(&mut self, uid: u64, node: NodeId) -> Option<bool> {
-        let Some(r) = self.recs.get_mut(uid as usize) else { return None };
+        let r = self.recs.get_mut(uid as usize)?;
         if r.dst == BROADCAST {
             let units = self.bcast.get_mut(&uid)?;
             match units.iter_mut().find(|u| u.0 == node) {
