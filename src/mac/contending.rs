@@ -54,9 +54,12 @@
 //! deferring node answers no RTS, nor does a node busy in another
 //! exchange; a fresh RTS from the source a destination is serving
 //! supersedes that exchange. A
-//! packet that a deferral held back draws a backoff from the window at its
-//! end. A node keeps deferrals heard during its own exchange for its next
-//! contention (only the BTS of its own exchange is reset).
+//! packet that a deferral held back draws a backoff at its end, `b` RTS
+//! slots with `b` uniform in `[0, W − 1]` from the node's own stream, `W =
+//! max(defer_cw_slots, retry window)`; the destination keeps its own
+//! exchange's reservation for its own packets until `t_end`, as its
+//! neighbours do. A node keeps deferrals heard during its own exchange for
+//! its next contention (only the BTS of its own exchange is reset).
 //!
 //! # Saturated single link
 //! The cycle from one RTS to the next is
@@ -103,10 +106,10 @@ mod tests {
     #[test]
     fn closed_form_by_hand() {
         // 4096 bit/s: RTS 392 b = 0.095703125 s, CTS 464 b = 0.11328125 s,
-        // BTS 392 b, DATA 1480 b = 0.361328125 s, ACK 368 b = 0.08984375 s;
+        // BTS 424 b = 0.103515625 s, DATA 1480 b = 0.361328125 s, ACK 368 b = 0.08984375 s;
         // Pmax = 1500 m / 1500 m/s = 1 s; τ = 0.5 s.
         let t = MacTiming::new(4096.0, 1500.0, 1500.0, 0.0);
-        let c = 95_703_125 + 113_281_250 + 95_703_125 + 361_328_125 + 89_843_750 + 3 * 1_000_000_000 + 500_000_000;
+        let c = 95_703_125 + 113_281_250 + 103_515_625 + 361_328_125 + 89_843_750 + 3 * 1_000_000_000 + 500_000_000;
         assert_eq!(saturated_cycle(&t, 1024, 750.0).as_nanos(), c);
         assert!((saturated_utilization(&t, 1024, 750.0) - 361_328_125.0 / c as f64).abs() < 1e-15);
     }

@@ -57,11 +57,17 @@
 //!   only its own record, no D record, reservation 0; S reads an
 //!   aggregate without D's record as the destination's failure;
 //! - R without the DATA, or D without it, forgets the exchange silently;
-//! - S without any CTS (the relay is silent) counts a failure and
-//!   *reselects*: the next attempt uses the next candidate of
-//!   `Packet::relays` (cyclically); after an overtime report or a missing
-//!   ACK it counts a failure and resends through the same relay.
+//! - every failed attempt through a relay (no CTS at all: the relay is
+//!   silent; an overtime report: the destination is; a missing ACK)
+//!   counts against that relay: after `mac.relay_attempts` failed
+//!   attempts the source moves to the next candidate of `Packet::relays`
+//!   (best first, see `net::topology::rank_relays`), and when every
+//!   candidate has failed it sends its remaining attempts direct, as a
+//!   contending exchange — a packet never retries one relay forever.
 //!   Backoff and retry limit as in `contending`.
+//! - a node that overhears the first hop of a relayed exchange whose
+//!   final destination it is holds its own packets back until the
+//!   forwarded RTS is due, so that it is free to answer it.
 //!
 //! The relay forwards only towards the final destination (one relay per
 //! exchange; no chains of relays). Deferral as in `contending` (RTS →
@@ -138,9 +144,9 @@ mod tests {
             + 7 * 1_000_000_000
             + 500_000_000;
         assert_eq!(saturated_cycle(&t, 1024, true, 750.0).as_nanos(), relayed);
-        // Direct = contending: bare CTS 464 b = 0.11328125 s, BTS 392 b,
+        // Direct = contending: bare CTS 464 b = 0.11328125 s, BTS 424 b,
         // bare ACK 368 b = 0.08984375 s.
-        let direct = 95_703_125 + 113_281_250 + 95_703_125 + 361_328_125 + 89_843_750 + 3_000_000_000 + 200_000_000;
+        let direct = 95_703_125 + 113_281_250 + 103_515_625 + 361_328_125 + 89_843_750 + 3_000_000_000 + 200_000_000;
         assert_eq!(saturated_cycle(&t, 1024, false, 300.0).as_nanos(), direct);
         let u = saturated_utilization(&t, 1024, true, 750.0);
         assert!((u - 361_328_125.0 / relayed as f64).abs() < 1e-15);

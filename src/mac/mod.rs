@@ -145,6 +145,8 @@ pub enum MacAction {
     /// first time: hand the packet `uid` (from `origin`, created at
     /// `created`) to the layer above.
     Deliver {
+        /// The packet's ledger id (from the DATA frame's `packet`).
+        uid: u64,
         /// Originator.
         origin: NodeId,
         /// Originator's sequence number.
@@ -224,9 +226,23 @@ pub struct MacConfig {
     /// `cw_min_slots`).
     #[serde(default = "default_cw_max")]
     pub cw_max_slots: u32,
+    /// Handshake protocols: the window, in backoff slots, from which a
+    /// packet held back by a deferral (or by its node's part in another
+    /// node's exchange) draws its backoff when the hold ends — or the
+    /// retry window when that is wider. Every node that deferred on one
+    /// reservation wakes at its end, so this window is what keeps them
+    /// apart: with `W` slots two of them start together with probability
+    /// `1/W`.
+    #[serde(default = "default_defer_cw")]
+    pub defer_cw_slots: u32,
     /// Transmit queue capacity, packets.
     #[serde(default = "default_queue")]
     pub queue_limit: usize,
+    /// Linear protocol: failed attempts a packet makes through one relay
+    /// candidate before it tries the next one; when every candidate has
+    /// failed, the packet's remaining attempts go direct.
+    #[serde(default = "default_relay_attempts")]
+    pub relay_attempts: u32,
 }
 
 /// Most retransmissions a scenario may ask for (each multiplies a
@@ -244,6 +260,12 @@ fn default_cw_min() -> u32 {
 }
 fn default_cw_max() -> u32 {
     64
+}
+fn default_defer_cw() -> u32 {
+    4
+}
+fn default_relay_attempts() -> u32 {
+    2
 }
 fn default_queue() -> usize {
     64
@@ -277,6 +299,12 @@ impl MacConfig {
                 ),
             )
             .related("cw_max_slots"));
+        }
+        if self.defer_cw_slots == 0 {
+            return Err(FieldError::new("defer_cw_slots", "expected at least 1 slot"));
+        }
+        if self.relay_attempts == 0 {
+            return Err(FieldError::new("relay_attempts", "expected at least 1 attempt"));
         }
         if self.queue_limit == 0 {
             return Err(FieldError::new("queue_limit", "expected room for at least 1 packet"));

@@ -22,7 +22,9 @@
 //!   still runs (and times out), its frames reach nobody, and it is left
 //!   out of every audience.
 
+mod ledger;
 mod power;
+mod relays;
 mod stats;
 #[cfg(test)]
 mod tests;
@@ -30,9 +32,10 @@ mod traffic;
 mod transmit;
 mod types;
 
+pub use ledger::{Fate, Ledger, Totals};
 pub use power::PowerCtl;
 pub use stats::template_frame_bits;
-pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, TrafficSource};
+pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, LostFrame, NetworkSetup, TrafficSource};
 
 use rand::RngExt;
 
@@ -75,8 +78,6 @@ struct NetNode {
     tx_time: SimDuration,
     /// Time spent decoding detected frames (receive energy is charged for it).
     rx_time: SimDuration,
-    /// (final destination, seq) of the last DATA this node originated.
-    last_data: Option<u64>,
     /// The order of this node's last arrival train (see
     /// `transmit::sort_train`): static senders repeat it.
     train_order: Vec<u32>,
@@ -170,6 +171,8 @@ pub struct Network {
     saturated_of_node: Vec<Option<u32>>,
     data_header_bits: u32,
     stats: Stats,
+    /// One fate per packet.
+    ledger: Ledger,
     bins: Vec<Bin>,
     bin: SimDuration,
     /// The bin counted last: `[start, end)` in ns and its index.
@@ -189,6 +192,9 @@ pub struct Network {
     per_brackets: Vec<crate::phy::PerBrackets>,
     /// Frames decoded since the owner last drained them (when collected).
     heard: Option<Vec<Heard>>,
+    /// Frames lost at a receiver since the owner last drained them (when
+    /// collected).
+    lost: Option<Vec<LostFrame>>,
     /// Emptied action buffers, reused by the MAC calls.
     action_pool: Vec<Vec<MacAction>>,
     /// Emptied arrival trains, reused by the transmissions.
@@ -197,6 +203,8 @@ pub struct Network {
     train_scratch: Vec<(SimTime, u64, NodeId)>,
     /// Scratch list of nodes in range (traffic to a random neighbour).
     in_range: Vec<NodeId>,
+    /// What each node knows for choosing relays (linear MAC only).
+    relay_view: relays::RelayView,
 }
 
 /// Populations above this use the spatial grid to cull receivers (when
@@ -231,10 +239,10 @@ impl Network {
                 tx_energy_j: 0.0,
                 tx_time: SimDuration::ZERO,
                 rx_time: SimDuration::ZERO,
-                last_data: None,
                 train_order: Vec::new(),
             });
         }
+        let relay_view = relays::RelayView::new(n, setup.mac_kind == MacKind::Linear, setup.topology.is_some());
         let nbins = (setup.end.as_nanos() / setup.bin.as_nanos().max(1) + 1) as usize;
         let mut saturated_of_node = vec![None; n];
         for (i, s) in setup.sources.iter().enumerate() {
@@ -261,6 +269,7 @@ impl Network {
             saturated_of_node,
             data_header_bits: Frame::new(FrameKind::Data, 0, 1).header_bits(),
             stats: Stats::default(),
+            ledger: Ledger::default(),
             bins: vec![Bin::default(); nbins],
             bin: setup.bin,
             bin_at: (1, 0, 0),
@@ -274,10 +283,12 @@ impl Network {
             link_memo: vec![Vec::new(); n],
             per_brackets: Vec::new(),
             heard: None,
+            lost: None,
             action_pool: Vec::new(),
             train_pool: Vec::new(),
             train_scratch: Vec::new(),
             in_range: Vec::new(),
+            relay_view,
         };
         let pos: Vec<[f64; 3]> = net.place.iter().map(|x| x.kin.pos).collect();
         let cell_m = setup.modem.max_range_m + GRID_SLACK_M;
@@ -330,6 +341,41 @@ impl Network {
     /// Start collecting the frames every node decodes (see [`Network::drain_heard`]).
     pub fn collect_heard(&mut self) {
         self.heard.get_or_insert_with(Vec::new);
+    }
+
+    /// The fate of packet `uid` so far (at final receiver `node` for a
+    /// broadcast; for unicast `node` must be its destination): see
+    /// [`Fate`]. `None` for an unknown packet or a node that is no final
+    /// receiver of it.
+    pub fn fate(&self, uid: u64, node: NodeId) -> Option<Fate> {
+        self.ledger.fate(uid, node, |r| self.data_in_water(uid, r))
+    }
+
+    /// The ledger's totals now (see [`Ledger::totals`]).
+    pub fn ledger_totals(&self) -> Totals {
+        self.ledger.totals(|uid, r| self.data_in_water(uid, r))
+    }
+
+    /// Is a DATA frame of packet `uid` still arriving at `node`?
+    fn data_in_water(&self, uid: u64, node: NodeId) -> bool {
+        self.txs.iter().flatten().any(|s| {
+            s.frame.kind == FrameKind::Data
+                && s.frame.packet == uid
+                && s.train[s.next as usize..].iter().any(|&(_, _, r)| r == node)
+        })
+    }
+
+    /// Start collecting the frames lost at each receiver (see
+    /// [`Network::drain_lost`]).
+    pub fn collect_lost(&mut self) {
+        self.lost.get_or_insert_with(Vec::new);
+    }
+
+    /// Frames lost at a receiver in range since the last call, in order
+    /// (what each node observed of each neighbour's frames that it could
+    /// not decode).
+    pub fn drain_lost(&mut self) -> Vec<LostFrame> {
+        self.lost.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
     /// Frames decoded since the last call, in order of reception.
@@ -418,21 +464,28 @@ impl Network {
             MacAction::CancelTimer(kind) => {
                 self.queue.cancel_timer(&(n as u64 * TIMER_KINDS + kind as u64));
             }
-            MacAction::Deliver { origin, seq, created, payload_bits } => {
+            MacAction::Deliver { uid, origin, seq, created, payload_bits } => {
                 let lat = now.saturating_since(created);
-                self.stats.delivered += 1;
-                self.stats.delivered_bits += payload_bits as u64;
-                self.stats.delivered_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
-                self.stats.latency_sum_s += lat.as_secs_f64();
-                let b = self.bin_of(now);
-                b.delivered += 1;
-                b.delivered_bits += payload_bits as u64;
-                self.rec.deliver(now, n, origin, seq, payload_bits, lat);
+                // The ledger counts each (packet, final receiver) once.
+                if let Some(first) = self.ledger.deliver_unit(uid, n) {
+                    self.stats.delivered += 1;
+                    self.stats.delivered_bits += payload_bits as u64;
+                    if first {
+                        // Channel time carrying a delivered DATA, once per packet.
+                        self.stats.delivered_airtime += self.timing.airtime(self.data_header_bits + payload_bits);
+                    }
+                    self.stats.latency_sum_s += lat.as_secs_f64();
+                    let b = self.bin_of(now);
+                    b.delivered += 1;
+                    b.delivered_bits += payload_bits as u64;
+                }
+                self.rec.deliver(now, n, uid, origin, seq, payload_bits, lat);
             }
             MacAction::Done { uid, fate } => {
-                self.stats.count_fate(fate);
+                self.ledger.done(uid, fate);
+                self.relay_view.done(n, fate);
                 self.rec.done(now, n, uid, fate);
-                self.packet_done(now, n, fate);
+                self.packet_done(now, n, uid, fate);
             }
         }
     }

@@ -4,7 +4,7 @@
 
 use rand::RngExt;
 
-use super::{call_mac, distance, Event, Heard, LinkMemo, Network, TxSlot};
+use super::{call_mac, distance, Event, Heard, LinkMemo, LostFrame, Network, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
@@ -63,13 +63,12 @@ impl Network {
         let uid = self.next_uid;
         self.next_uid += 1;
         self.rec.tx(now, n, uid, &f, bits, level);
-        if f.kind == FrameKind::Data {
+        if f.kind == FrameKind::Rts && f.origin == n {
+            self.relay_view.attempt(n, &f);
+        }
+        if f.kind == FrameKind::Data && f.origin == n {
             // Count each packet once, not its retransmissions.
-            let key = Some(((f.final_dst as u64) << 16) | f.seq as u64);
-            if f.origin == n && self.nodes[n as usize].last_data != key {
-                self.nodes[n as usize].last_data = key;
-                self.stats.data_sent += 1;
-            }
+            self.stats.data_sent += self.ledger.data_sent(f.packet) as u64;
         }
         self.stats.count_frame(f.kind, bits);
         self.stats.tx_power_time += power_w * airtime.as_secs_f64();
@@ -86,6 +85,9 @@ impl Network {
             node.rx.transmit(now, now + airtime);
         }
         let c = self.timing.sound_speed_mps;
+        // The last bit leaves from where the sender is then (DESIGN §3).
+        let p_s_end = kin.pos_at(now + airtime);
+        let sender_moves = kin.vel != [0.0; 3];
         let mut pending = 1u32;
         let dst = f.dst;
         let mut dst_reached = false;
@@ -125,8 +127,23 @@ impl Network {
             let (delay, gain) = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
             let signal = self.budget.rx_power_gain(level, gain);
             let start = now + delay;
-            self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
-            train.push((start + airtime, k as u64, r));
+            let end = if sender_moves || rk.vel != [0.0; 3] {
+                // First and last bit each from its own solve: motion
+                // compresses or stretches the arrival.
+                let tau_end = if rk.vel == [0.0; 3] {
+                    distance(p_s_end, rk.pos) / c
+                } else {
+                    let t_end = now + airtime;
+                    propagation_delay_s(p_s_end, |t| rk.pos_at(t_end + SimDuration::from_secs_f64(t)), c)
+                };
+                let end = now + airtime + SimDuration::from_secs_f64_trusted(tau_end);
+                self.nodes[r as usize].rx.announce_after_own(n, slot_id as u64, signal, start, end);
+                end
+            } else {
+                self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
+                start + airtime
+            };
+            train.push((end, k as u64, r));
             self.stats.audience += 1;
             self.stats.in_flight += 1;
             pending += 1;
@@ -202,6 +219,7 @@ impl Network {
                 self.bin_of(now).received += 1;
                 // The frame is borrowed from its slot, not cloned.
                 let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
+                self.relay_view.heard(rx, frame);
                 if let Some(h) = self.heard.as_mut() {
                     h.push(Heard {
                         at: now,
@@ -233,6 +251,10 @@ impl Network {
             RxOutcome::Lost(r) => {
                 self.stats.losses[r.index()] += 1;
                 self.bin_of(now).lost[r.index()] += 1;
+                if let Some(l) = self.lost.as_mut() {
+                    let f = &self.txs[tx as usize].as_ref().expect("live tx").frame;
+                    l.push(LostFrame { at: now, rx, src: f.src, kind: f.kind, reason: r });
+                }
             }
         }
         self.release(tx);
