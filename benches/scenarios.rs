@@ -23,7 +23,7 @@ fn s(v: &[&str]) -> Vec<String> {
 fn scenarios(c: &mut Criterion) {
     let mut g = c.benchmark_group("scenarios");
     g.sample_size(10);
-    g.bench_function("quickstart_600s", |b| b.iter(|| black_box(run("quickstart.ron", &[]))));
+    g.bench_function("network_basics_600s", |b| b.iter(|| black_box(run("network_basics.ron", &[]))));
     g.bench_function("aloha_validation_G1_20000s", |b| {
         b.iter(|| black_box(run("aloha_validation.ron", &s(&["traffic.offered_load=1.0"]))))
     });

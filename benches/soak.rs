@@ -39,7 +39,7 @@ fn main() {
             ));
         }
         cases.push((
-            "quickstart.ron",
+            "network_basics.ron",
             vec![
                 format!("mac.kind={mac}"),
                 "traffic.rate_hz=0.1".into(),

@@ -20,6 +20,7 @@
 //! - [`sim`]: the co-simulator that wires everything to one event queue.
 //! - [`output`]: summary, trace, time series, plots.
 //! - [`sweep`]: seeds × parameters runner, shards, merge.
+//! - [`verify`]: golden files of digests and figures (`mauv verify`).
 
 pub mod acoustic;
 pub mod error;
@@ -34,5 +35,6 @@ pub mod scenario;
 pub mod sim;
 pub mod sweep;
 pub mod vehicle;
+pub mod verify;
 
 pub use error::{Error, FieldError};

@@ -32,6 +32,32 @@ enum Command {
         /// No progress bar and no summary line.
         #[arg(long)]
         quiet: bool,
+        /// Fail (exit 1) unless the run's digest is HEX (64 hex digits).
+        #[arg(long, value_name = "HEX")]
+        expect_digest: Option<String>,
+    },
+    /// Write view.html, the playback page, for the run in OUT_DIR (from the
+    /// files that run wrote; with its compared run if OUT_DIR/compare/
+    /// holds one).
+    View {
+        /// Output directory of a `mauv run`.
+        dir: PathBuf,
+        /// Write the page here instead of OUT_DIR/view.html.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run every entry of a golden file (scenario, overrides, seed, digest,
+    /// figures) on all cores and report what changed; exit 1 on any
+    /// mismatch.
+    Verify {
+        /// Golden file (.ron).
+        golden: PathBuf,
+        /// Rewrite the file with the new digests and figures.
+        #[arg(long)]
+        bless: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
     },
     /// Run a sweep (parameters × seeds) on all cores; resumable.
     Sweep {
@@ -118,7 +144,15 @@ enum Command {
 
 fn run(cmd: Command) -> Result<(), mauv::Error> {
     match cmd {
-        Command::Run { scenario, out, seed, set, quiet } if mauv::scenario::is_sweep_file(&scenario)? => {
+        Command::Run { scenario, out, seed, set, quiet, expect_digest }
+            if mauv::scenario::is_sweep_file(&scenario)? =>
+        {
+            if expect_digest.is_some() {
+                return Err(mauv::Error::Input(format!(
+                    "{}: a sweep has no single digest; --expect-digest does not apply (use mauv verify)",
+                    scenario.display()
+                )));
+            }
             if seed.is_some() {
                 return Err(mauv::Error::Input(format!(
                     "{}: a sweep has its own seeds; --seed does not apply",
@@ -136,42 +170,61 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
             }
             Ok(())
         }
-        Command::Run { scenario, out, seed, set, quiet } => {
+        Command::Run { scenario, out, seed, set, quiet, expect_digest } => {
+            let want = expect_digest.map(|d| parse_digest(&d)).transpose()?;
+            let started = std::time::Instant::now();
             let opts = mauv::sim::RunOptions { out: out.clone(), seed, sets: set, quiet };
-            let s = mauv::sim::run_file(&scenario, &opts)?;
+            let r = mauv::sim::run_file(&scenario, &opts)?;
             if !quiet {
-                let n = &s.network;
-                println!(
-                    "{}: {} s simulated in {:.3} s wall, {} events; delivered {}/{} packets ({:.1} %), {:.1} bit/s; digest {}",
-                    s.scenario,
-                    s.sim_time_s,
-                    s.wall_time_s,
-                    s.events,
-                    n.data_delivered,
-                    n.packets_generated,
-                    100.0 * n.delivery_ratio,
-                    n.throughput_bps,
-                    s.digest
-                );
-                let (f, l) = (&s.formation, &s.localization);
-                if let (Some(e), Some(r)) = (l.mean_error_m, f.mean_region_error_m) {
-                    let cmp = s.comparison.as_ref().map_or(String::new(), |c| {
-                        format!(
-                            " ({} m {}, {:+.1} %)",
-                            c.localization_mean_error_m.map_or("-".into(), |x| format!("{x:.3}")),
-                            c.label,
-                            -c.localization_reduction_pct.unwrap_or(f64::NAN)
-                        )
-                    });
-                    println!(
-                        "  localization error {e:.3} m{cmp}; region error {r:.3} m, in region {:.1} %, shape error {:.3} m, min separation {:.2} m",
-                        100.0 * f.time_in_region_fraction.unwrap_or(f64::NAN),
-                        f.mean_shape_error_m.unwrap_or(f64::NAN),
-                        f.min_separation_m.unwrap_or(f64::NAN)
-                    );
-                }
+                let w = mauv::output::report::Written {
+                    dir: &r.dir,
+                    view: r.view.as_deref(),
+                    plots: r.plots,
+                    wall_s: started.elapsed().as_secs_f64(),
+                };
+                let compared = r.compared.as_ref().map(|(l, s)| (l.as_str(), s));
+                print!("{}", mauv::output::report::run_report(&r.summary, r.label.as_deref(), compared, &w));
             }
+            match want {
+                Some(w) if w != r.summary.digest => Err(mauv::Error::Run(format!(
+                    "digest {} differs from the expected {w} (outputs are in {})",
+                    r.summary.digest,
+                    r.dir.display()
+                ))),
+                Some(_) => {
+                    if !quiet {
+                        println!("  digest as expected");
+                    }
+                    Ok(())
+                }
+                None => Ok(()),
+            }
+        }
+        Command::View { dir, out } => {
+            let p = mauv::output::view::write(&dir, None, out.as_deref())?;
+            let size = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+            println!("wrote {} ({:.1} kB); open it in a web browser", p.display(), size as f64 / 1e3);
             Ok(())
+        }
+        Command::Verify { golden, bless, jobs } => {
+            let report = mauv::verify::verify(&golden, &mauv::verify::VerifyOptions { bless, jobs })?;
+            for e in &report.entries {
+                println!("{}", e.line());
+            }
+            let (n, bad, failed) = (report.entries.len(), report.mismatches(), report.failures());
+            if report.rewritten {
+                println!("{}: {n} entries, {bad} changed; blessed (file rewritten)", golden.display());
+                Ok(())
+            } else if bad == 0 {
+                println!("{}: {n} entries, all as expected", golden.display());
+                Ok(())
+            } else {
+                let hint = if failed > 0 { "" } else { "; if the change is deliberate: mauv verify --bless" };
+                Err(mauv::Error::Run(format!(
+                    "{}: {bad} of {n} entries differ ({failed} failed){hint}",
+                    golden.display()
+                )))
+            }
         }
         Command::Sweep { sweep, out, jobs, shard, quiet } => {
             let shard = match shard {
@@ -232,6 +285,16 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
             mauv::sim::maneuver::run(&opts).map(|report| println!("{report}"))
         }
     }
+}
+
+fn parse_digest(s: &str) -> Result<String, mauv::Error> {
+    let d = s.trim().to_ascii_lowercase();
+    if d.len() != 64 || !d.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Err(mauv::Error::Input(format!(
+            "--expect-digest {s}: expected 64 hex digits (the digest in summary.json)"
+        )));
+    }
+    Ok(d)
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), mauv::Error> {

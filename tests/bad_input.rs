@@ -135,7 +135,7 @@ fn missing_file() {
 
 #[test]
 fn check_accepts_shipped_experiments() {
-    for e in ["quickstart.ron", "aloha_validation.ron"] {
+    for e in ["quickstart.ron", "network_basics.ron", "aloha_validation.ron"] {
         let out = common::mauv(&["check", &format!("experiments/{e}")]);
         assert!(out.status.success(), "{e}: {}", String::from_utf8_lossy(&out.stderr));
         assert!(String::from_utf8_lossy(&out.stdout).contains("ok"));

@@ -17,11 +17,11 @@ fn every_frame_has_one_outcome_at_every_receiver_in_range() {
 fn ledger_holds(mac: &str) {
     let dir = common::tempdir(&format!("conservation-{mac}"));
     let mac_set = format!("mac.kind={mac}");
-    // A busy variant of the quickstart so that collisions and half-duplex
+    // A busy variant of network_basics so that collisions and half-duplex
     // losses happen, plus a far node so that out-of-range losses do too.
     let out = common::mauv(&[
         "run",
-        "experiments/quickstart.ron",
+        "experiments/network_basics.ron",
         "--quiet",
         "--out",
         dir.to_str().unwrap(),

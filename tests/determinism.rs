@@ -9,11 +9,11 @@ fn strip_wall_time(json: &str) -> String {
 }
 
 #[test]
-fn quickstart_twice_is_byte_identical() {
+fn network_run_twice_is_byte_identical() {
     let a = common::tempdir("det-a");
     let b = common::tempdir("det-b");
     let c = common::tempdir("det-c");
-    let q = common::experiment("quickstart.ron");
+    let q = common::experiment("network_basics.ron");
     let q = q.to_str().unwrap();
     for (dir, seed) in [(&a, None), (&b, None), (&c, Some("2"))] {
         let mut args = vec!["run", q, "--quiet", "--out", dir.to_str().unwrap()];
@@ -28,10 +28,9 @@ fn quickstart_twice_is_byte_identical() {
     let sc = fs::read_to_string(c.join("summary.json")).unwrap();
     assert_eq!(strip_wall_time(&sa), strip_wall_time(&sb));
     assert_eq!(fs::read(a.join("trace.tr")).unwrap(), fs::read(b.join("trace.tr")).unwrap());
-    assert_eq!(
-        fs::read(a.join("network_timeseries.csv")).unwrap(),
-        fs::read(b.join("network_timeseries.csv")).unwrap()
-    );
+    for f in ["network_timeseries.csv", "scene.json", "view.html"] {
+        assert_eq!(fs::read(a.join(f)).unwrap(), fs::read(b.join(f)).unwrap(), "{f}");
+    }
     let digest = |s: &str| {
         let v: serde_json::Value = serde_json::from_str(s).unwrap();
         v["digest"].as_str().unwrap().to_string()
@@ -46,9 +45,9 @@ fn quickstart_twice_is_byte_identical() {
 
 #[test]
 fn in_memory_and_cli_runs_agree() {
-    let s = common::simulate(&common::experiment("quickstart.ron"), &[]);
+    let s = common::simulate(&common::experiment("network_basics.ron"), &[]);
     let dir = common::tempdir("det-mem");
-    let out = common::mauv(&["run", "experiments/quickstart.ron", "--quiet", "--out", dir.to_str().unwrap()]);
+    let out = common::mauv(&["run", "experiments/network_basics.ron", "--quiet", "--out", dir.to_str().unwrap()]);
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v["digest"].as_str().unwrap(), s.digest);

@@ -1,19 +1,25 @@
-//! Golden digests: every shipped experiment that runs in seconds has its
-//! digest at the default seed committed in `tests/golden/<name>.digest`.
-//! A change to any result changes the digest and fails this test.
+//! Golden digests: every shipped experiment that runs in seconds has an
+//! entry (scenario, seed, digest and a few summary figures) in
+//! `tests/golden/experiments.ron`, checked with `mauv verify`'s own code.
+//! A change to any result changes a digest and fails this test, naming the
+//! experiment and what changed.
 //!
-//! To accept a deliberate change, re-bless and commit the new files:
+//! To accept a deliberate change, re-bless and commit the file (its diff
+//! shows the figures that moved):
 //!
 //! ```text
-//! MAUV_BLESS=1 cargo test --test golden
+//! MAUV_BLESS=1 cargo test --test golden      # or: mauv verify tests/golden/experiments.ron --bless
 //! ```
 //!
-//! Experiments too long for CI are listed, with a reason, in
-//! `tests/golden/SKIP` (one `file.ron  reason` per line).
+//! Blessing also adds an entry for a new experiment. Experiments too long
+//! for CI are listed, with a reason, in `tests/golden/SKIP` (one
+//! `file.ron  reason` per line).
 
 mod common;
 
 use std::fs;
+
+use mauv::verify::{self, GoldenEntry, VerifyOptions};
 
 fn skipped() -> Vec<String> {
     fs::read_to_string(common::root().join("tests/golden/SKIP"))
@@ -43,28 +49,40 @@ fn experiments() -> Vec<String> {
 #[test]
 fn golden_digests() {
     let bless = std::env::var("MAUV_BLESS").is_ok_and(|v| v == "1");
+    let path = common::root().join("tests/golden/experiments.ron");
+    let mut g = verify::load(&path).expect("the golden file loads");
     let skip = skipped();
-    let mut failures = Vec::new();
+    let mut missing = Vec::new();
     for name in experiments() {
-        if skip.contains(&name) {
+        let rel = format!("../../experiments/{name}");
+        if skip.contains(&name) || g.entries.iter().any(|e| e.scenario == rel && e.set.is_empty()) {
             continue;
         }
-        let stem = name.trim_end_matches(".ron");
-        let golden = common::root().join("tests/golden").join(format!("{stem}.digest"));
-        let s = common::simulate(&common::experiment(&name), &[]);
-        if bless {
-            fs::write(&golden, format!("{}\n", s.digest)).unwrap();
-            continue;
-        }
-        match fs::read_to_string(&golden) {
-            Ok(want) if want.trim() == s.digest => {}
-            Ok(want) => failures.push(format!("{name}: digest {} != golden {}", s.digest, want.trim())),
-            Err(_) => failures.push(format!("{name}: no golden digest at {}", golden.display())),
-        }
+        missing.push(name.clone());
+        g.entries.push(GoldenEntry {
+            name: Some(name.trim_end_matches(".ron").to_string()),
+            scenario: rel,
+            set: Vec::new(),
+            seed: None,
+            digest: String::new(),
+            figures: Default::default(),
+        });
     }
-    assert!(
-        failures.is_empty(),
-        "{}\nIf the change is deliberate, bless it: MAUV_BLESS=1 cargo test --test golden (and commit tests/golden/)",
-        failures.join("\n")
-    );
+    if !bless {
+        assert!(
+            missing.is_empty(),
+            "no golden entry for {missing:?}: add one with MAUV_BLESS=1 cargo test --test golden (or list it in tests/golden/SKIP)"
+        );
+    }
+    let report = verify::verify_entries(&path, &g, &VerifyOptions { bless, jobs: None }).expect("entries load");
+    let lines: Vec<String> = report.entries.iter().map(|e| e.line()).collect();
+    assert_eq!(report.failures(), 0, "{}", lines.join("\n"));
+    if !bless {
+        assert_eq!(
+            report.mismatches(),
+            0,
+            "{}\nIf the change is deliberate, bless it: MAUV_BLESS=1 cargo test --test golden (and commit tests/golden/experiments.ron)",
+            lines.join("\n")
+        );
+    }
 }

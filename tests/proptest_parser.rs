@@ -6,12 +6,12 @@
 use mauv::scenario::{rontree, Scenario, Source};
 use proptest::prelude::*;
 
-const QUICKSTART: &str = include_str!("../experiments/quickstart.ron");
+const NETWORK_BASICS: &str = include_str!("../experiments/network_basics.ron");
 const MODEM: &str = include_str!("../models/modem_4096.ron");
 
-/// The quickstart with its include pasted in (no file system needed).
+/// network_basics.ron with its include pasted in (no file system needed).
 fn base() -> String {
-    QUICKSTART.replace("include(\"../models/modem_4096.ron\")", MODEM.trim())
+    NETWORK_BASICS.replace("include(\"../models/modem_4096.ron\")", MODEM.trim())
 }
 
 /// Parse and validate; the error (if any) must be located.

@@ -9,7 +9,7 @@ use std::fs;
 use std::path::Path;
 
 fn write_sweep(dir: &Path, extra_value: &str) -> std::path::PathBuf {
-    let base = common::root().join("experiments/quickstart.ron");
+    let base = common::root().join("experiments/network_basics.ron");
     let text = format!(
         r#"Sweep(
     name: "test_sweep",

@@ -7,8 +7,10 @@ pub mod formation;
 pub mod matrix;
 pub mod netseries;
 pub mod plot;
+pub mod report;
 pub mod summary;
 pub mod vehicles;
+pub mod view;
 
 use std::fs;
 use std::io::Write;

@@ -359,6 +359,11 @@ fn default_true() -> bool {
     true
 }
 
+/// Network-only runs with a trace and at most this many nodes write
+/// `view.html` unless `output.view` says otherwise (runs with vehicles
+/// always do).
+pub const VIEW_AUTO_MAX_NODES: usize = 300;
+
 /// Output options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -373,11 +378,16 @@ pub struct OutputConfig {
     /// Write SVG plots.
     #[serde(default = "default_true")]
     pub plots: bool,
+    /// Write `view.html`, the playback page (default: for runs with
+    /// vehicles, and for network-only runs with a trace and at most
+    /// [`VIEW_AUTO_MAX_NODES`] nodes).
+    #[serde(default)]
+    pub view: Option<bool>,
 }
 
 impl Default for OutputConfig {
     fn default() -> Self {
-        OutputConfig { trace: true, bin_s: None, plots: true }
+        OutputConfig { trace: true, bin_s: None, plots: true, view: None }
     }
 }
 
@@ -398,6 +408,13 @@ impl Scenario {
     /// Number of static nodes after layouts are expanded.
     pub fn static_node_count(&self) -> usize {
         self.nodes.len() + if self.link.is_some() { 2 } else { 0 } + self.disk.as_ref().map_or(0, |d| d.count)
+    }
+
+    /// Does this run write `view.html` (`output.view`, or its default)?
+    pub fn writes_view(&self) -> bool {
+        self.output
+            .view
+            .unwrap_or(!self.vehicles.is_empty() || (self.output.trace && self.node_count() <= VIEW_AUTO_MAX_NODES))
     }
 
     /// Number of network nodes: vehicles, then static nodes.

@@ -9,4 +9,4 @@ pub mod record;
 mod run;
 pub mod team;
 
-pub use run::{check_file, run_file, run_to_dir, simulate, RunOptions, RunOutput};
+pub use run::{check_file, run_file, run_to_dir, simulate, RunDone, RunOptions, RunOutput};

@@ -7,16 +7,17 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::build::{network_setup, node_positions};
+use super::build::{network_setup, node_positions, static_positions};
 use super::fleet::Fleet;
 use super::network::Network;
 use super::record::Recorder;
+use crate::formation::Obstacle;
 use crate::kernel::SimTime;
 use crate::output::formation::{self as team_out, TeamResults};
 use crate::output::netseries::{self, NetBin};
 use crate::output::summary::{ComparisonSummary, Summary};
 use crate::output::vehicles::{self, SampleRow};
-use crate::output::{atomic_write, temp_path};
+use crate::output::{atomic_write, temp_path, view};
 use crate::scenario::{self, Scenario};
 use crate::Error;
 
@@ -154,16 +155,43 @@ fn progress_bar(scn: &Scenario, quiet: bool) -> Option<ProgressBar> {
     Some(pb)
 }
 
-/// `mauv run`: load, validate, simulate, write. Returns the summary.
-pub fn run_file(path: &Path, opts: &RunOptions) -> Result<Summary, Error> {
+/// What `mauv run` did: the summary, and where the outputs went.
+#[derive(Clone, Debug)]
+pub struct RunDone {
+    /// This run's summary.
+    pub summary: Summary,
+    /// With `compare`: the compared run's label and summary.
+    pub compared: Option<(String, Summary)>,
+    /// This run's label in a comparison.
+    pub label: Option<String>,
+    /// The output directory.
+    pub dir: PathBuf,
+    /// `view.html`, if written.
+    pub view: Option<PathBuf>,
+    /// Whether SVG plots were written.
+    pub plots: bool,
+}
+
+/// `mauv run`: load, validate, simulate, write.
+pub fn run_file(path: &Path, opts: &RunOptions) -> Result<RunDone, Error> {
     let (scn, _src) = scenario::load(path, &opts.sets, opts.seed)?;
     let dir = opts.out.clone().unwrap_or_else(|| PathBuf::from("out").join(&scn.name));
-    run_to_dir(&scn, &dir, opts.quiet)
+    let (summary, compared) = run_to_dir_compared(&scn, &dir, opts.quiet)?;
+    Ok(RunDone {
+        summary,
+        compared,
+        label: scn.compare.as_ref().map(|c| c.primary_label.clone()),
+        view: scn.writes_view().then(|| dir.join(view::VIEW_FILE)),
+        plots: scn.output.plots,
+        dir,
+    })
 }
 
 /// Files a run writes; removed before a new run in the same directory.
-const STALE_OUTPUTS: [&str; 23] = [
+const STALE_OUTPUTS: [&str; 25] = [
     "summary.json",
+    "scene.json",
+    "view.html",
     "trace.tr",
     "trace.tr.incomplete",
     "timeseries.csv",
@@ -201,6 +229,11 @@ struct Compared {
 /// run's summary and plots then include the comparison; if the compared
 /// run fails, the command fails with its error.
 pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Error> {
+    run_to_dir_compared(scn, dir, quiet).map(|(s, _)| s)
+}
+
+/// [`run_to_dir`], also returning the compared run's label and summary.
+fn run_to_dir_compared(scn: &Scenario, dir: &Path, quiet: bool) -> Result<(Summary, Option<(String, Summary)>), Error> {
     // A comparison of an earlier run must not pass for this run's.
     let old = dir.join("compare").join("summary.json");
     if old.exists() {
@@ -208,17 +241,74 @@ pub fn run_to_dir(scn: &Scenario, dir: &Path, quiet: bool) -> Result<Summary, Er
     }
     let compared = match scn.compare_scenario().map_err(|e| Error::Input(format!("{}: {e}", scn.name)))? {
         Some(mut other) => {
-            other.output.trace = false;
+            // The compared run's trace is written only for this run's view,
+            // which shows both; it writes no view of its own.
+            other.output.trace = scn.output.trace && scn.writes_view();
+            other.output.view = Some(false);
             let c = scn.compare.as_ref().expect("compare");
-            let out = run_once(&other, &dir.join("compare"), quiet, None)?;
+            let out = run_once(&other, &dir.join(view::COMPARE_DIR), quiet, None, Some(&c.label))?;
             Some(Compared { label: c.label.clone(), primary_label: c.primary_label.clone(), set: c.set.clone(), out })
         }
         None => None,
     };
-    run_once(scn, dir, quiet, compared.as_ref()).map(|o| o.summary)
+    let label = scn.compare.as_ref().map(|c| c.primary_label.as_str());
+    let summary = run_once(scn, dir, quiet, compared.as_ref(), label)?.summary;
+    Ok((summary, compared.map(|c| (c.label, c.out.summary))))
 }
 
-fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>) -> Result<RunOutput, Error> {
+/// The world as `scene.json` records it for `mauv view`.
+fn scene_of(scn: &Scenario, team: Option<&TeamResults>, label: Option<&str>) -> view::Scene {
+    let nv = scn.vehicles.len();
+    let mut nodes: Vec<view::SceneNode> = scn
+        .vehicles
+        .iter()
+        .map(|v| view::SceneNode { name: v.name.clone(), vehicle: true, position_m: v.position_m })
+        .collect();
+    for (i, p) in static_positions(scn).into_iter().enumerate() {
+        let name = scn.nodes.get(i).and_then(|n| n.name.clone()).unwrap_or_else(|| format!("n{}", nv + i));
+        nodes.push(view::SceneNode { name, vehicle: false, position_m: p });
+    }
+    let team = match (team, &scn.team) {
+        (Some(t), Some(spec)) => Some(view::SceneTeam {
+            members: t.member_names.clone(),
+            region_r_outer_m: spec.region.r_outer_m,
+            path_m: t.path.iter().map(|&(e, n)| [n, e]).collect(),
+            walls_m: t.walls.iter().map(|w| w.iter().map(|&(e, n)| [n, e]).collect()).collect(),
+            points_m: spec
+                .obstacles
+                .iter()
+                .filter_map(|o| match o {
+                    Obstacle::Point { position_m } => Some(*position_m),
+                    Obstacle::Wall { .. } => None,
+                })
+                .collect(),
+        }),
+        _ => None,
+    };
+    view::Scene {
+        version: view::scene::SCENE_VERSION,
+        scenario: scn.name.clone(),
+        description: scn.description.clone(),
+        seed: scn.seed,
+        duration_s: scn.duration_s,
+        sound_speed_mps: scn.channel.sound_speed_mps(),
+        bit_rate_bps: scn.modem.bit_rate_bps,
+        range_m: scn.modem.max_range_m,
+        mac: scn.mac.kind.name().to_string(),
+        current: (scn.current.speed_mps, scn.current.toward_deg),
+        nodes,
+        team,
+        label: label.map(str::to_string),
+    }
+}
+
+fn run_once(
+    scn: &Scenario,
+    dir: &Path,
+    quiet: bool,
+    compared: Option<&Compared>,
+    label: Option<&str>,
+) -> Result<RunOutput, Error> {
     fs::create_dir_all(dir).map_err(|e| Error::io(format!("creating {}", dir.display()), e))?;
     // Outputs of an earlier run must not pass for this run's.
     for stale in STALE_OUTPUTS {
@@ -245,7 +335,6 @@ fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>
             if let Some(c) = compared {
                 out.summary.comparison = Some(comparison(&out.summary, c));
             }
-            write_outputs(dir, scn, &out, compared)?;
             if scn.output.trace {
                 fs::rename(&trace_tmp, &trace_path)
                     .map_err(|e| Error::io(format!("renaming {}", trace_tmp.display()), e))?;
@@ -253,6 +342,8 @@ fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>
                 // A trace from an earlier run would not match this summary.
                 fs::remove_file(&trace_path).ok();
             }
+            scene_of(scn, out.team.as_ref(), label).write(dir)?;
+            write_outputs(dir, scn, &out, compared)?;
             Ok(out)
         }
         Err((e, out)) => {
@@ -260,6 +351,7 @@ fn run_once(scn: &Scenario, dir: &Path, quiet: bool, compared: Option<&Compared>
             let mut s = out.summary.clone();
             s.complete = false;
             s.error = Some(e.to_string());
+            scene_of(scn, out.team.as_ref(), label).write(dir)?;
             atomic_write(&dir.join("summary.json"), s.to_json().as_bytes())?;
             if trace_tmp.exists() {
                 fs::rename(&trace_tmp, dir.join("trace.tr.incomplete")).ok();
@@ -322,8 +414,12 @@ fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput, compared: Option<&
             }
         }
     }
+    let summary = out.summary.to_json();
+    if scn.writes_view() {
+        view::write(dir, Some(&summary), None)?;
+    }
     // The summary goes last: its presence means the run is complete.
-    atomic_write(&dir.join("summary.json"), out.summary.to_json().as_bytes())
+    atomic_write(&dir.join("summary.json"), summary.as_bytes())
 }
 
 /// `mauv check`: load and validate; returns a one-paragraph description.
@@ -351,7 +447,7 @@ mod tests {
     fn spatial_grid_changes_nothing() {
         // A population spread beyond the range, with random destinations
         // (some out of range): culling by grid must give the same digest.
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/quickstart.ron");
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/network_basics.ron");
         let sets = vec![
             "nodes=[]".to_string(),
             "disk=Some((count: 30, radius_m: 6000.0, center_m: (0.0, 0.0, 50.0)))".to_string(),
