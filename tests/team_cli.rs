@@ -44,7 +44,12 @@ fn one_run_compares_with_and_without_compensation() {
     ] {
         assert!(dir.join(f).exists(), "{f}");
     }
-    assert!(!dir.join("compare/trace.tr").exists(), "the compared run writes no trace");
+    // The view plays both runs back: the compared run writes its trace for
+    // it, and no view of its own.
+    assert!(dir.join("compare/trace.tr").exists(), "the compared run's trace, for the view");
+    assert!(!dir.join("compare/view.html").exists());
+    let html = fs::read_to_string(dir.join("view.html")).unwrap();
+    assert!(html.contains(r#""dir":"compare""#) && html.contains(r#""label":"without RBF compensation""#));
     let ts = fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     let header = ts.lines().next().unwrap();
     assert!(header.ends_with(mauv::output::vehicles::FORMATION_HEADER), "{header}");
@@ -65,6 +70,23 @@ fn one_run_compares_with_and_without_compensation() {
     assert!(out.status.success());
     assert!(!dir.join("localization_comparison.svg").exists());
     assert!(!dir.join("compare/summary.json").exists());
+    let html = fs::read_to_string(dir.join("view.html")).unwrap();
+    assert!(!html.contains(r#""dir":"compare""#), "the view shows no stale comparison");
+    // Without a view, the compared run writes no trace either.
+    let out = common::mauv(&[
+        "run",
+        "experiments/round_curve.ron",
+        "--quiet",
+        "--out",
+        d,
+        "--set",
+        "duration_s=60.0",
+        "--set",
+        "output.view=false",
+    ]);
+    assert!(out.status.success());
+    assert!(!dir.join("view.html").exists() && !dir.join("compare/trace.tr").exists());
+    assert!(dir.join("trace.tr").exists() && dir.join("compare/summary.json").exists());
     fs::remove_dir_all(dir).ok();
 }
 
