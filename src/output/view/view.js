@@ -199,7 +199,7 @@
     $("subtitle").textContent = `${s0.description || ""}${s0.description ? " — " : ""}${nv} vehicles, ${ns} static nodes, MAC ${s0.mac}, ` +
       `c = ${s0.sound_speed_mps.toFixed(1)} m/s, ${s0.bit_rate_bps} bit/s, ${s0.duration_s} s. ${D.generator}`;
     const rows = [
-      ["delivery", (r) => { const n = r.summary.network || {}; return `${fig(n.delivery_ratio, 3)} (${n.data_delivered}/${n.packets_generated})`; }],
+      ["delivery", (r) => { const n = r.summary.network || {}; return `${fig(n.delivery_ratio, 4)} (${n.data_delivered}/${n.packets_generated})`; }],
       ["frames sent", (r) => fig(get(r.summary, "network.frames_sent"), 0)],
       ["receptions lost", (r) => fig(get(r.summary, "network.receptions.lost"), 0)],
     ];
@@ -251,7 +251,8 @@
     $("layout-label").hidden = true;
   }
   $("follow").checked = S.follow;
-  $("follow").disabled = !hasTeam;
+  $("follow-label").hidden = !hasTeam;
+  $("ghost-label").hidden = !hasTeam;
   $("slider").max = String(Math.max(1, Math.round(durNs / 1e6)));
   $("speed").onchange = (e) => { S.speed = Number(e.target.value); };
   $("ghost").onchange = (e) => { S.ghost = Number(e.target.value); draw(); };
@@ -376,7 +377,7 @@
   function mapSize() {
     const P = panels.find((p) => p.el.isConnected) || panels[0];
     const w = Math.max(200, P.map.clientWidth || 600);
-    return { w, h: Math.round(Math.min(640, Math.max(300, w * 0.72))) };
+    return { w, h: Math.round(Math.min(720, Math.max(380, w * 0.82))) };
   }
   function fitView() { const { w, h } = mapSize(); return viewFor(bounds(shownRuns()), w, h, 0.06); }
   function followView() {
@@ -472,7 +473,7 @@
         const [x, y] = toScreen(v, w, h, p.x, p.y);
         const col = kindColour(R, tr.f_kind[i]);
         const sel = S.selected && S.selected.run === R.index && S.selected.frame === i;
-        g.globalAlpha = sel ? 0.25 : 0.1; g.fillStyle = col;
+        g.globalAlpha = sel ? 0.18 : 0.07; g.fillStyle = col;
         g.beginPath(); g.arc(x, y, Math.max(r1 * v.scale, 0.5), 0, 2 * Math.PI);
         if (r0 > 0) g.arc(x, y, r0 * v.scale, 2 * Math.PI, 0, true);
         g.fill("evenodd");
@@ -639,7 +640,7 @@
     g.stroke();
     g.strokeStyle = "#1d2330"; g.lineWidth = 1.5;
     g.beginPath(); g.moveTo(X(t), top - 4); g.lineTo(X(t), h - 14); g.stroke();
-    g.fillStyle = "#566"; g.fillText(`per node: transmitting (frame colour), receiving (green decoded / red lost), idle; window ${S.windowS} s`, left, h - 3);
+    g.fillStyle = "#566"; g.fillText(`transmitting: frame colour; receiving: green decoded, red lost; idle: empty (${S.windowS} s window)`, left, h - 3);
   }
 
   // ---------- interaction ----------
