@@ -219,11 +219,12 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
                 println!("{}: {n} entries, all as expected", golden.display());
                 Ok(())
             } else {
-                let hint = if failed > 0 { "" } else { "; if the change is deliberate: mauv verify --bless" };
-                Err(mauv::Error::Run(format!(
-                    "{}: {bad} of {n} entries differ ({failed} failed){hint}",
-                    golden.display()
-                )))
+                let what = if failed > 0 {
+                    format!("{bad} of {n} entries differ, {failed} of them failed to run")
+                } else {
+                    format!("{bad} of {n} entries differ; if the change is deliberate: mauv verify --bless")
+                };
+                Err(mauv::Error::Run(format!("{}: {what}", golden.display())))
             }
         }
         Command::Sweep { sweep, out, jobs, shard, quiet } => {

@@ -143,6 +143,9 @@ impl EntryResult {
         if self.matches() {
             return format!("ok       {} (seed {}): digest {}", self.name, self.seed, short(&self.new_digest));
         }
+        if self.old_digest.is_empty() {
+            return format!("NEW      {} (seed {}): digest {}", self.name, self.seed, short(&self.new_digest));
+        }
         let mut parts = Vec::new();
         if self.old_digest != self.new_digest {
             parts.push(format!("digest {} -> {}", short(&self.old_digest), short(&self.new_digest)));

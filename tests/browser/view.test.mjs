@@ -154,9 +154,26 @@ test("a compare run (the quickstart): playback against trace.tr, timeseries.csv 
   const f = runs[0].trace.byUid.get(uid);
   assert.ok(shown.includes(f.line), `send line shown: ${f.line}`);
   for (const o of f.rx) assert.ok(shown.includes(o.line), `outcome line shown: ${o.line}`);
-  // Hovering its ring shows its send line.
   const ring = (await page.evaluate(() => window.mauvDrawn)).panels[0].frames.find((x) => x.uid === uid);
   assert.ok(ring, "the selected frame is drawn");
+
+  // Hovering a ring shows its send line: 5 ms after a send, when it is the
+  // only frame in flight, just inside its leading edge.
+  const lone = fr.find((f) => f.t > 70e9 && expected(runs[0], f.t + 5e6).frames.length === 1);
+  drawn = await seekBox(page, lone.t + 5e6);
+  const rr = drawn.panels[0].frames[0];
+  assert.equal(rr.uid, lone.uid);
+  const box = await page.locator("canvas.map").first().boundingBox();
+  const tips = [];
+  for (let k = 0; k < 8; k++) {
+    const a = (k * Math.PI) / 4;
+    const x = rr.sx + (rr.sr - 2) * Math.cos(a), y = rr.sy + (rr.sr - 2) * Math.sin(a);
+    if (x < 0 || y < 0 || x > box.width || y > box.height) continue;
+    await page.mouse.move(box.x + x, box.y + y);
+    tips.push(await page.evaluate(() => (document.getElementById("tooltip").hidden ? "" : document.getElementById("tooltip").textContent)));
+  }
+  assert.ok(tips.includes(lone.line), `hovering the ring shows ${lone.line}; got ${JSON.stringify(tips)}`);
+  await page.mouse.move(0, 0);
 
   // The slider seeks (whole milliseconds).
   await page.locator("#slider").fill("150000");

@@ -485,7 +485,9 @@
           const q = posAt(R, tr.f_dst[i], t);
           if (q) { const [qx, qy] = toScreen(v, w, h, q.x, q.y); g.setLineDash([3, 3]); g.strokeStyle = col; g.beginPath(); g.moveTo(x, y); g.lineTo(qx, qy); g.stroke(); g.setLineDash([]); }
         }
-        rec.frames.push({ uid: tr.f_uid[i], kind: tr.kinds[tr.f_kind[i]], node: tr.f_node[i], x: p.x, y: p.y, r_m: r1, r0_m: r0 });
+        // World centre and radii, and where they are on the canvas (CSS px).
+        rec.frames.push({ uid: tr.f_uid[i], kind: tr.kinds[tr.f_kind[i]], node: tr.f_node[i], x: p.x, y: p.y, r_m: r1, r0_m: r0,
+          sx: x, sy: y, sr: r1 * v.scale });
         P.hits.push({ kind: "ring", frame: i, x, y, r1: r1 * v.scale, r0: r0 * v.scale });
       }
     }
