@@ -344,13 +344,13 @@ impl Table {
     }
 }
 
-fn node_of(scene: &Scene, name: &str, file: &str) -> Result<u32, Error> {
-    scene
-        .nodes
-        .iter()
-        .position(|n| n.vehicle && n.name == name)
-        .map(|i| i as u32)
-        .ok_or_else(|| Error::Input(format!("{file}: vehicle `{name}` is not in scene.json")))
+/// Node ids of the scene's vehicles by name.
+fn vehicle_ids(scene: &Scene) -> BTreeMap<&str, u32> {
+    scene.nodes.iter().enumerate().filter(|(_, n)| n.vehicle).map(|(i, n)| (n.name.as_str(), i as u32)).collect()
+}
+
+fn node_of(ids: &BTreeMap<&str, u32>, name: &str, file: &str) -> Result<u32, Error> {
+    ids.get(name).copied().ok_or_else(|| Error::Input(format!("{file}: vehicle `{name}` is not in scene.json")))
 }
 
 /// Read `timeseries.csv` into one track per vehicle of the scene.
@@ -359,6 +359,9 @@ pub fn read_tracks(path: &Path, scene: &Scene) -> Result<Vec<VehicleTrack>, Erro
     let (ct, cv, cx, cy, cz, cpsi) =
         (tab.col("t_s")?, tab.col("vehicle")?, tab.col("x_m")?, tab.col("y_m")?, tab.col("z_m")?, tab.col("psi_rad")?);
     let (csx, csy, cre) = (tab.opt_col("slot_x_m"), tab.opt_col("slot_y_m"), tab.opt_col("region_error_m"));
+    let ids = vehicle_ids(scene);
+    // Vehicles are nodes 0, 1, … (static nodes follow), so a vehicle's node
+    // id is its index among the tracks.
     let mut tracks: Vec<VehicleTrack> = scene
         .nodes
         .iter()
@@ -368,8 +371,10 @@ pub fn read_tracks(path: &Path, scene: &Scene) -> Result<Vec<VehicleTrack>, Erro
         .collect();
     for i in 0..tab.rows.len() {
         let name = tab.rows[i].get(cv).unwrap_or("");
-        let node = node_of(scene, name, &tab.name)? as usize;
-        let tr = tracks.iter_mut().find(|t| t.node as usize == node).expect("vehicle track");
+        let node = node_of(&ids, name, &tab.name)? as usize;
+        let tr = tracks.get_mut(node).filter(|t| t.node as usize == node).ok_or_else(|| {
+            Error::Input(format!("{}: vehicle `{name}` is not among the first nodes of scene.json", tab.name))
+        })?;
         tr.t.push(tab.num(i, ct)?);
         tr.x.push(mm(tab.num(i, cx)?));
         tr.y.push(mm(tab.num(i, cy)?));
@@ -413,10 +418,11 @@ pub fn read_localization(path: &Path, scene: &Scene) -> Result<LocData, Error> {
         tab.col("age_s")?,
     ];
     let (cv, cn) = (tab.col("vehicle")?, tab.col("neighbour")?);
+    let ids = vehicle_ids(scene);
     let mut d = LocData::default();
     for i in 0..tab.rows.len() {
-        d.obs.push(node_of(scene, tab.rows[i].get(cv).unwrap_or(""), &tab.name)?);
-        d.nb.push(node_of(scene, tab.rows[i].get(cn).unwrap_or(""), &tab.name)?);
+        d.obs.push(node_of(&ids, tab.rows[i].get(cv).unwrap_or(""), &tab.name)?);
+        d.nb.push(node_of(&ids, tab.rows[i].get(cn).unwrap_or(""), &tab.name)?);
         d.t.push(tab.num(i, c[0])?);
         d.ex.push(mm(tab.num(i, c[1])?));
         d.ey.push(mm(tab.num(i, c[2])?));
