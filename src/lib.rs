@@ -21,6 +21,7 @@
 //! - [`output`]: summary, trace, time series, plots.
 //! - [`sweep`]: seeds × parameters runner, shards, merge.
 //! - [`limits`]: every bound put on input (times, counts, resources, files).
+//! - [`verify`]: golden files of digests and figures (`mauv verify`).
 
 pub mod acoustic;
 pub mod error;
@@ -36,5 +37,6 @@ pub mod scenario;
 pub mod sim;
 pub mod sweep;
 pub mod vehicle;
+pub mod verify;
 
 pub use error::{Error, FieldError};

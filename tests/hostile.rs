@@ -14,7 +14,7 @@ use mauv::scenario::{Scenario, Source};
 use mauv::sweep::{run_sweep, SweepOptions};
 use mauv::Error;
 
-const QUICK: &str = include_str!("../experiments/quickstart.ron");
+const QUICK: &str = include_str!("../experiments/network_basics.ron");
 const MODEM: &str = include_str!("../models/modem_4096.ron");
 
 /// The quickstart with its include pasted in, as `t.ron`.
@@ -119,7 +119,7 @@ fn a_sweep_does_not_resume_from_results_of_a_changed_sweep() {
     assert_eq!(again.present, 4);
     assert_ne!(fs::read(out.join("results.csv")).unwrap(), results);
     // A run's hash covers its resolved scenario, seed included.
-    let (a, _) = mauv::scenario::load(&common::experiment("quickstart.ron"), &[], None).unwrap();
+    let (a, _) = mauv::scenario::load(&common::experiment("network_basics.ron"), &[], None).unwrap();
     let mut b = a.clone();
     b.seed += 1;
     assert_ne!(mauv::sweep::run_hash(&a), mauv::sweep::run_hash(&b));
@@ -214,7 +214,7 @@ fn a_name_must_be_a_plain_file_name() {
     // written next to the scenario (the default output is out/<name>).
     let t = common::tempdir("hostile-name");
     let file = t.join("s.ron");
-    fs::write(&file, quick().replace("name: \"quickstart\"", "name: \"..\"")).unwrap();
+    fs::write(&file, quick().replace("name: \"network_basics\"", "name: \"..\"")).unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_mauv"))
         .args(["run", file.to_str().unwrap(), "--quiet"])
         .current_dir(&t)
@@ -238,7 +238,7 @@ fn run_quick(out: &Path, sets: &[&str]) -> Result<mauv::output::summary::Summary
     let mut all = vec!["duration_s=30.0".to_string()];
     all.extend(sets.iter().map(|s| s.to_string()));
     let opts = mauv::sim::RunOptions { out: Some(out.to_path_buf()), seed: None, sets: all, quiet: true };
-    mauv::sim::run_file(&common::experiment("quickstart.ron"), &opts)
+    mauv::sim::run_file(&common::experiment("network_basics.ron"), &opts).map(|r| r.summary)
 }
 
 #[test]
@@ -477,14 +477,14 @@ fn a_sweep_grid_is_validated_before_the_first_run() {
         ("(path: \"duration_s\", values: [\"60.0\", \"\\\"long\\\"\"])", "run 1 (duration_s=\"long\")"),
         ("(path: \"traffic.rate_hz\", values: [\"0.1\", \"-1.0\"])", "run 1 (traffic.rate_hz=-1.0)"),
     ] {
-        let spec = write_grid_sweep(&t, "quickstart.ron", "\"duration_s=30.0\"", grid, "");
+        let spec = write_grid_sweep(&t, "network_basics.ron", "\"duration_s=30.0\"", grid, "");
         let e = run_sweep(&spec, &opts(&out)).unwrap_err();
         assert_eq!(e.exit_code(), 2, "{e}");
         assert!(e.to_string().contains(expect), "{grid}: {e}");
         assert!(!out.exists(), "{grid}: nothing is written");
     }
     // The binary, with --quiet: exit 2 and the one message, not silence.
-    let spec = write_grid_sweep(&t, "quickstart.ron", "", "(path: \"traffic.rate_hz\", values: [\"-1.0\"])", "");
+    let spec = write_grid_sweep(&t, "network_basics.ron", "", "(path: \"traffic.rate_hz\", values: [\"-1.0\"])", "");
     let o = common::mauv(&["sweep", spec.to_str().unwrap(), "--quiet", "--out", out.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
@@ -497,23 +497,28 @@ fn a_sweep_grid_is_validated_before_the_first_run() {
 fn unknown_columns_and_two_axes_on_one_field_are_errors() {
     let t = common::tempdir("hostile-columns");
     let axis = "(path: \"traffic.rate_hz\", values: [\"0.1\"])";
-    let spec =
-        write_grid_sweep(&t, "quickstart.ron", "", axis, ", columns: [\"network.delivery_ratio\", \"network.nope\"]");
+    let spec = write_grid_sweep(
+        &t,
+        "network_basics.ron",
+        "",
+        axis,
+        ", columns: [\"network.delivery_ratio\", \"network.nope\"]",
+    );
     let e = mauv::sweep::check_sweep(&spec, &[]).unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("g.ron:1:") && e.to_string().contains("columns[1]"), "{e}");
     // Objects are not columns either.
-    let spec = write_grid_sweep(&t, "quickstart.ron", "", axis, ", columns: [\"network.losses\"]");
+    let spec = write_grid_sweep(&t, "network_basics.ron", "", axis, ", columns: [\"network.losses\"]");
     assert_eq!(mauv::sweep::check_sweep(&spec, &[]).unwrap_err().exit_code(), 2);
     let two = "(path: \"nodes[0].position_m\", values: [\"(0.0, 0.0, 40.0)\"]), \
                (path: \"nodes.0.position_m\", values: [\"(1.0, 0.0, 40.0)\"])";
-    let spec = write_grid_sweep(&t, "quickstart.ron", "", two, "");
+    let spec = write_grid_sweep(&t, "network_basics.ron", "", two, "");
     let e = mauv::sweep::check_sweep(&spec, &[]).unwrap_err();
     assert_eq!(e.exit_code(), 2);
     assert!(e.to_string().contains("grid[1].path") && e.to_string().contains("grid[0]"), "{e}");
     // Every column the summary has is accepted.
     let all: Vec<String> = mauv::output::summary::Summary::scalar_paths().iter().map(|p| format!("\"{p}\"")).collect();
-    let spec = write_grid_sweep(&t, "quickstart.ron", "", axis, &format!(", columns: [{}]", all.join(", ")));
+    let spec = write_grid_sweep(&t, "network_basics.ron", "", axis, &format!(", columns: [{}]", all.join(", ")));
     mauv::sweep::check_sweep(&spec, &[]).unwrap();
     fs::remove_dir_all(&t).ok();
 }
@@ -578,17 +583,17 @@ fn meaningless_settings_are_rejected_and_doubtful_ones_warned() {
     assert!(w.iter().any(|w| w.path == "link.distance_m" && w.message.contains("max_range_m = 3000")), "{w:?}");
     let sum = mauv::sim::simulate(&s, None, None).ok().unwrap().summary;
     assert!(sum.warnings.iter().any(|w| w.contains("link.distance_m")), "{:?}", sum.warnings);
-    let o = common::mauv(&["check", "experiments/quickstart.ron", "--set", "traffic.start_s=900.0"]);
+    let o = common::mauv(&["check", "experiments/network_basics.ron", "--set", "traffic.start_s=900.0"]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(
         err.starts_with(
-            "warning: experiments/quickstart.ron (in `--set traffic.start_s=900.0`): field `traffic.start_s`"
+            "warning: experiments/network_basics.ron (in `--set traffic.start_s=900.0`): field `traffic.start_s`"
         ),
         "{err}"
     );
     // The shipped experiments have nothing to warn about.
-    for e in ["quickstart.ron", "round_curve.ron", "moving_vehicles.ron", "single_link.ron"] {
+    for e in ["network_basics.ron", "round_curve.ron", "moving_vehicles.ron", "single_link.ron"] {
         let (s, _) = mauv::scenario::load(&common::experiment(e), &[], None).unwrap();
         assert!(s.warnings().is_empty(), "{e}: {:?}", s.warnings());
     }

@@ -95,7 +95,7 @@ fn the_fate_identity_holds_for_every_mac_and_power_policy() {
 
 #[test]
 fn broadcast_counts_per_receiver_in_range() {
-    let q = common::experiment("quickstart.ron");
+    let q = common::experiment("network_basics.ron");
     for mac in ["aloha", "rts_cts", "contending", "linear"] {
         let set = format!("mac.kind={mac}");
         let s = common::simulate(&q, &[&set, "traffic.destination=broadcast", "mac.ack=false"]);

@@ -6,12 +6,12 @@
 use mauv::scenario::{rontree, Scenario, Source};
 use proptest::prelude::*;
 
-const QUICKSTART: &str = include_str!("../experiments/quickstart.ron");
+const NETWORK_BASICS: &str = include_str!("../experiments/network_basics.ron");
 const MODEM: &str = include_str!("../models/modem_4096.ron");
 
-/// The quickstart with its include pasted in (no file system needed).
+/// network_basics.ron with its include pasted in (no file system needed).
 fn base() -> String {
-    QUICKSTART.replace("include(\"../models/modem_4096.ron\")", MODEM.trim())
+    NETWORK_BASICS.replace("include(\"../models/modem_4096.ron\")", MODEM.trim())
 }
 
 /// Parse and validate; the error (if any) must be located.
@@ -257,7 +257,7 @@ fn value_for(v: &serde_json::Value, pick: u64, scale: i32) -> String {
 /// formation team.
 fn bases() -> Vec<(Source, Vec<(String, serde_json::Value)>)> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
-    ["quickstart.ron", "moving_vehicles.ron", "round_curve.ron", "channel.ron", "folding_lines.ron"]
+    ["network_basics.ron", "moving_vehicles.ron", "round_curve.ron", "channel.ron", "folding_lines.ron"]
         .iter()
         .map(|f| {
             let src = Source::load(&root.join(f)).unwrap();
