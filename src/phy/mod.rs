@@ -1,9 +1,14 @@
 //! The modem (DESIGN.md §4): frame airtime, source level, link budget,
 //! half-duplex, reception with SINR over the whole interval or the
-//! textbook "any overlap destroys both" model, and a reason for every loss.
+//! textbook "any overlap destroys both" model, and a reason for every loss;
+//! and the `ns3_uan` preset, reception as ns-3's UAN module decides it.
 
 mod modem;
+pub mod ns3;
 mod reception;
 
 pub use modem::{LinkBudget, ModemParams, PerBrackets};
-pub use reception::{decide, decide_with, needs_draw, CollisionModel, LossReason, Reception, RxOutcome, RxState};
+pub use ns3::{Ns3Decision, Ns3Uan};
+pub use reception::{
+    decide, decide_with, needs_draw, CollisionModel, FirstBit, Lock, LossReason, Reception, RxOutcome, RxState,
+};

@@ -140,6 +140,9 @@ pub struct RxState {
     own_tx: Vec<(SimTime, SimTime)>,
     /// Reused buffer of overlapping intervals.
     scratch: Vec<(SimTime, SimTime, f64)>,
+    /// Lock-on receivers only (see [`RxState::resolve_locks`]): whether
+    /// the receiver acquired each arrival that has started, by transmission id.
+    locks: Vec<(u64, SimTime, Lock)>,
 }
 
 impl RxState {
@@ -295,6 +298,81 @@ pub fn decide_with(
 /// unless the outcome is already fixed by half-duplex or the threshold).
 pub fn needs_draw(r: &Reception, budget: &LinkBudget) -> bool {
     !r.half_duplex && r.signal / budget.noise_power >= budget.detect_snr
+}
+
+/// Whether a receiver that decodes one frame at a time (a lock-on
+/// receiver, `super::ns3`) acquired an arrival at its first bit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lock {
+    /// Acquired: the receiver decodes it until its end, unless the node
+    /// starts transmitting first.
+    Held,
+    /// Never acquired, with the reason.
+    Missed(LossReason),
+}
+
+/// What a lock-on receiver knows at the first bit of an arrival.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FirstBit {
+    /// The arrival's power, linear (µPa²).
+    pub signal: f64,
+    /// Summed power of the other arrivals present at that instant: those
+    /// that started earlier (or at the same instant from an earlier
+    /// transmission) and have not ended, linear.
+    pub interference: f64,
+    /// The node is transmitting.
+    pub transmitting: bool,
+    /// The receiver holds another arrival (acquired and neither ended nor
+    /// cut off by a transmission of the node).
+    pub busy: bool,
+}
+
+impl RxState {
+    /// Lock-on receivers: settle, in order of first bit (ties in order of
+    /// transmission id), whether the receiver acquired each arrival that
+    /// has started by `now`; `acquire` decides one arrival from what the
+    /// receiver sees at its first bit. Every arrival starting by `now` is
+    /// announced (a frame is announced when sent, before it can arrive),
+    /// and the decision of each depends only on earlier ones, so settling
+    /// them in this order at any later time gives what a receiver deciding
+    /// at each first bit would. Call before [`RxState::finish`], which
+    /// forgets arrivals that can no longer matter.
+    pub fn resolve_locks(&mut self, now: SimTime, mut acquire: impl FnMut(&FirstBit) -> Lock) {
+        // Keyed by (transmission id, first bit): a transmission id is
+        // reused once all its arrivals are decided, never for an arrival
+        // starting at the same instant at the same receiver.
+        let arrivals = &self.arrivals;
+        self.locks.retain(|&(tx, t, _)| arrivals.iter().any(|a| a.tx == tx && a.start == t));
+        loop {
+            let next = self
+                .arrivals
+                .iter()
+                .filter(|a| a.start <= now && !self.locks.iter().any(|&(tx, t, _)| tx == a.tx && t == a.start))
+                .min_by_key(|a| (a.start, a.tx));
+            let Some(g) = next else { return };
+            let (t, tx) = (g.start, g.tx);
+            let interference =
+                self.arrivals.iter().filter(|a| (a.start, a.tx) < (t, tx) && a.end > t).map(|a| a.signal).sum();
+            let transmitting = self.own_tx.iter().any(|&(a, b)| a <= t && t < b);
+            // Held arrivals covering t, unless a transmission began between
+            // their first bit and t (it cut the reception off).
+            let busy = self.locks.iter().any(|&(h, hs, l)| {
+                l == Lock::Held
+                    && self.arrivals.iter().any(|a| {
+                        a.tx == h && a.start == hs && t < a.end && !self.own_tx.iter().any(|&(s, _)| hs <= s && s <= t)
+                    })
+            });
+            let lock = acquire(&FirstBit { signal: g.signal, interference, transmitting, busy });
+            self.locks.push((tx, t, lock));
+        }
+    }
+
+    /// Whether the receiver acquired the undecided arrival of `tx` (after
+    /// [`RxState::resolve_locks`] up to its start).
+    pub fn lock_of(&self, tx: u64) -> Option<Lock> {
+        let a = self.arrivals.iter().find(|a| a.tx == tx && !a.decided)?;
+        self.locks.iter().find(|&&(t, s, _)| t == tx && s == a.start).map(|&(_, _, l)| l)
+    }
 }
 
 #[cfg(test)]

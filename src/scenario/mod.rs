@@ -1,11 +1,13 @@
 //! Scenario and sweep files (RON), validation and `--set` overrides.
 
+pub mod replay;
 pub mod rontree;
 mod source;
 pub mod sweep;
 pub mod team;
 mod types;
 
+pub use replay::{load_replay, ReplayPacket, Traffic};
 pub use source::Source;
 pub use team::{
     CompareSpec, Coupling, CurrentEstimate, Fault, FilterSpec, LocalizationSpec, ReportPattern, ReportSpec,
@@ -29,6 +31,7 @@ pub fn load(path: &Path, sets: &[String], seed: Option<u64>) -> Result<(Scenario
         scn.seed = seed;
     }
     scn.validate().map_err(|e| src.field_error(&e))?;
+    load_replay(&mut scn, &src)?;
     Ok((scn, src))
 }
 

@@ -176,6 +176,17 @@ impl Source {
         }
     }
 
+    /// The directory of the file byte `offset` came from: a `--set`
+    /// argument counts as the scenario file's (the first file).
+    pub fn dir_at(&self, offset: usize) -> Option<PathBuf> {
+        let file = match self.segs.iter().find(|s| offset >= s.start && offset < s.end).map(|s| &s.origin) {
+            Some(Origin::File { file, .. }) => *file,
+            _ => 0,
+        };
+        let name = &self.files.get(file)?.0;
+        Path::new(name).parent().map(Path::to_path_buf)
+    }
+
     /// Location of the value at a field path such as `nodes[2].position_m`,
     /// or of the nearest enclosing value that is in the text.
     pub fn locate_path(&self, path: &str) -> String {

@@ -648,13 +648,22 @@ impl Scenario {
         for (i, s) in c.set.iter().enumerate() {
             src.apply_set(s).map_err(|e| FieldError::new(format!("compare.set[{i}]"), e.to_string()))?;
         }
-        let scn: Scenario = src
+        let mut scn: Scenario = src
             .deserialize()
             .map_err(|e| FieldError::new("compare.set", format!("the compared scenario does not load: {e}")))?;
+        // A replay read already is the same file: keep its packets.
+        if let (Some(super::Traffic::Replay(a)), Some(super::Traffic::Replay(b))) = (&self.traffic, &mut scn.traffic) {
+            if a.file == b.file {
+                b.packets = a.packets.clone();
+            }
+        }
         if scn.compare.is_some() {
             return Err(FieldError::new("compare.set", "the compared run cannot compare again"));
         }
         scn.validate().map_err(|e| FieldError::new("compare.set", format!("the compared scenario is invalid: {e}")))?;
+        if self.traffic_loaded() {
+            super::load_replay(&mut scn, &src).map_err(|e| FieldError::new("compare.set", e.to_string()))?;
+        }
         Ok(Some(scn))
     }
 }

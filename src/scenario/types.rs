@@ -11,9 +11,10 @@ use crate::error::{check, FieldError};
 use crate::learning::qlearn::QLearnParams;
 use crate::mac::MacConfig;
 use crate::net::topology::TopologyConfig;
-use crate::phy::{CollisionModel, ModemParams};
+use crate::phy::{CollisionModel, ModemParams, Ns3Uan};
 use crate::vehicle::{Integrator, VehicleParams};
 
+use super::replay::Traffic;
 use super::team::{CompareSpec, Fault, LocalizationSpec, TeamSpec};
 use crate::formation::ControllerParams;
 
@@ -67,9 +68,10 @@ pub struct Scenario {
     /// Ocean current.
     #[serde(default)]
     pub current: CurrentSpec,
-    /// Network traffic (sources and destinations are node ids).
+    /// Network traffic (sources and destinations are node ids): generated
+    /// (`(pattern: poisson, ...)`) or replayed from a file (`replay("file.csv")`).
     #[serde(default)]
-    pub traffic: Option<TrafficConfig>,
+    pub traffic: Option<Traffic>,
     /// What to write.
     #[serde(default)]
     pub output: OutputConfig,
@@ -233,13 +235,41 @@ impl WorldBox {
     }
 }
 
+/// Reception models.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PhyKind {
+    /// mauv's own: detection threshold on the SNR, SINR over the whole
+    /// interval (or `destroy_overlaps`) with the modulation's PER curve.
+    #[default]
+    Mauv,
+    /// ns-3.44's UanPhyGen with UanPhyPerGenDefault and
+    /// UanPhyCalcSinrDefault (see `phy::ns3`): the receiver locks onto the
+    /// first frame above `ns3_uan.rx_threshold_db` and receives it when its
+    /// worst SINR stays at or above `ns3_uan.per_threshold_db`.
+    Ns3Uan,
+}
+
 /// Reception options.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhyConfig {
-    /// `sinr` (default) or `destroy_overlaps`.
+    /// `mauv` (default) or `ns3_uan`.
+    #[serde(default)]
+    pub kind: PhyKind,
+    /// `sinr` (default) or `destroy_overlaps` (`mauv` only).
     #[serde(default)]
     pub collision: CollisionModel,
+    /// Parameters of `ns3_uan` (ns-3's defaults unless set).
+    #[serde(default)]
+    pub ns3_uan: Ns3Uan,
+}
+
+impl PhyConfig {
+    /// The `ns3_uan` parameters when that model is chosen.
+    pub fn ns3_uan(&self) -> Option<&Ns3Uan> {
+        (self.kind == PhyKind::Ns3Uan).then_some(&self.ns3_uan)
+    }
 }
 
 /// A static node.
@@ -353,6 +383,21 @@ pub struct TrafficConfig {
     /// First packet not before, s.
     #[serde(default)]
     pub start_s: f64,
+    /// The airtime `offered_load` is counted in.
+    #[serde(default)]
+    pub load_airtime: LoadAirtime,
+}
+
+/// The airtime that normalises the offered load G.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoadAirtime {
+    /// A whole DATA frame, header included (G in frames per frame time).
+    #[default]
+    Frame,
+    /// The payload alone, `payload_bits / bit_rate_bps` (the ns-3 UAN
+    /// examples' `G = N λ L / R`).
+    Payload,
 }
 
 fn default_true() -> bool {
@@ -398,6 +443,12 @@ impl Scenario {
     /// Number of static nodes after layouts are expanded.
     pub fn static_node_count(&self) -> usize {
         self.nodes.len() + if self.link.is_some() { 2 } else { 0 } + self.disk.as_ref().map_or(0, |d| d.count)
+    }
+
+    /// False while `traffic` is a replay whose file is not read yet
+    /// (see [`super::load_replay`]).
+    pub fn traffic_loaded(&self) -> bool {
+        !matches!(&self.traffic, Some(Traffic::Replay(r)) if r.packets.is_none())
     }
 
     /// Number of network nodes: vehicles, then static nodes.
@@ -504,8 +555,17 @@ impl Scenario {
         if n > u16::MAX as u32 - 1 {
             return Err(FieldError::new("nodes", "at most 65534 nodes (16-bit addresses)"));
         }
-        if let Some(t) = &self.traffic {
-            t.validate(n).map_err(|e| e.prefixed("traffic"))?;
+        match &self.traffic {
+            Some(Traffic::Generated(t)) => t.validate(n).map_err(|e| e.prefixed("traffic"))?,
+            Some(Traffic::Replay(r)) => r.validate(n).map_err(|e| e.prefixed("traffic"))?,
+            None => {}
+        }
+        self.phy.ns3_uan.validate().map_err(|e| e.prefixed("phy.ns3_uan"))?;
+        if self.phy.ns3_uan().is_some() && self.power_control.kind != PowerControlKind::FixedMax {
+            return Err(FieldError::new(
+                "power_control.kind",
+                "the ns3_uan PHY sends every frame at its one tx_power_db: nothing to learn",
+            ));
         }
         if let Some(b) = self.output.bin_s {
             check::positive("output.bin_s", b)?;

@@ -1,14 +1,15 @@
 //! From a validated scenario to the objects the run needs.
 
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use rand::RngExt;
 
 use super::network::{Arrivals, DestRule, Kinematics, NetworkSetup, TrafficSource};
-use crate::kernel::{stream_rng, Purpose, SimDuration, SimTime};
+use crate::kernel::{stream_rng, NodeId, Purpose, SimDuration, SimTime};
 use crate::learning::qlearn::{PowerLearner, PowerPolicy};
 use crate::mac::{self, Frame, FrameKind};
-use crate::scenario::{Destination, PowerControlKind, Scenario, TrafficPattern};
+use crate::scenario::{Destination, LoadAirtime, PowerControlKind, ReplayPacket, Scenario, Traffic, TrafficPattern};
 
 /// Positions of the static nodes: explicit `nodes`, then `link`, then `disk`.
 pub fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
@@ -36,12 +37,36 @@ pub fn node_positions(scn: &Scenario) -> Vec<[f64; 3]> {
     v
 }
 
-/// Airtime of one DATA frame with `payload_bits`, at the modem's rate.
+/// Airtime of one DATA frame with `payload_bits`, at the modem's rate
+/// (with the framing of the scenario's PHY).
 pub fn data_airtime(scn: &Scenario, payload_bits: u32) -> SimDuration {
     let mut d = Frame::new(FrameKind::Data, 0, 1);
     d.data_bits = payload_bits;
+    let bits = scn.phy.ns3_uan().map_or_else(|| d.bits(), |p| p.frame_bits(&d));
     // The same rounding as `MacTiming::airtime`.
-    SimDuration::from_secs_f64(d.bits() as f64 / scn.modem.bit_rate_bps)
+    SimDuration::from_secs_f64(bits as f64 / scn.modem.bit_rate_bps)
+}
+
+/// One traffic source per sending node of a replay, in ascending node
+/// order, each with its packets in time order (equal times in file order).
+fn replay_sources(scn: &Scenario, packets: &[ReplayPacket]) -> Vec<TrafficSource> {
+    let mut by_node: BTreeMap<u32, Vec<(SimTime, NodeId, u32)>> = BTreeMap::new();
+    for p in packets {
+        by_node.entry(p.src).or_default().push((p.time, p.dst as NodeId, p.bits));
+    }
+    by_node
+        .into_iter()
+        .map(|(node, mut rows)| {
+            rows.sort_by_key(|r| r.0);
+            TrafficSource {
+                node,
+                dest: DestRule::Node(rows[0].1),
+                payload_bits: rows[0].2,
+                arrivals: Arrivals::Replay { rows: rows.into(), next: 0 },
+                rng: stream_rng(scn.seed, node as u64, Purpose::Traffic),
+            }
+        })
+        .collect()
 }
 
 /// The network part of a scenario.
@@ -53,12 +78,18 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
     let decode_rngs = (0..n).map(|i| stream_rng(scn.seed, i as u64, Purpose::Decode)).collect();
     let mut sources = Vec::new();
     let mut traffic_start = SimTime::ZERO;
-    if let Some(t) = &scn.traffic {
+    if let Some(Traffic::Replay(r)) = &scn.traffic {
+        sources = replay_sources(scn, r.packets.as_deref().expect("the replay file is read by scenario::load"));
+    }
+    if let Some(Traffic::Generated(t)) = &scn.traffic {
         traffic_start = SimTime::from_secs_f64(t.start_s);
         let ids = t.source_ids(n);
         let per_source_hz = match (t.offered_load, t.rate_hz) {
             (Some(g), _) => {
-                let tf = data_airtime(scn, t.payload_bits).as_secs_f64();
+                let tf = match t.load_airtime {
+                    LoadAirtime::Frame => data_airtime(scn, t.payload_bits).as_secs_f64(),
+                    LoadAirtime::Payload => t.payload_bits as f64 / scn.modem.bit_rate_bps,
+                };
                 g / tf / ids.len().max(1) as f64
             }
             (None, Some(r)) => r,
@@ -105,6 +136,7 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
         modem: &scn.modem,
         channel: &scn.channel,
         collision: scn.phy.collision,
+        ns3_uan: scn.phy.ns3_uan().cloned(),
         nodes,
         macs,
         mac_rngs,

@@ -83,7 +83,7 @@ fn simulate_with(
     let fleet_error = fleet.take_error();
     let failed = fleet_error.as_ref().map(|e| e.to_string()).or_else(|| net.error().map(|e| e.to_string()));
     let t_end = if failed.is_some() { reached } else { end };
-    let payload = scn.traffic.as_ref().map_or(0, |t| t.payload_bits);
+    let payload = scn.traffic.as_ref().map_or(0, |t| t.payload_bits());
     let trace_result = net.rec.finish();
     let mut summary = Summary {
         scenario: scn.name.clone(),

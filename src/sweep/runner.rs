@@ -177,6 +177,7 @@ fn scenario_of(base: &Source, spec: &SweepSpec, run: &ManifestRun) -> Result<Sce
     let mut scn: Scenario = src.deserialize()?;
     scn.seed = run.seed;
     scn.validate().map_err(|e| src.field_error(&e))?;
+    crate::scenario::load_replay(&mut scn, &src)?;
     Ok(scn)
 }
 
@@ -302,8 +303,9 @@ pub fn run_sweep(path: &Path, opts: &SweepOptions) -> Result<(PathBuf, usize, us
         for s in &spec.set {
             b.apply_set(s)?;
         }
-        let scn: Scenario = b.deserialize()?;
+        let mut scn: Scenario = b.deserialize()?;
         scn.validate().map_err(|e| b.field_error(&e))?;
+        crate::scenario::load_replay(&mut scn, &b)?;
     }
     if let Some((i, n)) = opts.shard {
         if n == 0 || i >= n {

@@ -42,7 +42,7 @@ use crate::mac::{Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacKind, Ma
 use crate::net::grid::SpatialGrid;
 use crate::net::topology::TopologyConfig;
 use crate::output::netseries::NetBin as Bin;
-use crate::phy::{CollisionModel, LinkBudget, ModemParams, RxState};
+use crate::phy::{CollisionModel, LinkBudget, ModemParams, Ns3Uan, RxState};
 
 use super::record::Recorder;
 use stats::Stats;
@@ -164,6 +164,8 @@ pub struct Network {
     channel: ChannelModel,
     modem: ModemParams,
     collision: CollisionModel,
+    /// ns-3's UAN reception (`phy::ns3`) instead of `collision`.
+    ns3: Option<Ns3Uan>,
     mac_kind: MacKind,
     topology: Option<TopologyConfig>,
     sources: Vec<TrafficSource>,
@@ -212,7 +214,10 @@ impl Network {
     pub fn new(setup: NetworkSetup, rec: Recorder) -> Network {
         let c = setup.channel.sound_speed_mps();
         let timing = MacTiming::new(setup.modem.bit_rate_bps, setup.modem.max_range_m, c, setup.modem.turnaround_s);
-        let budget = LinkBudget::new(setup.modem, setup.channel);
+        let mut budget = LinkBudget::new(setup.modem, setup.channel);
+        if let Some(p) = &setup.ns3_uan {
+            p.apply_source_level(&mut budget);
+        }
         let n = setup.nodes.len();
         let mut nodes = Vec::with_capacity(n);
         let mut place = Vec::with_capacity(n);
@@ -255,11 +260,15 @@ impl Network {
             channel: setup.channel.clone(),
             modem: setup.modem.clone(),
             collision: setup.collision,
+            ns3: setup.ns3_uan.clone(),
             mac_kind: setup.mac_kind,
             topology: setup.topology,
             sources: setup.sources,
             saturated_of_node,
-            data_header_bits: Frame::new(FrameKind::Data, 0, 1).header_bits(),
+            data_header_bits: setup
+                .ns3_uan
+                .as_ref()
+                .map_or(Frame::new(FrameKind::Data, 0, 1).header_bits(), |p| p.header_bits),
             stats: Stats::default(),
             bins: vec![Bin::default(); nbins],
             bin: setup.bin,
@@ -292,6 +301,7 @@ impl Network {
                     setup.traffic_start + SimDuration::from_nanos(phase)
                 }
                 Arrivals::Saturated => setup.traffic_start,
+                Arrivals::Replay { rows, .. } => rows[0].0,
             };
             net.queue.schedule_sparse(first, Event::Traffic { source: i as u32 });
         }
@@ -498,6 +508,16 @@ impl Network {
                 self.queue.schedule_reserved(t_next, seq, Event::ArrivalEnd { rx: r, tx });
                 return;
             }
+        }
+    }
+}
+
+impl Network {
+    /// Bits of `f` on the air (the PHY preset may frame it otherwise).
+    fn air_bits(&self, f: &Frame) -> u32 {
+        match &self.ns3 {
+            Some(p) => p.frame_bits(f),
+            None => f.bits(),
         }
     }
 }

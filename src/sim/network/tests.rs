@@ -58,6 +58,7 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
         modem: &modem,
         channel: &channel,
         collision: CollisionModel::Sinr,
+        ns3_uan: None,
         nodes,
         macs: (0..2).map(|i| crate::mac::build(&cfg, i)).collect(),
         mac_rngs: (0..2).map(|i| stream_rng(1, i, Purpose::MacBackoff)).collect(),

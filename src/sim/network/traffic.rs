@@ -10,6 +10,17 @@ use crate::net::topology::select_relays;
 
 impl Network {
     pub(super) fn traffic(&mut self, now: SimTime, source: u32) {
+        if let Arrivals::Replay { rows, next } = &mut self.sources[source as usize].arrivals {
+            let (_, dst, bits) = rows[*next];
+            *next += 1;
+            let following = rows.get(*next).map(|r| r.0);
+            let node = self.sources[source as usize].node;
+            if let Some(t) = following.filter(|&t| t <= self.end) {
+                self.queue.schedule_sparse(t, Event::Traffic { source });
+            }
+            self.generate_packet(now, node, dst, bits, None);
+            return;
+        }
         let n_nodes = self.nodes.len() as u32;
         let mut in_range = std::mem::take(&mut self.in_range);
         in_range.clear();
@@ -39,6 +50,7 @@ impl Network {
             Arrivals::Poisson(rate) => Some(now + exp_interval(&mut s.rng, rate)),
             Arrivals::Periodic(p) => Some(now + p),
             Arrivals::Saturated => None,
+            Arrivals::Replay { .. } => unreachable!("handled above"),
         };
         if let Some(t) = next {
             if t <= self.end {

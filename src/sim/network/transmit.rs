@@ -8,7 +8,7 @@ use super::{call_mac, distance, Event, Heard, LinkMemo, Network, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
-use crate::phy::{decide_with, needs_draw, LossReason, PerBrackets, RxOutcome};
+use crate::phy::{decide_with, needs_draw, Lock, LossReason, PerBrackets, RxOutcome};
 
 impl Network {
     /// The power level of a frame `f` that node `n` sends now.
@@ -40,7 +40,7 @@ impl Network {
         f.stamp_ns = now.as_nanos();
         f.pos = [p_s[0] as f32, p_s[1] as f32, p_s[2] as f32];
         f.vel = [kin.vel[0] as f32, kin.vel[1] as f32, kin.vel[2] as f32];
-        let bits = f.bits();
+        let bits = self.air_bits(&f);
         let airtime = self.timing.airtime(bits);
         let slot_id = match self.free.pop() {
             Some(i) => i,
@@ -171,17 +171,31 @@ impl Network {
         self.stats.in_flight -= 1;
         let silent = self.place[rx as usize].silent(now);
         let node = &mut self.nodes[rx as usize];
+        // ns-3's lock-on receiver (phy::ns3) settles which frames it
+        // acquired before the ledger forgets any.
+        let noise = self.budget.noise_power;
+        let lock = self.ns3.as_ref().map(|p| {
+            node.rx.resolve_locks(now, |first| p.acquire(first, noise));
+            node.rx.lock_of(tx as u64).expect("arrival announced")
+        });
         let rec = node.rx.finish(tx as u64, now).expect("arrival announced");
         let slot = self.txs[tx as usize].as_ref().expect("live tx");
         let bits = slot.bits;
-        if !rec.half_duplex && rec.signal >= self.budget.detect_snr * self.budget.noise_power {
+        // Receive energy while decoding (ns-3: while a frame is held).
+        let decodes = match lock {
+            Some(l) => l == Lock::Held,
+            None => rec.signal >= self.budget.detect_snr * self.budget.noise_power,
+        };
+        if decodes && !rec.half_duplex {
             node.rx_time += rec.end - rec.start;
         }
-        let u = if needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
+        let u = if lock.is_none() && needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
         // A modem that died during the arrival decodes nothing; the loss
         // is its own half-duplex-like silence, counted as half-duplex.
         let outcome = if silent {
             RxOutcome::Lost(LossReason::HalfDuplex)
+        } else if let (Some(p), Some(lock)) = (&self.ns3, lock) {
+            p.outcome(&rec, lock, noise)
         } else {
             let budget = &self.budget;
             let memo = &mut self.link_memo[slot.frame.src as usize][k as usize];

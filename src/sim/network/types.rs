@@ -6,7 +6,7 @@ use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
 use crate::learning::qlearn::PowerPolicy;
 use crate::mac::{FrameKind, HopInfo, Mac, MacKind};
 use crate::net::topology::TopologyConfig;
-use crate::phy::{CollisionModel, ModemParams};
+use crate::phy::{CollisionModel, ModemParams, Ns3Uan};
 
 /// One-shot events of the network.
 #[derive(Debug, Clone, Copy)]
@@ -44,6 +44,14 @@ pub enum Arrivals {
     Periodic(SimDuration),
     /// A new packet whenever the previous is done.
     Saturated,
+    /// Replayed from a trace: `(time, destination, payload bits)` in time
+    /// order; `next` is the one still to come.
+    Replay {
+        /// The packets.
+        rows: std::sync::Arc<[(SimTime, NodeId, u32)]>,
+        /// Index of the next packet.
+        next: usize,
+    },
 }
 
 /// Where a source's packets go.
@@ -128,6 +136,8 @@ pub struct NetworkSetup<'a> {
     pub channel: &'a ChannelModel,
     /// Collision model.
     pub collision: CollisionModel,
+    /// ns-3's UAN reception instead of mauv's (`phy::ns3`).
+    pub ns3_uan: Option<Ns3Uan>,
     /// Initial kinematics per node.
     pub nodes: Vec<Kinematics>,
     /// MAC per node.
