@@ -264,8 +264,24 @@ impl Source {
             (Some(p), true) => self.locate_path(p),
             _ => self.locate(offset_of(&self.text, e.span.start.line, e.span.start.col)),
         };
+        let code = match (&e.code, &path) {
+            // `traffic` is read through a self-describing visitor (it is a
+            // struct or `replay(...)`), which RON gives no struct name, so
+            // it blames the enclosing `Scenario`.
+            (ron::Error::NoSuchStructField { expected, found, outer: Some(o) }, Some(p))
+                if o == "Scenario" && p.starts_with("traffic.") =>
+            {
+                ron::Error::NoSuchStructField { expected, found: found.clone(), outer: Some("TrafficConfig".into()) }
+            }
+            (ron::Error::MissingStructField { field, outer: Some(o) }, Some(p))
+                if o == "Scenario" && (p == "traffic" || p.starts_with("traffic.")) =>
+            {
+                ron::Error::MissingStructField { field, outer: Some("TrafficConfig".into()) }
+            }
+            (c, _) => c.clone(),
+        };
         let field = path.map(|p| format!(" (field `{p}`)")).unwrap_or_default();
-        Error::Input(format!("{at}: {}{field}", e.code))
+        Error::Input(format!("{at}: {code}{field}"))
     }
 
     /// Turn a validation error into an input error located in the text.
