@@ -97,8 +97,7 @@ fn every_packet_of_an_ns3_run_has_ns3s_outcome() {
         *counts.entry(f[2].to_string()).or_default() += 1;
         match mauv.get(&key) {
             // Times agree to the nanosecond's rounding of d / 1500 m/s.
-            Some((class, at)) if class == f[2] && (ns3_at.is_none() || at.unwrap().abs_diff(ns3_at.unwrap()) <= 1) => {
-            }
+            Some((class, at)) if class == f[2] && (ns3_at.is_none() || at.unwrap().abs_diff(ns3_at.unwrap()) <= 1) => {}
             other => wrong.push(format!("{l}: mauv {other:?}")),
         }
     }

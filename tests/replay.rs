@@ -111,6 +111,11 @@ fn a_missing_file_or_a_misspelt_replay_is_located_in_the_scenario() {
         |s| s.replace("data/trace.csv", "data/nope.csv"),
         &["scenario.ron:12:21", "replay(\"data/nope.csv\"): cannot read", "nope.csv"],
     );
-    assert_bad("name", CSV, |s| s.replace("replay(", "replya("), &["scenario.ron:12:14", "expected replay(\"file.csv\")"]);
+    assert_bad(
+        "name",
+        CSV,
+        |s| s.replace("replay(", "replya("),
+        &["scenario.ron:12:14", "expected replay(\"file.csv\")"],
+    );
     assert_bad("two", CSV, |s| s.replace("replay(\"data/trace.csv\")", "replay(\"a\", \"b\")"), &["scenario.ron:12:"]);
 }

@@ -43,7 +43,7 @@ RADIUS_M = 2000.0
 DEPTH_M = 70.0
 # (nodes, offered load G, simulated s, runs): more runs where one run's
 # geometry weighs more (few nodes).
-GRID = [(n, g, 10000.0, k) for n, k in [(3, 100), (10, 40), (50, 10)] for g in (0.3, 1.0)] + [(50, 1.0, 100000.0, 3)]
+GRID = [(n, g, 10000.0, k) for n, k in [(3, 400), (10, 100), (50, 20)] for g in (0.3, 1.0)] + [(50, 1.0, 100000.0, 3)]
 
 
 def log(msg):
@@ -136,6 +136,11 @@ def spread(rs):
     return statistics.stdev(v) / statistics.mean(v) if len(v) > 1 else 0.0
 
 
+def se(rs):
+    """Relative standard error of the mean delivered/offered over runs."""
+    return spread(rs) / math.sqrt(len(rs))
+
+
 def fmt_s(x):
     return f"{x:.3f}" if x < 10 else f"{x:.1f}"
 
@@ -210,15 +215,17 @@ def main():
         med = lambda rs, key: statistics.median(r[key] for r in rs)
         print(
             f"| {n} | {g} | {t:,.0f} | {k} | {p_ns:.4f} (±{100 * spread(ns_r):.0f} %) | {p_m:.4f} (±{100 * spread(m_r):.0f} %) "
-            f"| {100 * d_m:+.1f} % | {p_mp:.4f} | {100 * d_mp:+.1f} % "
+            f"| {100 * d_m:+.1f} % (2σ {200 * math.hypot(se(ns_r), se(m_r)):.1f} %) | {p_mp:.4f} "
+            f"| {100 * d_mp:+.1f} % (2σ {200 * math.hypot(se(ns_r), se(mp_r)):.1f} %) "
             f"| {mean(ns_r, 'delivered'):,.0f} / {mean(m_r, 'delivered'):,.0f} "
             f"| {mean(ns_r, 'events'):,.0f} / {mean(m_r, 'events'):,.0f} "
             f"| {fmt_s(med(ns_r, 'wall'))} / {fmt_s(med(m_r, 'wall'))} "
             f"| {statistics.median(ratios):.1f}× ({min(ratios):.1f}–{max(ratios):.1f}) |"
         )
     print()
-    print(f"(± : spread of one run's delivered/offered across runs, relative; Δ relative to ns-3; "
-          f"wall: median per run, ratio: median and range of ns-3/mauv over runs paired in alternating order)")
+    print(f"(± : spread of one run's delivered/offered across runs, relative; Δ relative to ns-3, with twice "
+          f"its standard error from the spreads; wall: median per run, ratio: median and range of ns-3/mauv "
+          f"over runs paired in alternating order)")
     print(f"largest |Δ| {100 * worst:.1f} % (parity asks for 5 %)")
     print(f"exact parity, experiments/ns3_exact_10.ron: {same} of {total} packets with ns-3's outcome at the sink")
     return 0 if worst <= 0.05 and same == total else 1
