@@ -60,6 +60,10 @@
 //!   reception), and refuses it while the PHY transmits; it has no queue
 //!   and no ACK: `mac: (kind: aloha, ack: false, queue_limit: 1)`.
 //!
+//! mauv still leaves out receivers beyond the modem's `max_range_m`
+//! (ns-3's channel delivers every frame to every node): give the modem a
+//! range that covers the scenario.
+//!
 //! Equal-time ties (two first bits in the same nanosecond) are settled by
 //! transmission id, not by ns-3's scheduling order; arrival intervals are
 //! half-open, as everywhere in mauv.

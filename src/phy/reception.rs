@@ -141,7 +141,8 @@ pub struct RxState {
     /// Reused buffer of overlapping intervals.
     scratch: Vec<(SimTime, SimTime, f64)>,
     /// Lock-on receivers only (see [`RxState::resolve_locks`]): whether
-    /// the receiver acquired each arrival that has started, by transmission id.
+    /// the receiver acquired each arrival that has started, by
+    /// (transmission id, first bit).
     locks: Vec<(u64, SimTime, Lock)>,
 }
 

@@ -329,8 +329,16 @@ fn write_outputs(dir: &Path, scn: &Scenario, out: &RunOutput, compared: Option<&
 /// `mauv check`: load and validate; returns a one-paragraph description.
 pub fn check_file(path: &Path, sets: &[String]) -> Result<String, Error> {
     let (scn, _) = scenario::load(path, sets, None)?;
+    let mut extra = String::new();
+    if scn.phy.ns3_uan().is_some() {
+        extra.push_str(", PHY ns3_uan");
+    }
+    if let Some(scenario::Traffic::Replay(r)) = &scn.traffic {
+        let n = r.packets.as_ref().map_or(0, |p| p.len());
+        extra.push_str(&format!(", traffic replayed from {} ({n} packets)", r.file));
+    }
     Ok(format!(
-        "{}: ok — scenario `{}`, seed {}, {} s, {} vehicles and {} static nodes, MAC {}, modem {} ({} bit/s)",
+        "{}: ok — scenario `{}`, seed {}, {} s, {} vehicles and {} static nodes, MAC {}, modem {} ({} bit/s){extra}",
         path.display(),
         scn.name,
         scn.seed,

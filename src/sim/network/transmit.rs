@@ -171,31 +171,31 @@ impl Network {
         self.stats.in_flight -= 1;
         let silent = self.place[rx as usize].silent(now);
         let node = &mut self.nodes[rx as usize];
-        // ns-3's lock-on receiver (phy::ns3) settles which frames it
-        // acquired before the ledger forgets any.
-        let noise = self.budget.noise_power;
-        let lock = self.ns3.as_ref().map(|p| {
-            node.rx.resolve_locks(now, |first| p.acquire(first, noise));
-            node.rx.lock_of(tx as u64).expect("arrival announced")
-        });
-        let rec = node.rx.finish(tx as u64, now).expect("arrival announced");
+        // ns-3's lock-on receiver (phy::ns3) decides by its own rules.
+        let (rec, ns3) = match self.ns3.as_ref() {
+            Some(p) => {
+                let d = p.finish(&mut node.rx, tx as u64, now, self.budget.noise_power).expect("arrival announced");
+                (d.reception, Some((d.lock, d.outcome)))
+            }
+            None => (node.rx.finish(tx as u64, now).expect("arrival announced"), None),
+        };
         let slot = self.txs[tx as usize].as_ref().expect("live tx");
         let bits = slot.bits;
         // Receive energy while decoding (ns-3: while a frame is held).
-        let decodes = match lock {
-            Some(l) => l == Lock::Held,
+        let decodes = match ns3 {
+            Some((lock, _)) => lock == Lock::Held,
             None => rec.signal >= self.budget.detect_snr * self.budget.noise_power,
         };
         if decodes && !rec.half_duplex {
             node.rx_time += rec.end - rec.start;
         }
-        let u = if lock.is_none() && needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
+        let u = if ns3.is_none() && needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
         // A modem that died during the arrival decodes nothing; the loss
         // is its own half-duplex-like silence, counted as half-duplex.
         let outcome = if silent {
             RxOutcome::Lost(LossReason::HalfDuplex)
-        } else if let (Some(p), Some(lock)) = (&self.ns3, lock) {
-            p.outcome(&rec, lock, noise)
+        } else if let Some((_, outcome)) = ns3 {
+            outcome
         } else {
             let budget = &self.budget;
             let memo = &mut self.link_memo[slot.frame.src as usize][k as usize];
