@@ -226,3 +226,19 @@ fn the_parity_channel_is_ns3s() {
         a => panic!("{a:?}"),
     }
 }
+
+#[test]
+fn settings_the_preset_cannot_honour_are_refused() {
+    let path = common::experiment("ns3_parity.ron");
+    let err = |set: &[&str]| {
+        let sets: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        mauv::scenario::load(&path, &sets, None).err().map(|e| (e.exit_code(), e.to_string()))
+    };
+    let (code, msg) = err(&["phy.collision=destroy_overlaps"]).expect("refused");
+    assert!(code == 2 && msg.contains("field `phy.collision`"), "{msg}");
+    let (code, msg) = err(&["power_control.kind=q_learning", "mac.ack=true"]).expect("refused");
+    assert!(code == 2 && msg.contains("power_control.kind") && msg.contains("tx_power_db"), "{msg}");
+    let (_, msg) = err(&["phy.ns3_uan.rx_threshold_db=inf"]).expect("refused");
+    assert!(msg.contains("phy.ns3_uan.rx_threshold_db"), "{msg}");
+    assert!(err(&["phy.kind=mauv", "phy.collision=destroy_overlaps"]).is_none());
+}

@@ -561,6 +561,9 @@ impl Scenario {
             None => {}
         }
         self.phy.ns3_uan.validate().map_err(|e| e.prefixed("phy.ns3_uan"))?;
+        if self.phy.ns3_uan().is_some() && self.phy.collision != CollisionModel::Sinr {
+            return Err(FieldError::new("phy.collision", "the ns3_uan PHY has its own interference rule"));
+        }
         if self.phy.ns3_uan().is_some() && self.power_control.kind != PowerControlKind::FixedMax {
             return Err(FieldError::new(
                 "power_control.kind",
