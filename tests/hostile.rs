@@ -576,7 +576,7 @@ fn meaningless_settings_are_rejected_and_doubtful_ones_warned() {
     );
     // all_except, like all, leaves out a node(d) destination.
     let s = load_text(&q, &["traffic.sources=all_except([1])", "traffic.destination=node(0)"]).unwrap();
-    assert_eq!(s.traffic.as_ref().unwrap().source_ids(6), vec![2, 3, 4, 5]);
+    assert_eq!(s.traffic.as_ref().and_then(|t| t.generated()).unwrap().source_ids(6), vec![2, 3, 4, 5]);
     // Legal but doubtful: a warning with its path, in the summary too.
     let s = load_text(&q, &["link=Some((distance_m: 9000.0))", "duration_s=30.0"]).unwrap();
     let w = s.warnings();

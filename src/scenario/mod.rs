@@ -1,5 +1,6 @@
 //! Scenario and sweep files (RON), validation and `--set` overrides.
 
+pub mod replay;
 pub mod rontree;
 mod source;
 pub mod sweep;
@@ -7,6 +8,7 @@ pub mod team;
 mod types;
 mod validate;
 
+pub use replay::{load_replay, ReplayPacket, Traffic};
 pub use source::{read_input_file, read_input_text, Source};
 pub use team::{
     CompareSpec, Coupling, CurrentEstimate, Fault, FilterSpec, LocalizationSpec, ReportPattern, ReportSpec,
@@ -31,6 +33,7 @@ pub fn load(path: &Path, sets: &[String], seed: Option<u64>) -> Result<(Scenario
         scn.seed = seed;
     }
     scn.validate().map_err(|e| src.field_error(&e))?;
+    load_replay(&mut scn, &src)?;
     Ok((scn, src))
 }
 

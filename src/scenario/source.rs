@@ -222,6 +222,17 @@ impl Source {
         }
     }
 
+    /// The directory of the file byte `offset` came from: a `--set`
+    /// argument counts as the scenario file's (the first file).
+    pub fn dir_at(&self, offset: usize) -> Option<PathBuf> {
+        let file = match self.segs.iter().find(|s| offset >= s.start && offset < s.end).map(|s| &s.origin) {
+            Some(Origin::File { file, .. }) => *file,
+            _ => 0,
+        };
+        let name = &self.files.get(file)?.0;
+        Path::new(name).parent().map(Path::to_path_buf)
+    }
+
     /// Location of the value at a field path such as `nodes[2].position_m`,
     /// or of the nearest enclosing value that is in the text.
     pub fn locate_path(&self, path: &str) -> String {
@@ -348,8 +359,24 @@ impl Source {
             (None, true) if missing => self.locate_path("."),
             _ => self.locate(offset_of(&self.text, e.span.start.line, e.span.start.col)),
         };
+        let code = match (&e.code, &path) {
+            // `traffic` is read through a self-describing visitor (it is a
+            // struct or `replay(...)`), which RON gives no struct name, so
+            // it blames the enclosing `Scenario`.
+            (ron::Error::NoSuchStructField { expected, found, outer: Some(o) }, Some(p))
+                if o == "Scenario" && p.starts_with("traffic.") =>
+            {
+                ron::Error::NoSuchStructField { expected, found: found.clone(), outer: Some("TrafficConfig".into()) }
+            }
+            (ron::Error::MissingStructField { field, outer: Some(o) }, Some(p))
+                if o == "Scenario" && (p == "traffic" || p.starts_with("traffic.")) =>
+            {
+                ron::Error::MissingStructField { field, outer: Some("TrafficConfig".into()) }
+            }
+            (c, _) => c.clone(),
+        };
         let field = path.map(|p| format!(" (field `{p}`)")).unwrap_or_default();
-        Error::Input(format!("{at}: {}{field}", e.code))
+        Error::Input(format!("{at}: {code}{field}"))
     }
 
     /// Turn a validation error into an input error located in the text.

@@ -23,6 +23,7 @@
 
 use serde::Serialize;
 
+use super::replay::Traffic;
 use super::types::*;
 use crate::error::{check, FieldError};
 use crate::limits::{MAX_BINS, MAX_DISTANCE_M, MAX_EVENTS, MAX_NODES, MAX_SAMPLES, MAX_TIME_S};
@@ -139,8 +140,20 @@ impl Scenario {
         check::finite("current.toward_deg", self.current.toward_deg)?;
         self.validate_vehicles()?;
         self.validate_team()?;
-        if let Some(t) = &self.traffic {
-            self.validate_traffic(t).map_err(|e| e.prefixed("traffic"))?;
+        match &self.traffic {
+            Some(Traffic::Generated(t)) => self.validate_traffic(t).map_err(|e| e.prefixed("traffic"))?,
+            Some(Traffic::Replay(r)) => r.validate(n_nodes_u32(self)).map_err(|e| e.prefixed("traffic"))?,
+            None => {}
+        }
+        self.phy.ns3_uan.validate().map_err(|e| e.prefixed("phy.ns3_uan"))?;
+        if self.phy.ns3_uan().is_some() && self.phy.collision != crate::phy::CollisionModel::Sinr {
+            return Err(FieldError::new("phy.collision", "the ns3_uan PHY has its own interference rule"));
+        }
+        if self.phy.ns3_uan().is_some() && self.power_control.kind != PowerControlKind::FixedMax {
+            return Err(FieldError::new(
+                "power_control.kind",
+                "the ns3_uan PHY sends every frame at its one tx_power_db: nothing to learn",
+            ));
         }
         if let Some(b) = self.output.bin_s {
             check::period_s("output.bin_s", b)?;
@@ -361,9 +374,15 @@ impl Scenario {
         let d = self.duration_s;
         let ticks = self.vehicles.len() as f64 * d / self.physics.dt_s;
         let mut packets = 0.0;
-        if let Some(t) = &self.traffic {
-            let (sources, rate) = self.traffic_rate(t);
-            packets += sources as f64 * rate * (d - t.start_s).max(0.0);
+        match &self.traffic {
+            Some(Traffic::Generated(t)) => {
+                let (sources, rate) = self.traffic_rate(t);
+                packets += sources as f64 * rate * (d - t.start_s).max(0.0);
+            }
+            // Before the file is read (see `load_replay`) its packets are
+            // not known; the file's size is bounded like every input.
+            Some(Traffic::Replay(r)) => packets += r.packets.as_ref().map_or(0, |p| p.len()) as f64,
+            None => {}
         }
         if let Some(team) = &self.team {
             let m = self.team_members().len() as f64;
@@ -434,9 +453,10 @@ impl Scenario {
                 "physics.dt_s"
             } else {
                 match &self.traffic {
-                    Some(t) if t.pattern == TrafficPattern::Saturated => "traffic.pattern",
-                    Some(t) if t.offered_load.is_some() => "traffic.offered_load",
-                    Some(_) => "traffic.rate_hz",
+                    Some(Traffic::Generated(t)) if t.pattern == TrafficPattern::Saturated => "traffic.pattern",
+                    Some(Traffic::Generated(t)) if t.offered_load.is_some() => "traffic.offered_load",
+                    Some(Traffic::Generated(_)) => "traffic.rate_hz",
+                    Some(Traffic::Replay(_)) => "traffic",
                     None => "team.reports.period_s",
                 }
             };
@@ -471,7 +491,7 @@ impl Scenario {
                 );
             }
         }
-        if let Some(t) = &self.traffic {
+        if let Some(Traffic::Generated(t)) = &self.traffic {
             if t.start_s >= self.duration_s {
                 warn(
                     "traffic.start_s",
@@ -527,4 +547,10 @@ impl Scenario {
         }
         out
     }
+}
+
+/// The node count as the traffic checks take it (at most `MAX_NODES`,
+/// checked before traffic).
+fn n_nodes_u32(s: &Scenario) -> u32 {
+    s.node_count().min(u32::MAX as usize) as u32
 }

@@ -109,7 +109,7 @@ fn simulate_with(
     let fleet_error = fleet.take_error();
     let failed = fleet_error.as_ref().map(|e| e.to_string()).or_else(|| net.error().map(|e| e.to_string()));
     let t_end = if failed.is_some() { reached } else { end };
-    let payload = scn.traffic.as_ref().map_or(0, |t| t.payload_bits);
+    let payload = scn.traffic.as_ref().map_or(0, |t| t.payload_bits());
     let trace_result = net.rec.finish();
     let mut summary = Summary {
         scenario: scn.name.clone(),
@@ -422,9 +422,17 @@ pub fn check_file(path: &Path, sets: &[String]) -> Result<String, Error> {
     for w in scenario::located_warnings(&scn, &src) {
         eprintln!("warning: {w}");
     }
+    let mut extra = String::new();
+    if scn.phy.ns3_uan().is_some() {
+        extra.push_str(", PHY ns3_uan");
+    }
+    if let Some(scenario::Traffic::Replay(r)) = &scn.traffic {
+        let n = r.packets.as_ref().map_or(0, |p| p.len());
+        extra.push_str(&format!(", traffic replayed from {} ({n} packets)", r.file));
+    }
     let w = scn.work();
     Ok(format!(
-        "{}: ok — scenario `{}`, seed {}, {} s, {} vehicles and {} static nodes, MAC {}, modem {} ({} bit/s); \
+        "{}: ok — scenario `{}`, seed {}, {} s, {} vehicles and {} static nodes, MAC {}, modem {} ({} bit/s){extra}; \
          about {:.2e} events",
         path.display(),
         scn.name,

@@ -158,6 +158,16 @@ pub fn run_hash(scn: &Scenario) -> String {
     h.update(MAUV_VERSION.as_bytes());
     h.update(b"\n");
     h.update(text.as_bytes());
+    // A replayed trace is serialized by its file name only: its packets
+    // are part of what determines the result.
+    if let Some(crate::scenario::Traffic::Replay(r)) = &scn.traffic {
+        for p in r.packets.iter().flat_map(|p| p.iter()) {
+            h.update(&p.time.as_nanos().to_le_bytes());
+            h.update(&p.src.to_le_bytes());
+            h.update(&p.dst.to_le_bytes());
+            h.update(&p.bits.to_le_bytes());
+        }
+    }
     hex16(h.finalize())
 }
 
@@ -261,8 +271,9 @@ fn point_scenario(base: &Source, params: &[(String, String)]) -> Result<(Scenari
     for (p, v) in params {
         src.apply_set(&format!("{p}={v}"))?;
     }
-    let scn: Scenario = src.deserialize()?;
+    let mut scn: Scenario = src.deserialize()?;
     scn.validate().map_err(|e| src.field_error(&e))?;
+    crate::scenario::load_replay(&mut scn, &src)?;
     Ok((scn, src))
 }
 
@@ -274,8 +285,9 @@ fn resolve(path: &Path, l: &Loaded) -> Result<(Manifest, Vec<String>), Error> {
     let base = base_source(l)?;
     // The base itself must be a valid scenario: a broken base is bad
     // input, not a column of failed runs.
-    let resolved_base: Scenario = base.deserialize()?;
+    let mut resolved_base: Scenario = base.deserialize()?;
     resolved_base.validate().map_err(|e| base.field_error(&e))?;
+    crate::scenario::load_replay(&mut resolved_base, &base)?;
     let spec = &l.spec;
     let per_point = spec.seeds.len();
     let mut runs = Vec::with_capacity(spec.len());

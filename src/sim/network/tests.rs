@@ -60,6 +60,7 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
         modem: &modem,
         channel: &channel,
         collision: CollisionModel::Sinr,
+        ns3_uan: None,
         nodes,
         macs: (0..2).map(|i| crate::mac::build(&cfg, i)).collect(),
         mac_rngs: (0..2).map(|i| stream_rng(1, i, Purpose::MacBackoff)).collect(),
@@ -138,6 +139,7 @@ fn a_silenced_relay_makes_the_source_go_direct() {
         bin: SimDuration::from_secs_f64(10.0),
         end: SimTime::from_secs_f64(500.0),
         force_grid: false,
+        ns3_uan: None,
     };
     let buf = Arc::new(Mutex::new(Vec::new()));
     let mut net = Network::new(setup, Recorder::new(Some(Box::new(Shared(buf.clone())))));
@@ -195,6 +197,7 @@ fn the_loss_feed_names_the_sender_of_every_lost_frame() {
         bin: SimDuration::from_secs_f64(10.0),
         end: SimTime::from_secs_f64(20.0),
         force_grid: false,
+        ns3_uan: None,
     };
     let mut net = Network::new(setup, Recorder::new(None));
     net.collect_lost();

@@ -8,7 +8,7 @@ use super::{call_mac, distance, Event, Heard, LinkMemo, LostFrame, Network, TxSl
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
-use crate::phy::{decide_with, needs_draw, LossReason, PerBrackets, RxOutcome};
+use crate::phy::{decide_with, needs_draw, Lock, LossReason, PerBrackets, RxOutcome};
 
 impl Network {
     /// The power level of a frame `f` that node `n` sends now.
@@ -40,7 +40,7 @@ impl Network {
         f.stamp_ns = now.as_nanos();
         f.pos = [p_s[0] as f32, p_s[1] as f32, p_s[2] as f32];
         f.vel = [kin.vel[0] as f32, kin.vel[1] as f32, kin.vel[2] as f32];
-        let bits = f.bits();
+        let bits = self.air_bits(&f);
         let airtime = self.timing.airtime(bits);
         let slot_id = match self.free.pop() {
             Some(i) => i,
@@ -188,17 +188,31 @@ impl Network {
         self.stats.in_flight -= 1;
         let silent = self.place[rx as usize].silent(now);
         let node = &mut self.nodes[rx as usize];
-        let rec = node.rx.finish(tx as u64, now).expect("arrival announced");
+        // ns-3's lock-on receiver (phy::ns3) decides by its own rules.
+        let (rec, ns3) = match self.ns3.as_ref() {
+            Some(p) => {
+                let d = p.finish(&mut node.rx, tx as u64, now, self.budget.noise_power).expect("arrival announced");
+                (d.reception, Some((d.lock, d.outcome)))
+            }
+            None => (node.rx.finish(tx as u64, now).expect("arrival announced"), None),
+        };
         let slot = self.txs[tx as usize].as_ref().expect("live tx");
         let bits = slot.bits;
-        if !rec.half_duplex && rec.signal >= self.budget.detect_snr * self.budget.noise_power {
+        // Receive energy while decoding (ns-3: while a frame is held).
+        let decodes = match ns3 {
+            Some((lock, _)) => lock == Lock::Held,
+            None => rec.signal >= self.budget.detect_snr * self.budget.noise_power,
+        };
+        if decodes && !rec.half_duplex {
             node.rx_time += rec.end - rec.start;
         }
-        let u = if needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
+        let u = if ns3.is_none() && needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
         // A modem that died during the arrival decodes nothing; the loss
         // is its own half-duplex-like silence, counted as half-duplex.
         let outcome = if silent {
             RxOutcome::Lost(LossReason::HalfDuplex)
+        } else if let Some((_, outcome)) = ns3 {
+            outcome
         } else {
             let budget = &self.budget;
             let memo = &mut self.link_memo[slot.frame.src as usize][k as usize];
