@@ -47,9 +47,11 @@ fn typical_settings_parse_and_validate() {
     assert!(!k.rbf);
     k.validate().unwrap();
 
-    let q: QLearnParams = parse("(alpha: 0.2, packets_per_episode: 6, state: Sum(edges: [0.5, 1.0, 2.0]))").unwrap();
+    let q: QLearnParams =
+        parse("(alpha: 0.2, energy_weight: 0.3, state: (margin_edges_db: [5.0, 10.0], ack_history: false))").unwrap();
     q.validate().unwrap();
-    assert_eq!(q.state.n_states(), 4);
+    // Qualities: unknown, 3 margin bins, 4 distance bins.
+    assert_eq!(q.state.n_states(), 8);
 
     let n: RbfParams = parse(
         "(features: [(feature: Age, max: 40.0, centres: 9), (feature: LossRate, max: 1.0, centres: 3)], \

@@ -92,6 +92,8 @@ pub struct Net {
     pub done: Vec<(u64, NodeId, u64, PacketFate)>,
     /// Timers that fired while armed: (time, node, kind).
     pub fired: Vec<(u64, NodeId, TimerKind)>,
+    /// Hop outcomes the MACs told: (time, node, peer, acked).
+    pub hops: Vec<(u64, NodeId, NodeId, bool)>,
     arrivals: Vec<Vec<(u64, u64, usize)>>,
     tx_until: Vec<u64>,
     lose: LossRule,
@@ -122,6 +124,7 @@ impl Net {
             delivered: Vec::new(),
             done: Vec::new(),
             fired: Vec::new(),
+            hops: Vec::new(),
             arrivals: vec![Vec::new(); n],
             tx_until: vec![0; n],
             lose: Box::new(|_, _, _| false),
@@ -270,6 +273,7 @@ impl Net {
                 self.timers.remove(&(n, k as u8));
             }
             MacAction::Deliver { origin, seq, .. } => self.delivered.push((now, n, origin, seq)),
+            MacAction::HopOutcome { peer, acked } => self.hops.push((now, n, peer, acked)),
             MacAction::Done { uid, fate } => {
                 self.done.push((now, n, uid, fate));
                 if let Some((dst, payload, relays)) = self.saturate[n as usize].clone() {

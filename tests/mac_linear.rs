@@ -386,3 +386,50 @@ fn lost_aggregated_cts_at_the_source_times_out_and_the_relay_is_superseded() {
     assert!(net.fired_at(R, TimerKind::DataTimeout).is_empty());
     assert_eq!(net.done, vec![(s2[7] + x.ack2 + ns(750.0 / C), S, 0, PacketFate::Acked)]);
 }
+
+/// Power control learns per hop from what each node hears (DESIGN §8):
+/// the relay's attempt to the destination is judged by the destination's
+/// replies, the source's attempt to the relay by the relay's.
+#[test]
+fn hop_outcomes_are_told_per_hop() {
+    // A clean exchange: the relay has D's ACK, then the source R's.
+    let mut net = line(2150.0, 0.0, 1);
+    net.packet(500, S, D, 1024, &[R]);
+    net.run_until(ns(40.0));
+    let x = x(RATE, 1024, 0.0);
+    let s = grid(&x, 500);
+    let (tau1, tau2) = (ns(750.0 / C), ns(1400.0 / C));
+    assert_eq!(net.hops, vec![(s[6] + x.ack1 + tau2, R, D, true), (s[7] + x.ack2 + tau1, S, R, true)]);
+
+    // D misses the DATA: the relay's hop failed (no ACK from D by s7),
+    // the source's did not (the relay got its DATA and says so in an
+    // overtime ACK); the retry then gets through on both hops.
+    let mut net = line(2150.0, 0.0, 2);
+    drop_first(&mut net, Data, D);
+    net.packet(0, S, D, 1024, &[R]);
+    net.run_until(ns(80.0));
+    let s = grid(&x, 0);
+    assert_eq!(net.hops[0], (s[7] + 1, R, D, false));
+    assert_eq!(net.hops[1], (s[7] + 1 + x.ack1 + tau1, S, R, true));
+    assert_eq!(net.hops[2..].iter().map(|h| (h.1, h.2, h.3)).collect::<Vec<_>>(), vec![(R, D, true), (S, R, true)]);
+
+    // D misses the forwarded RTS: the relay's hop fails at its CTS
+    // deadline; the source hears the overtime CTS, which ends its attempt
+    // without a verdict (no DATA went out on it).
+    let mut net = line(2150.0, 0.0, 3);
+    drop_first(&mut net, Rts, D);
+    net.packet(0, S, D, 1024, &[R]);
+    net.run_until(ns(80.0));
+    assert_eq!(net.hops[0], (s[3] + 1, R, D, false));
+    assert_eq!(net.hops[1..].iter().map(|h| (h.1, h.2, h.3)).collect::<Vec<_>>(), vec![(R, D, true), (S, R, true)]);
+
+    // The relay is silent: each of the source's attempts times out.
+    let mut net = line(2150.0, 0.0, 4);
+    net.lose(|_, rx, _| rx == R);
+    net.packet(0, S, D, 1024, &[R]);
+    net.run_until(ns(200.0));
+    let to = net.fired_at(S, TimerKind::CtsTimeout);
+    assert!(!to.is_empty());
+    assert!(net.hops.iter().all(|h| (h.1, h.2, h.3) == (S, R, false) || h.2 == D), "{:?}", net.hops);
+    assert_eq!(net.hops.iter().filter(|h| h.1 == S && h.2 == R).count(), 2, "relay_attempts = 2, then direct");
+}

@@ -1,63 +1,143 @@
-//! Q-learning transmit-power control (DESIGN.md §8, paper §2.3 eqs. 15–17).
+//! Q-learning transmit-power control (DESIGN.md §8, paper §2.3 eqs. 15–17)
+//! on what a node observes of its next hops.
 //!
 //! # Actions
 //!
 //! Indices `0..n_levels` of the modem's power levels, **in ascending order
 //! of power** (the caller sorts the modem's list); index `n_levels − 1` is
-//! the maximum power, which the [`PowerPolicy::FixedMax`] baseline always
-//! uses.
+//! the maximum. One decision covers one *hop attempt*: the request frames a
+//! node sends to its next hop for one try of one packet (an RTS and the
+//! DATA that follows it, or an ALOHA DATA that waits for an ACK), all at
+//! the chosen level. Replies (CTS, ACK, BTS) and broadcasts go out at the
+//! maximum, so their received strength tells the other end about the link.
 //!
 //! # State (eq. 16, interpretation)
 //!
-//! The paper's state is `s = E_trans + P_error`: a channel capacity (bit/s)
-//! plus a probability, which only makes sense after normalisation. Here the
-//! capacity is divided by the modem's bit rate, `c = E_trans / R`
-//! (dimensionless: c ≥ 1 means the channel can carry the bit rate), and
-//! [`StateQuantiser`] maps `(c, P_error)` to a state index:
+//! The paper's state `E_trans + P_error` is the channel's capacity and
+//! packet error, which a node cannot know. Here the state is what the node
+//! observes of the next hop, kept per next hop by the caller
+//! ([`LinkObservation`]):
 //!
-//! - [`StateQuantiser::Grid`] (default): `c` and `P_error` are binned
-//!   separately by ascending edge lists and combined,
-//!   `state = bin_c · n_perr + bin_perr`; "+" of the paper read as
-//!   "together with".
-//! - [`StateQuantiser::Sum`]: the literal sum `c + P_error`, binned.
+//! - the **reply margin**: SNR over the detection threshold, dB, of the
+//!   last reply decoded from that neighbour (replies go at the maximum, so
+//!   by reciprocity a frame of level `a` reaches it with about that margin
+//!   minus `10 log(P_max / P_a)`);
+//! - the **estimated distance** to it, as a fraction of the modem's range
+//!   (from the position its frames carried, dead-reckoned): used only while
+//!   no reply margin is known, a prior for links not yet answered;
+//! - its **ACK outcomes**: whether the previous packet over this hop got
+//!   through on its first attempt (`None` before any: counted as yes).
+//!   A link whose last packet needed retries — a weak one, or one shared
+//!   with busy neighbours — may call for another start level than one
+//!   that answers at once.
 //!
-//! A value `x` falls in bin `#{edges ≤ x}` (so `edges.len() + 1` bins); NaN
-//! falls in bin 0. The caller chooses at which power the channel is
-//! evaluated; evaluating it at a fixed reference power (say the maximum)
-//! makes the state describe the channel, not the last action.
+//! [`StateQuantiser`] bins them: the link quality `q` is 0 when nothing is
+//! known, `1 + #{margin edges ≤ margin}` when a margin is known, else
+//! `2 + M + #{distance edges ≤ distance}` (M margin edges); the state is
+//! `2q + [previous packet needed a retry]` (or `q` with `ack_history`
+//! off). A value falls in bin `#{edges ≤ x}` (edges belong to the upper
+//! bin).
 //!
-//! # Episodes and reward (eq. 17, interpretation)
+//! The ACK part is the *previous packet's*, deliberately: it does not move
+//! while a packet is being retried, so a retry starts from the state the
+//! failed attempt left (apart from a new reply margin). If it moved with
+//! each failure (a count of this packet's failures, or a running ACK
+//! ratio), "fail at the lowest level, then retry at the level that works
+//! in the state a failure leads to" would be worth the retry's value
+//! discounted once — nearly as much as getting through at once — and one
+//! collision on the working level could lock it in: every packet would
+//! waste an attempt. With the state unmoved, a level that keeps failing
+//! has the value `−κ E/E_max + γ V(s) < V(s)` and is left.
 //!
-//! The paper: "each transmission action attempts to transmit the total
-//! packets", with reward
-//! `r = π [ (p_r − 1) n_pts + (n_pts − p_Ediss) m_pr / n_pts² ]`.
-//! Read here as: an *episode* is `n_pts` packets sent at one power level
-//! (the learner commits to its choice for the episode); at its end,
+//! One table w(s, a) serves all of a node's next hops: a state says how
+//! good a link is, not which one it is, so what a node learns on one link
+//! carries over to another of the same quality. (With a table per
+//! neighbour, a node of a ten-node network that sends to random
+//! destinations would see a handful of packets per table and never
+//! converge.)
 //!
-//! - `p_r = 1 + ⌊(m_pr − 1) · d / n⌋ ∈ {1, …, m_pr}` is the reception level
-//!   of `d` packets delivered out of `n` sent (`m_pr` levels; by default
-//!   `m_pr = n_pts + 1`, one level per packet count, so `p_r − 1 = d`);
-//! - `p_Ediss = n · E / E_max ∈ [0, n]` is the energy dissipated, `E`, in
-//!   units of the episode's energy at maximum power `E_max` (so the term
-//!   `n − p_Ediss` is the energy saved, counted in packets' worth);
-//! - `π` is a scale (the paper's quantisation step factor).
+//! # Reward (eq. 17, interpretation)
 //!
-//! The reward rises with packets received (`π n` per reception level) and
-//! falls with energy spent (at most `π m_pr / n` over the whole range). One
-//! more reception level outweighs any energy saving when `n² > m_pr`, which
-//! [`QLearnParams::validate`] enforces: the learner first delivers, then
-//! saves energy. (With one-packet episodes the formula cannot have that
-//! property, which is why episodes are longer.)
+//! The paper: `r = π [ (p_r − 1) n_pts + (n_pts − p_Ediss) m_pr / n_pts² ]`,
+//! rising with packets received and falling with energy spent. Per attempt
+//! (`n_pts = 1`): `p_r − 1 ∈ {0, 1}` is whether the next hop's ACK came
+//! back, `p_Ediss = E / E_max ∈ (0, 1]` the attempt's energy over what the
+//! same frames cost at maximum power, and `κ = m_pr / n_pts²` the weight of
+//! energy ([`QLearnParams::energy_weight`]):
 //!
-//! # Update and exploration
+//! ```text
+//! r = π [ acked − κ · E / E_max ]
+//! ```
 //!
-//! `w(s,a) ← w(s,a) + α [r + γ max_a' w(s',a') − w(s,a)]` once per episode,
-//! `s` the state when the episode started and `s'` the state passed with its
-//! last packet. ε-greedy (eq. 15): with probability ε a uniformly random
-//! level, else the greedy one, ties to the lowest (cheapest) level;
-//! `ε_k = ε_end + (ε_start − ε_end) · exp(−k / K)` after `k` episodes.
+//! The constant part of the paper's energy term (`n_pts · m_pr / n_pts²`,
+//! the saving counted from zero) is dropped: with one decision per attempt
+//! it would pay every failed attempt, so that failing cheaply and retrying
+//! would earn more than succeeding at once. With `κ < 1`
+//! ([`QLearnParams::validate`]) an ACK at maximum power (`π(1 − κ)`) beats
+//! any unanswered attempt (`≤ 0`): the learner first gets through, then
+//! saves energy.
+//!
+//! **What "acked" means.** Only what the node can know: the next hop's ACK
+//! arrived (for a relay, the destination's ACK; for a source whose next hop
+//! is a relay, the relay's ACK, complete or not — it got the DATA). A DATA
+//! that arrived but whose ACK was lost is, from the sender's view, an
+//! unanswered attempt, and is learned as one: the sender will send it
+//! again and pay for it, so the failure is real for its energy budget, and
+//! an ACK lost on the way back says the link is worse than it looked. The
+//! simulator's ledger, which knows the packet got through, is not
+//! consulted. The cost of that honesty is a bias toward more power where
+//! ACKs are lost to collisions rather than to weakness; it shows as a
+//! slightly higher level, never as lost packets.
+//!
+//! # Update
+//!
+//! An attempt's episode is the packet's passage over the hop. Unanswered,
+//! the packet is tried again from the state observed afterwards `s′`:
+//! `w(s,a) ← w(s,a) + α [r + γ max_a' w(s′,a') − w(s,a)]`. Answered, the
+//! passage is over and nothing is bootstrapped (the next packet's state
+//! does not depend on this level): `w(s,a) ← w(s,a) + α [r − w(s,a)]`. So
+//! `γ` discounts what a retry is worth: it prices the delay of a failure,
+//! on top of its energy.
+//!
+//! The default γ is 0.5, not DESIGN.md's 0.9, because here it discounts
+//! one retry, not one episode of several packets: a level that always
+//! fails is worth `−κ E/E_max + γ V` against `V` for one that gets
+//! through, so a failure costs `(1 − γ) V`. At 0.9 that is a tenth of a
+//! delivery — where only the top level gets through (`V = π(1 − κ)`) the
+//! gap is 0.05 — and collisions on a shared channel, which hit every level
+//! alike, are noise of that size: the learner then wastes first attempts
+//! at levels that cannot work, and packets run out of retries. At 0.5 a
+//! failure costs half a delivery (measured on `experiments/relay_line.ron`,
+//! seeds 1–3: delivery 0.961–0.982 at 0.9, 0.983–0.992 at 0.5, fixed
+//! maximum 0.991–1.000).
+//!
+//! # Schedules (convergence within a few dozen attempts)
+//!
+//! - Learning rate per (state, action): `α_n = max(α, 1/n)` at its n-th
+//!   update — a sample mean for the first `1/α` visits (the first counts
+//!   fully, so a level that failed once is not tried again blindly), then
+//!   the constant `α` that tracks a changing link. The floor defaults to
+//!   0.02, not DESIGN.md's 0.1: the two lowest levels' rewards differ by
+//!   `κ (P_1 − P_0) / P_max` (0.023 for the psk4096 modem), and at α = 0.1
+//!   one collision among dozens of clean attempts costs the lowest level
+//!   about `α (1 − γ)` = 0.05 of value — it drops below the next level and
+//!   the greedy learner never measures it again (seen on
+//!   `relay_line.ron` with both hops at 1000 m: 57 % of the first hop's
+//!   attempts at the lowest level at 0.1, 89 % at 0.02). The link's changes
+//!   that matter to power (its margin) move the state, not the values.
+//! - Exploration per state: `ε(s) = ε_end + (ε_start − ε_end) ·
+//!   exp(−n(s)/K)` after `n(s)` decisions taken in state `s`, K =
+//!   `epsilon_decay_decisions` (default 8: ε is below 0.05 after 15
+//!   decisions in a state and at its floor after about 40).
+//! - Initial values: `w = π`, the largest reward (an ACK at no energy):
+//!   every tried level falls below it, so every level is tried once in
+//!   every state visited, and among equal values the greedy choice takes
+//!   the *highest* level: an untried link is tried from the top down (it
+//!   gets through first, then learns how low it can go), never with a
+//!   string of failures at the bottom.
+//!
 //! Exploration draws come from the `&mut StreamRng` the caller passes: one
-//! `f64` per episode, plus one integer when it explores.
+//! `f64` per decision, plus one integer when it explores.
 
 use serde::{Deserialize, Serialize};
 
@@ -65,30 +145,51 @@ use crate::error::{check, FieldError};
 use crate::kernel::StreamRng;
 use rand::RngExt;
 
-/// Maps the channel observation to a state index (see module docs).
+/// What a node observes of one next hop (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LinkObservation {
+    /// SNR margin over the detection threshold of the last reply decoded
+    /// from the next hop, dB (`None`: none yet, or too old).
+    pub reply_margin_db: Option<f64>,
+    /// Estimated distance to the next hop over the modem's range
+    /// (dimensionless; `None`: its position is not known).
+    pub distance_frac: Option<f64>,
+    /// The previous packet over the hop was acknowledged on its first
+    /// attempt (`None`: no packet yet).
+    pub previous_first_try: Option<bool>,
+}
+
+fn d_margin_edges() -> Vec<f64> {
+    vec![3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0, 24.0]
+}
+fn d_distance_edges() -> Vec<f64> {
+    vec![0.25, 0.5, 0.75]
+}
+fn d_true() -> bool {
+    true
+}
+
+/// Maps a [`LinkObservation`] to a state index (module docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum StateQuantiser {
-    /// Separate bins for the capacity ratio `c = E_trans / R` and for
-    /// `P_error`, combined as `bin_c · (perr_edges + 1) + bin_perr`.
-    Grid {
-        /// Ascending bin edges of `c` (dimensionless).
-        capacity_ratio_edges: Vec<f64>,
-        /// Ascending bin edges of `P_error` (in [0, 1]).
-        packet_error_edges: Vec<f64>,
-    },
-    /// Bins of the paper's literal sum `c + P_error`.
-    Sum {
-        /// Ascending bin edges of `c + P_error`.
-        edges: Vec<f64>,
-    },
+#[serde(deny_unknown_fields)]
+pub struct StateQuantiser {
+    /// Ascending bin edges of the reply margin, dB (default every 3 dB
+    /// from 3 to 24: the modem's levels are 6 dB apart).
+    #[serde(default = "d_margin_edges")]
+    pub margin_edges_db: Vec<f64>,
+    /// Ascending bin edges of the estimated distance, fraction of the
+    /// modem's range (default quarters).
+    #[serde(default = "d_distance_edges")]
+    pub distance_edges: Vec<f64>,
+    /// Tell apart links whose previous packet needed a retry (default
+    /// true).
+    #[serde(default = "d_true")]
+    pub ack_history: bool,
 }
 
 impl Default for StateQuantiser {
     fn default() -> Self {
-        StateQuantiser::Grid {
-            capacity_ratio_edges: vec![0.5, 1.0, 2.0, 4.0, 8.0],
-            packet_error_edges: vec![0.05, 0.2, 0.5],
-        }
+        StateQuantiser { margin_edges_db: d_margin_edges(), distance_edges: d_distance_edges(), ack_history: true }
     }
 }
 
@@ -113,46 +214,47 @@ fn check_edges(path: &str, edges: &[f64]) -> Result<(), FieldError> {
 }
 
 impl StateQuantiser {
+    /// Number of link-quality bins: unknown, the margin bins, the
+    /// distance bins.
+    pub fn n_quality(&self) -> usize {
+        1 + (self.margin_edges_db.len() + 1) + (self.distance_edges.len() + 1)
+    }
+
     /// Number of states.
     pub fn n_states(&self) -> usize {
-        match self {
-            StateQuantiser::Grid { capacity_ratio_edges, packet_error_edges } => {
-                (capacity_ratio_edges.len() + 1) * (packet_error_edges.len() + 1)
-            }
-            StateQuantiser::Sum { edges } => edges.len() + 1,
+        self.n_quality() * (1 + usize::from(self.ack_history))
+    }
+
+    /// The link-quality bin of an observation (module docs).
+    pub fn quality(&self, o: &LinkObservation) -> usize {
+        let m = self.margin_edges_db.len();
+        match (o.reply_margin_db, o.distance_frac) {
+            (Some(margin), _) => 1 + bin(&self.margin_edges_db, margin),
+            (None, Some(d)) => 2 + m + bin(&self.distance_edges, d),
+            (None, None) => 0,
         }
     }
 
-    /// State index of a channel with capacity `capacity_bps` (E_trans,
-    /// bit/s) for a modem of bit rate `bit_rate_bps`, and packet error
-    /// probability `packet_error` (P_error, eq. 16).
-    pub fn state(&self, capacity_bps: f64, bit_rate_bps: f64, packet_error: f64) -> usize {
-        let c = capacity_bps / bit_rate_bps;
-        match self {
-            StateQuantiser::Grid { capacity_ratio_edges, packet_error_edges } => {
-                bin(capacity_ratio_edges, c) * (packet_error_edges.len() + 1) + bin(packet_error_edges, packet_error)
-            }
-            StateQuantiser::Sum { edges } => bin(edges, c + packet_error),
+    /// The state index of an observation.
+    pub fn state(&self, o: &LinkObservation) -> usize {
+        if !self.ack_history {
+            return self.quality(o);
         }
+        2 * self.quality(o) + usize::from(o.previous_first_try == Some(false))
     }
 
     /// Edges must be finite and strictly increasing.
     pub fn validate(&self) -> Result<(), FieldError> {
-        match self {
-            StateQuantiser::Grid { capacity_ratio_edges, packet_error_edges } => {
-                check_edges("Grid.capacity_ratio_edges", capacity_ratio_edges)?;
-                check_edges("Grid.packet_error_edges", packet_error_edges)
-            }
-            StateQuantiser::Sum { edges } => check_edges("Sum.edges", edges),
-        }
+        check_edges("margin_edges_db", &self.margin_edges_db)?;
+        check_edges("distance_edges", &self.distance_edges)
     }
 }
 
 fn d_alpha() -> f64 {
-    0.1
+    0.02
 }
 fn d_gamma() -> f64 {
-    0.9
+    0.5
 }
 fn d_eps_start() -> f64 {
     0.3
@@ -161,50 +263,55 @@ fn d_eps_end() -> f64 {
     0.01
 }
 fn d_eps_decay() -> f64 {
-    200.0
+    8.0
 }
-fn d_pts() -> u32 {
-    4
+fn d_kappa() -> f64 {
+    0.5
 }
 fn d_pi() -> f64 {
     1.0
 }
+fn d_margin_age() -> f64 {
+    600.0
+}
 
-/// Parameters of the power learner (defaults from DESIGN.md §8).
+/// Parameters of the power learner (defaults from DESIGN.md §8, but γ:
+/// see the module docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QLearnParams {
-    /// Learning rate α ∈ (0, 1] (default 0.1).
+    /// Floor α ∈ (0, 1] of the learning rate `max(α, 1/n)` (default 0.02;
+    /// module docs).
     #[serde(default = "d_alpha")]
     pub alpha: f64,
-    /// Discount γ ∈ [0, 1) per episode (default 0.9).
+    /// Discount γ ∈ [0, 1) of a retry (default 0.5; module docs).
     #[serde(default = "d_gamma")]
     pub gamma: f64,
-    /// Initial exploration probability ε (default 0.3).
+    /// Exploration probability ε in a state not visited yet (default 0.3).
     #[serde(default = "d_eps_start")]
     pub epsilon_start: f64,
     /// Final exploration probability (default 0.01).
     #[serde(default = "d_eps_end")]
     pub epsilon_end: f64,
-    /// Decay constant K of ε, in episodes (default 200).
+    /// Decay constant K of ε, in decisions taken in a state (default 8).
     #[serde(default = "d_eps_decay")]
-    pub epsilon_decay_episodes: f64,
-    /// n_pts: packets per episode, all at one power level (default 4).
-    #[serde(default = "d_pts")]
-    pub packets_per_episode: u32,
-    /// m_pr: number of reception levels; `None` → `n_pts + 1`.
-    #[serde(default)]
-    pub reception_levels: Option<u32>,
+    pub epsilon_decay_decisions: f64,
+    /// κ: weight of the attempt's energy (relative to maximum power)
+    /// against an ACK, in (0, 1) (default 0.5).
+    #[serde(default = "d_kappa")]
+    pub energy_weight: f64,
     /// π: reward scale (default 1).
     #[serde(default = "d_pi")]
     pub reward_scale: f64,
-    /// Initial value of every w(s, a). `None` (default) is optimistic: the
-    /// largest reward over `1 − γ`, so every level is tried before the
-    /// learner settles (with zero initial values a level that looked good
-    /// early is never revisited often enough for the others to catch up,
-    /// because ε decays to 0.01).
+    /// Initial value of every w(s, a). `None` (default): π, the largest
+    /// reward (module docs).
     #[serde(default)]
     pub initial_q: Option<f64>,
+    /// A reply margin older than this is forgotten (the link may have
+    /// changed), s (default 600).
+    #[serde(default = "d_margin_age")]
+    pub margin_max_age_s: f64,
+
     /// State quantisation.
     #[serde(default)]
     pub state: StateQuantiser,
@@ -217,24 +324,19 @@ impl Default for QLearnParams {
             gamma: d_gamma(),
             epsilon_start: d_eps_start(),
             epsilon_end: d_eps_end(),
-            epsilon_decay_episodes: d_eps_decay(),
-            packets_per_episode: d_pts(),
-            reception_levels: None,
+            epsilon_decay_decisions: d_eps_decay(),
+            energy_weight: d_kappa(),
             reward_scale: d_pi(),
             initial_q: None,
+            margin_max_age_s: d_margin_age(),
             state: StateQuantiser::default(),
         }
     }
 }
 
 impl QLearnParams {
-    /// m_pr after defaulting.
-    pub fn m_pr(&self) -> u32 {
-        self.reception_levels.unwrap_or(self.packets_per_episode.saturating_add(1))
-    }
-
-    /// Reject meaningless values, including a reward in which an energy
-    /// saving could outweigh a delivered packet (`n_pts² ≤ m_pr`).
+    /// Reject meaningless values, including an energy weight with which an
+    /// energy saving could outweigh an ACK (`κ ≥ 1`).
     pub fn validate(&self) -> Result<(), FieldError> {
         if !(self.alpha > 0.0 && self.alpha <= 1.0) {
             return Err(FieldError::new("alpha", format!("expected a value in (0, 1], got {}", self.alpha)));
@@ -244,90 +346,54 @@ impl QLearnParams {
         }
         check::in_range("epsilon_start", self.epsilon_start, 0.0, 1.0)?;
         check::in_range("epsilon_end", self.epsilon_end, 0.0, self.epsilon_start)?;
-        check::positive("epsilon_decay_episodes", self.epsilon_decay_episodes)?;
-        check::positive("reward_scale", self.reward_scale)?;
-        if let Some(q) = self.initial_q {
-            check::finite("initial_q", q)?;
-        }
-        let n = self.packets_per_episode;
-        if n == 0 {
-            return Err(FieldError::new("packets_per_episode", "expected at least one packet per episode"));
-        }
-        let m = self.m_pr();
-        if m < 2 {
-            return Err(FieldError::new("reception_levels", format!("expected at least 2 reception levels, got {m}")));
-        }
-        if (n as u64) * (n as u64) <= m as u64 {
+        check::positive("epsilon_decay_decisions", self.epsilon_decay_decisions)?;
+        if !(self.energy_weight > 0.0 && self.energy_weight < 1.0) {
             return Err(FieldError::new(
-                "packets_per_episode",
+                "energy_weight",
                 format!(
-                    "with n_pts = {n} and m_pr = {m} an energy saving can outweigh a \
-                     delivered packet; need n_pts² > m_pr (use n_pts ≥ 2)"
+                    "expected a value in (0, 1) (at 1 or more an energy saving can outweigh an ACK), got {}",
+                    self.energy_weight
                 ),
             ));
+        }
+        check::positive("reward_scale", self.reward_scale)?;
+        check::positive("margin_max_age_s", self.margin_max_age_s)?;
+
+        if let Some(q) = self.initial_q {
+            check::finite("initial_q", q)?;
         }
         self.state.validate().map_err(|e| e.prefixed("state"))
     }
 
-    /// The largest reward an episode can earn: everything delivered at zero
-    /// energy, `π [(m_pr − 1) n + m_pr / n]`.
+    /// The largest reward: an ACK at no energy, π.
     pub fn max_reward(&self) -> f64 {
-        let n = self.packets_per_episode as f64;
-        let m = self.m_pr() as f64;
-        self.reward_scale * ((m - 1.0) * n + m / n)
+        self.reward_scale
     }
 
     /// The initial w(s, a) after defaulting (see [`Self::initial_q`]).
     pub fn initial_value(&self) -> f64 {
-        self.initial_q.unwrap_or(self.max_reward() / (1.0 - self.gamma))
+        self.initial_q.unwrap_or(self.max_reward())
     }
 
-    /// The reward of one episode (eq. 17, module docs): `delivered` of
-    /// `sent` packets got through, `energy_j` was dissipated, and the same
-    /// packets at maximum power would have cost `energy_at_max_j`.
-    pub fn reward(&self, delivered: u32, sent: u32, energy_j: f64, energy_at_max_j: f64) -> f64 {
-        if sent == 0 {
-            return 0.0;
-        }
-        let n = sent as f64;
-        let m = self.m_pr();
-        let p_r = 1 + ((m - 1) as u64 * delivered.min(sent) as u64 / sent as u64) as u32;
-        let p_ediss = if energy_at_max_j > 0.0 { n * energy_j / energy_at_max_j } else { 0.0 };
-        self.reward_scale * ((p_r - 1) as f64 * n + (n - p_ediss) * m as f64 / (n * n))
+    /// The reward of one attempt (eq. 17, module docs): `acked` or not,
+    /// with energy `energy_ratio = E / E_max` of the same frames at
+    /// maximum power.
+    pub fn reward(&self, acked: bool, energy_ratio: f64) -> f64 {
+        self.reward_scale * (f64::from(u8::from(acked)) - self.energy_weight * energy_ratio)
     }
 }
 
-/// What one packet transmission cost and achieved.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TxOutcome {
-    /// The packet was delivered (acknowledged, or decoded at the receiver).
-    pub delivered: bool,
-    /// Energy the attempt dissipated, J (transmission at the chosen power,
-    /// and whatever else the caller counts, e.g. retries).
-    pub energy_j: f64,
-    /// Energy the same attempt would have cost at maximum power, J.
-    pub energy_at_max_j: f64,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Episode {
-    state: usize,
-    action: usize,
-    sent: u32,
-    delivered: u32,
-    energy_j: f64,
-    energy_at_max_j: f64,
-}
-
-/// ε-greedy tabular Q-learner over power levels.
+/// ε-greedy tabular Q-learner over power levels, one table per node.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PowerLearner {
     params: QLearnParams,
     n_levels: usize,
     n_states: usize,
     q: Vec<f64>,
-    episodes: u64,
-    current: Option<Episode>,
+    /// Updates of each w(s, a).
+    updates: Vec<u32>,
+    /// Decisions taken in each state.
+    decisions: Vec<u32>,
 }
 
 impl PowerLearner {
@@ -340,11 +406,11 @@ impl PowerLearner {
         let n_states = params.state.n_states();
         Ok(PowerLearner {
             q: vec![params.initial_value(); n_states * n_levels],
+            updates: vec![0; n_states * n_levels],
+            decisions: vec![0; n_states],
             params,
             n_levels,
             n_states,
-            episodes: 0,
-            current: None,
         })
     }
 
@@ -363,21 +429,21 @@ impl PowerLearner {
         self.n_states
     }
 
-    /// The state index of a channel observation (see [`StateQuantiser`]).
-    pub fn state(&self, capacity_bps: f64, bit_rate_bps: f64, packet_error: f64) -> usize {
-        self.params.state.state(capacity_bps, bit_rate_bps, packet_error)
+    /// The state index of an observation (see [`StateQuantiser`]).
+    pub fn state(&self, o: &LinkObservation) -> usize {
+        self.params.state.state(o).min(self.n_states - 1)
     }
 
-    /// Completed episodes.
-    pub fn episodes(&self) -> u64 {
-        self.episodes
+    /// Decisions taken in `state` so far.
+    pub fn decisions(&self, state: usize) -> u32 {
+        self.decisions[state.min(self.n_states - 1)]
     }
 
-    /// The current exploration probability ε.
-    pub fn epsilon(&self) -> f64 {
+    /// The exploration probability ε in `state` now.
+    pub fn epsilon(&self, state: usize) -> f64 {
         let p = &self.params;
-        p.epsilon_end
-            + (p.epsilon_start - p.epsilon_end) * libm::exp(-(self.episodes as f64) / p.epsilon_decay_episodes)
+        let n = self.decisions(state) as f64;
+        p.epsilon_end + (p.epsilon_start - p.epsilon_end) * libm::exp(-n / p.epsilon_decay_decisions)
     }
 
     /// w(s, a).
@@ -391,12 +457,12 @@ impl PowerLearner {
         &self.q[s * self.n_levels..(s + 1) * self.n_levels]
     }
 
-    /// argmax_a w(s, a), ties to the lowest level.
+    /// argmax_a w(s, a), ties to the highest level (module docs).
     pub fn greedy(&self, state: usize) -> usize {
         let row = self.q_row(state);
-        let mut best = 0;
-        for (a, v) in row.iter().enumerate() {
-            if *v > row[best] {
+        let mut best = row.len() - 1;
+        for a in (0..row.len()).rev() {
+            if row[a] > row[best] {
                 best = a;
             }
         }
@@ -409,56 +475,45 @@ impl PowerLearner {
         state.min(self.n_states - 1) * self.n_levels + action.min(self.n_levels - 1)
     }
 
-    /// The power level for the next packet in `state`. Within an episode it
-    /// returns the episode's level without drawing; at the start of an
-    /// episode it draws (ε-greedy, eq. 15) and opens the episode.
+    /// The power level of an attempt from `state`: ε-greedy (eq. 15).
     pub fn choose(&mut self, state: usize, rng: &mut StreamRng) -> usize {
-        if let Some(ep) = &self.current {
-            return ep.action;
-        }
+        let eps = self.epsilon(state);
+        let s = state.min(self.n_states - 1);
+        self.decisions[s] = self.decisions[s].saturating_add(1);
         let x: f64 = rng.random::<f64>();
-        let action = if x <= self.epsilon() { rng.random_range(0..self.n_levels) } else { self.greedy(state) };
-        self.current = Some(Episode { state, action, sent: 0, delivered: 0, energy_j: 0.0, energy_at_max_j: 0.0 });
-        action
+        if x < eps {
+            rng.random_range(0..self.n_levels)
+        } else {
+            self.greedy(state)
+        }
     }
 
-    /// Record the outcome of one packet sent at `action` from `state`;
-    /// `next_state` is the state observed after it. The packet joins the
-    /// open episode if that episode used the same level (the episode keeps
-    /// its starting state); otherwise a new episode starts at `(state,
-    /// action)` and any partial one is discarded (Q-learning is off-policy,
-    /// so packets sent by another policy teach it too). When the episode has
-    /// `n_pts` packets, w is updated and the episode's reward returned.
-    pub fn observe(&mut self, state: usize, action: usize, outcome: TxOutcome, next_state: usize) -> Option<f64> {
-        let action = action.min(self.n_levels - 1);
-        let mut ep = match self.current {
-            Some(ep) if ep.action == action => ep,
-            _ => Episode { state, action, sent: 0, delivered: 0, energy_j: 0.0, energy_at_max_j: 0.0 },
+    /// The outcome of an attempt at `action` from `state`: `acked` or not,
+    /// its energy over the same frames at maximum power, and the state
+    /// observed afterwards. Updates w (module docs) and returns the reward.
+    pub fn observe(&mut self, state: usize, action: usize, acked: bool, energy_ratio: f64, next: usize) -> f64 {
+        let r = self.params.reward(acked, energy_ratio);
+        let target = if acked {
+            r
+        } else {
+            r + self.params.gamma * self.q_row(next).iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
         };
-        ep.sent += 1;
-        ep.delivered += u32::from(outcome.delivered);
-        ep.energy_j += outcome.energy_j;
-        ep.energy_at_max_j += outcome.energy_at_max_j;
-        if ep.sent < self.params.packets_per_episode {
-            self.current = Some(ep);
-            return None;
-        }
-        self.current = None;
-        let r = self.params.reward(ep.delivered, ep.sent, ep.energy_j, ep.energy_at_max_j);
-        let next_best = self.q_row(next_state).iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v));
-        let i = self.idx(ep.state, ep.action);
-        let target = r + self.params.gamma * next_best;
-        self.q[i] += self.params.alpha * (target - self.q[i]);
-        self.episodes += 1;
-        Some(r)
+        let i = self.idx(state, action);
+        self.updates[i] = self.updates[i].saturating_add(1);
+        let alpha = self.params.alpha.max(1.0 / self.updates[i] as f64);
+        self.q[i] += alpha * (target - self.q[i]);
+        r
     }
 }
 
-/// Transmit-power policy: the learner or the fixed-maximum baseline.
+/// Transmit-power policy: a fixed level or the learner.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PowerPolicy {
-    /// Always the highest level; draws nothing, learns nothing.
-    FixedMax {
+    /// Always `level`; draws nothing, learns nothing. The maximum is the
+    /// baseline of DESIGN.md §8.
+    Fixed {
+        /// The level, `< n_levels`.
+        level: usize,
         /// Number of power levels.
         n_levels: usize,
     },
@@ -467,9 +522,14 @@ pub enum PowerPolicy {
 }
 
 impl PowerPolicy {
-    /// The baseline over `n_levels` levels.
+    /// The baseline over `n_levels` levels: always the maximum.
     pub fn fixed_max(n_levels: usize) -> Self {
-        PowerPolicy::FixedMax { n_levels }
+        PowerPolicy::Fixed { level: n_levels.saturating_sub(1), n_levels }
+    }
+
+    /// Always `level` (clamped to the highest).
+    pub fn fixed_level(level: usize, n_levels: usize) -> Self {
+        PowerPolicy::Fixed { level: level.min(n_levels.saturating_sub(1)), n_levels }
     }
 
     /// The learner as a policy.
@@ -477,20 +537,31 @@ impl PowerPolicy {
         PowerPolicy::Learned(Box::new(learner))
     }
 
-    /// The level for the next packet.
-    pub fn choose(&mut self, state: usize, rng: &mut StreamRng) -> usize {
+    /// The learner, if it is one.
+    pub fn learner(&self) -> Option<&PowerLearner> {
         match self {
-            PowerPolicy::FixedMax { n_levels } => n_levels.saturating_sub(1),
-            PowerPolicy::Learned(l) => l.choose(state, rng),
+            PowerPolicy::Learned(l) => Some(l),
+            PowerPolicy::Fixed { .. } => None,
         }
     }
 
-    /// Record an outcome (no-op for the baseline); see
-    /// [`PowerLearner::observe`].
-    pub fn observe(&mut self, state: usize, action: usize, outcome: TxOutcome, next_state: usize) -> Option<f64> {
+    /// The level of an attempt observing `obs` of its next hop.
+    pub fn choose(&mut self, obs: &LinkObservation, rng: &mut StreamRng) -> (usize, usize) {
         match self {
-            PowerPolicy::FixedMax { .. } => None,
-            PowerPolicy::Learned(l) => l.observe(state, action, outcome, next_state),
+            PowerPolicy::Fixed { level, .. } => (0, *level),
+            PowerPolicy::Learned(l) => {
+                let s = l.state(obs);
+                (s, l.choose(s, rng))
+            }
+        }
+    }
+
+    /// Record an attempt's outcome (no-op for a fixed level); see
+    /// [`PowerLearner::observe`].
+    pub fn observe(&mut self, state: usize, action: usize, acked: bool, energy_ratio: f64, next: &LinkObservation) {
+        if let PowerPolicy::Learned(l) = self {
+            let s2 = l.state(next);
+            l.observe(state, action, acked, energy_ratio, s2);
         }
     }
 }
@@ -500,38 +571,63 @@ mod tests {
     use super::*;
     use crate::kernel::{stream_rng, Purpose};
 
-    /// A synthetic channel: level a delivers with probability `p[a]` and
-    /// costs `e[a]` J per packet; max power costs `e[last]`.
-    struct Channel {
+    /// A synthetic hop: level a gets its ACK back with probability `p[a]`
+    /// and costs `e[a] / e[last]` of maximum power; a packet is retried
+    /// until acknowledged or `retries` retries are spent.
+    struct Hop {
         p: Vec<f64>,
         e: Vec<f64>,
+        margin: Option<f64>,
     }
 
-    impl Channel {
-        fn threshold(n: usize, k: usize) -> Self {
-            Channel {
+    impl Hop {
+        fn threshold(n: usize, k: usize, margin: f64) -> Self {
+            Hop {
                 p: (0..n).map(|a| if a >= k { 1.0 } else { 0.0 }).collect(),
-                e: (0..n).map(|a| 0.5 * (a + 1) as f64).collect(),
-            }
-        }
-        fn send(&self, a: usize, rng: &mut StreamRng) -> TxOutcome {
-            TxOutcome {
-                delivered: rng.random::<f64>() < self.p[a],
-                energy_j: self.e[a],
-                energy_at_max_j: *self.e.last().unwrap(),
+                e: (0..n).map(|a| libm::pow(4.0, a as f64)).collect(),
+                margin: Some(margin),
             }
         }
     }
 
-    /// Train `learner` on `channel` for `packets` packets in one state.
-    fn train(learner: &mut PowerLearner, ch: &Channel, packets: usize, seed: u64) {
+    #[derive(Debug, Default)]
+    struct Score {
+        packets: u32,
+        delivered: u32,
+        attempts: u32,
+        energy: f64,
+        by_level: Vec<u32>,
+    }
+
+    /// Send `packets` packets over `hop` with `policy`, 4 retries each.
+    fn run(policy: &mut PowerPolicy, hop: &Hop, packets: u32, seed: u64) -> Score {
         let mut explore = stream_rng(seed, 1, Purpose::PowerLearner);
         let mut chan = stream_rng(seed, 2, Purpose::Decode);
+        let mut obs = LinkObservation { reply_margin_db: None, distance_frac: Some(0.6), previous_first_try: None };
+        let mut sc = Score { by_level: vec![0; hop.p.len()], ..Score::default() };
+        let emax = *hop.e.last().unwrap();
         for _ in 0..packets {
-            let a = learner.choose(0, &mut explore);
-            let o = ch.send(a, &mut chan);
-            learner.observe(0, a, o, 0);
+            sc.packets += 1;
+            let mut first = None;
+            for _ in 0..5 {
+                let (s, a) = policy.choose(&obs, &mut explore);
+                sc.attempts += 1;
+                sc.by_level[a] += 1;
+                sc.energy += hop.e[a];
+                let acked = chan.random::<f64>() < hop.p[a];
+                first.get_or_insert(acked);
+                if acked {
+                    obs.reply_margin_db = hop.margin;
+                }
+                policy.observe(s, a, acked, hop.e[a] / emax, &obs);
+                if acked {
+                    sc.delivered += 1;
+                    break;
+                }
+            }
+            obs.previous_first_try = first;
         }
+        sc
     }
 
     #[test]
@@ -545,186 +641,191 @@ mod tests {
         assert_eq!(bad(|p| p.alpha = 0.0), "alpha");
         assert_eq!(bad(|p| p.gamma = 1.0), "gamma");
         assert_eq!(bad(|p| p.epsilon_end = 0.5), "epsilon_end");
-        assert_eq!(bad(|p| p.packets_per_episode = 1), "packets_per_episode");
-        assert_eq!(bad(|p| p.reception_levels = Some(16)), "packets_per_episode");
-        assert_eq!(bad(|p| p.reception_levels = Some(1)), "reception_levels");
-        assert_eq!(bad(|p| p.state = StateQuantiser::Sum { edges: vec![1.0, 1.0] }), "state.Sum.edges[1]");
+        assert_eq!(bad(|p| p.energy_weight = 1.0), "energy_weight");
+        assert_eq!(bad(|p| p.margin_max_age_s = 0.0), "margin_max_age_s");
+        assert_eq!(bad(|p| p.state.margin_edges_db = vec![1.0, 1.0]), "state.margin_edges_db[1]");
         assert!(PowerLearner::new(QLearnParams::default(), 0).is_err());
     }
 
     #[test]
-    fn reward_rises_with_delivery_and_falls_with_energy() {
-        for n in 2..=8u32 {
-            let p = QLearnParams { packets_per_episode: n, ..QLearnParams::default() };
-            let emax = n as f64 * 10.0;
-            for d in 0..=n {
-                // Falls with energy at fixed delivery.
-                let r0 = p.reward(d, n, 0.2 * emax, emax);
-                let r1 = p.reward(d, n, 0.8 * emax, emax);
-                assert!(r0 > r1, "n {n} d {d}");
-                // Any more-delivered episode beats any less-delivered one,
-                // whatever the energy in [0, E_max] (dominance).
-                if d < n {
-                    let worst_more = p.reward(d + 1, n, emax, emax);
-                    let best_less = p.reward(d, n, 0.0, emax);
-                    assert!(worst_more > best_less, "n {n} d {d}");
-                }
-            }
-            // Nothing delivered at maximum power earns nothing.
-            assert_eq!(p.reward(0, n, emax, emax), 0.0);
-            // Everything delivered at zero energy: π[n·n + n·(n+1)/n²].
-            let want = (n * n) as f64 + (n + 1) as f64 / n as f64;
-            assert!((p.reward(n, n, 0.0, emax) - want).abs() < 1e-12);
-            assert!((p.max_reward() - want).abs() < 1e-12);
+    fn reward_rises_with_the_ack_and_falls_with_energy() {
+        let p = QLearnParams::default();
+        for e in [0.0, 0.25, 1.0] {
+            // An ACK at full power beats any unanswered attempt.
+            assert!(p.reward(true, 1.0) > p.reward(false, e));
+            assert!(p.reward(true, e) >= p.reward(true, 1.0));
         }
+        assert!(p.reward(false, 0.1) > p.reward(false, 1.0));
+        assert_eq!(p.reward(true, 0.0), p.max_reward());
+        assert_eq!(p.reward(false, 1.0), -0.5);
+        assert_eq!(p.reward(true, 0.25), 0.875);
     }
 
     #[test]
     fn quantiser_bins() {
         let q = StateQuantiser::default();
-        assert_eq!(q.n_states(), 24);
-        // c = 3000/1000 = 3 → bin 3 of [0.5, 1, 2, 4, 8]; P_error 0.1 → bin 1.
-        assert_eq!(q.state(3000.0, 1000.0, 0.1), 3 * 4 + 1);
-        assert_eq!(q.state(0.0, 1000.0, 0.0), 0);
-        assert_eq!(q.state(1e9, 1000.0, 1.0), 23);
-        // Edges belong to the upper bin.
-        assert_eq!(q.state(1000.0, 1000.0, 0.5), 2 * 4 + 3);
-        assert_eq!(q.state(f64::NAN, 1000.0, f64::NAN), 0);
-        let s = StateQuantiser::Sum { edges: vec![1.0, 2.0] };
-        assert_eq!(s.n_states(), 3);
-        assert_eq!(s.state(900.0, 1000.0, 0.2), 1);
+        // Qualities: unknown, 9 margin bins, 4 distance bins; 2 ACK bins.
+        assert_eq!(q.n_quality(), 14);
+        assert_eq!(q.n_states(), 28);
+        let o = |m: Option<f64>, d: Option<f64>, a: Option<bool>| LinkObservation {
+            reply_margin_db: m,
+            distance_frac: d,
+            previous_first_try: a,
+        };
+        // Nothing known; no packet yet counts as one that went through.
+        assert_eq!(q.state(&o(None, None, None)), 0);
+        assert_eq!(q.state(&o(None, None, Some(true))), 0);
+        assert_eq!(q.state(&o(None, None, Some(false))), 1);
+        // Margin 10 dB: bin 3 of [3, 6, …] → quality 4.
+        assert_eq!(q.state(&o(Some(10.0), Some(0.9), Some(false))), 4 * 2 + 1);
+        assert_eq!(q.quality(&o(Some(3.0), None, None)), 2);
+        assert_eq!(q.quality(&o(Some(-4.0), None, None)), 1);
+        assert_eq!(q.quality(&o(Some(99.0), None, None)), 9);
+        // No margin: the distance decides (quality 10 + bin).
+        assert_eq!(q.quality(&o(None, Some(0.1), None)), 10);
+        assert_eq!(q.quality(&o(None, Some(0.5), None)), 12);
+        assert_eq!(q.quality(&o(None, Some(2.0), None)), 13);
+        assert_eq!(q.state(&o(None, Some(2.0), Some(false))), 27);
+        let off = StateQuantiser { ack_history: false, ..StateQuantiser::default() };
+        assert_eq!((off.n_states(), off.state(&o(None, Some(2.0), Some(false)))), (14, 13));
     }
 
+    /// On a hop where levels below k never get through, the learner ends on
+    /// level k — the cheapest that works — within a few dozen packets,
+    /// delivers every packet, and spends at most a few attempts exploring.
     #[test]
-    fn commits_to_one_level_per_episode() {
-        let mut l =
-            PowerLearner::new(QLearnParams { epsilon_start: 1.0, epsilon_end: 1.0, ..QLearnParams::default() }, 8)
-                .unwrap();
-        let ch = Channel::threshold(8, 3);
-        let mut rng = stream_rng(1, 0, Purpose::PowerLearner);
-        let mut chan = stream_rng(1, 1, Purpose::Decode);
-        for ep in 0..50 {
-            let a = l.choose(0, &mut rng);
-            for k in 0..4 {
-                assert_eq!(l.choose(0, &mut rng), a);
-                let r = l.observe(0, a, ch.send(a, &mut chan), 0);
-                assert_eq!(r.is_some(), k == 3);
-            }
-            assert_eq!(l.episodes(), ep + 1);
-        }
-    }
-
-    /// All levels ≥ k deliver, energy grows with level: the cheapest level
-    /// that delivers is learned, for every k (k = last: only max delivers).
-    #[test]
-    fn converges_to_the_cheapest_level_that_delivers() {
-        let n = 6;
+    fn converges_to_the_cheapest_level_that_gets_through() {
+        let n = 4;
         for k in 0..n {
-            let mut l = PowerLearner::new(QLearnParams::default(), n).unwrap();
-            train(&mut l, &Channel::threshold(n, k), 4 * 1500, 10 + k as u64);
-            assert_eq!(l.greedy(0), k, "k {k}: row {:?}", l.q_row(0));
-            assert!(l.epsilon() < 0.011);
+            for seed in 0..4 {
+                let hop = Hop::threshold(n, k, 12.0);
+                let mut pol = PowerPolicy::learned(PowerLearner::new(QLearnParams::default(), n).unwrap());
+                let warm = run(&mut pol, &hop, 30, seed);
+                assert_eq!(warm.delivered, 30, "k {k} seed {seed}: {warm:?}");
+                let after = run(&mut pol, &hop, 100, 100 + seed);
+                let l = pol.learner().unwrap();
+                let s = l.state(&LinkObservation {
+                    reply_margin_db: Some(12.0),
+                    distance_frac: None,
+                    previous_first_try: None,
+                });
+                assert_eq!(l.greedy(s), k, "k {k} seed {seed}: row {:?}", l.q_row(s));
+                assert!(after.by_level[k] >= 95, "k {k} seed {seed}: {after:?}");
+                assert_eq!(after.delivered, 100);
+            }
         }
     }
 
-    /// A stochastic channel: the learned level is the argmax of the expected
-    /// reward computed in closed form (binomial deliveries), and it beats
-    /// fixed max power on energy per delivered packet with delivery within
-    /// three points.
+    /// The same test's criteria fail for policies that do not learn: the
+    /// lowest level delivers nothing where it is too weak, the maximum
+    /// spends four times the energy where the lowest works.
     #[test]
-    fn learns_the_argmax_of_the_expected_reward_and_beats_fixed_max() {
-        let ch = Channel { p: vec![0.05, 0.4, 0.7, 0.9, 1.0, 1.0], e: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0] };
-        let params = QLearnParams { alpha: 0.05, epsilon_decay_episodes: 400.0, ..QLearnParams::default() };
-        // Closed form: E[r | a] = Σ_d C(n,d) p^d (1−p)^(n−d) r(d, e_a).
-        let n = params.packets_per_episode;
-        let m = params.m_pr() as f64;
-        let choose = |n: u32, d: u32| -> f64 { (0..d).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64) };
-        let expected: Vec<f64> = (0..6)
-            .map(|a| {
-                (0..=n)
-                    .map(|d| {
-                        let pd = choose(n, d) * ch.p[a].powi(d as i32) * (1.0 - ch.p[a]).powi((n - d) as i32);
-                        let level = ((m - 1.0) * d as f64 / n as f64).floor();
-                        let nf = n as f64;
-                        let e_norm = nf * ch.e[a] / ch.e[5];
-                        pd * (level * nf + (nf - e_norm) * m / (nf * nf))
-                    })
-                    .sum()
-            })
-            .collect();
-        let best = (0..6).max_by(|&a, &b| expected[a].partial_cmp(&expected[b]).unwrap()).unwrap();
-        assert_eq!(best, 4);
+    fn fixed_policies_fail_the_same_criteria() {
+        let far = Hop::threshold(4, 2, 6.0);
+        let near = Hop::threshold(4, 0, 30.0);
+        let mut low = PowerPolicy::fixed_level(0, 4);
+        assert_eq!(run(&mut low, &far, 50, 1).delivered, 0);
+        let mut max = PowerPolicy::fixed_max(4);
+        let m = run(&mut max, &near, 50, 1);
+        let mut learned = PowerPolicy::learned(PowerLearner::new(QLearnParams::default(), 4).unwrap());
+        let l = run(&mut learned, &near, 50, 1);
+        assert_eq!(m.by_level[0], 0);
+        assert!(l.by_level[0] >= 40, "{l:?}");
+        assert!(l.energy < 0.2 * m.energy, "{} vs {}", l.energy, m.energy);
+        let mut learned = PowerPolicy::learned(PowerLearner::new(QLearnParams::default(), 4).unwrap());
+        assert_eq!(run(&mut learned, &far, 50, 1).delivered, 50);
+    }
+
+    /// A stochastic hop: the learned level is the argmax of the expected
+    /// value computed in closed form from the same Bellman equation
+    /// (answered: r; unanswered: r + γ V of the retry state, which on this
+    /// hop is the same hop again).
+    #[test]
+    fn learns_the_argmax_of_the_expected_value() {
+        let hop = Hop { p: vec![0.1, 0.55, 0.9, 1.0], e: vec![1.0, 4.0, 16.0, 64.0], margin: Some(12.0) };
+        let params = QLearnParams::default();
+        // Value iteration on the one state a retry stays in.
+        let r = |a: usize, ok: bool| params.reward(ok, hop.e[a] / 64.0);
+        let mut v = 0.0;
+        for _ in 0..200 {
+            v = (0..4)
+                .map(|a| hop.p[a] * r(a, true) + (1.0 - hop.p[a]) * (r(a, false) + params.gamma * v))
+                .fold(f64::NEG_INFINITY, f64::max);
+        }
+        let qv: Vec<f64> =
+            (0..4).map(|a| hop.p[a] * r(a, true) + (1.0 - hop.p[a]) * (r(a, false) + params.gamma * v)).collect();
+        let best = (0..4).max_by(|&a, &b| qv[a].partial_cmp(&qv[b]).unwrap()).unwrap();
+        assert_eq!(best, 2, "{qv:?}");
         for seed in 0..4 {
-            let mut l = PowerLearner::new(params.clone(), 6).unwrap();
-            train(&mut l, &ch, 4 * 3000, 100 + seed);
-            assert_eq!(l.greedy(0), best, "seed {seed}: {:?}", l.q_row(0));
-            // Evaluate both policies on the same channel draws.
-            let mut learned = PowerPolicy::learned(l);
-            let mut fixed = PowerPolicy::fixed_max(6);
-            let score = |pol: &mut PowerPolicy| {
-                let mut explore = stream_rng(seed, 3, Purpose::PowerLearner);
-                let mut chan = stream_rng(seed, 4, Purpose::Decode);
-                let (mut delivered, mut energy) = (0u32, 0.0);
-                for _ in 0..4000 {
-                    let a = pol.choose(0, &mut explore);
-                    let o = ch.send(a, &mut chan);
-                    delivered += u32::from(o.delivered);
-                    energy += o.energy_j;
-                    pol.observe(0, a, o, 0);
-                }
-                (delivered as f64 / 4000.0, energy / delivered as f64)
-            };
-            let (dr_l, epp_l) = score(&mut learned);
-            let (dr_f, epp_f) = score(&mut fixed);
-            assert!(dr_l >= dr_f - 0.03, "delivery {dr_l} vs {dr_f}");
-            assert!(epp_l < 0.9 * epp_f, "energy/packet {epp_l} vs {epp_f}");
+            let mut pol = PowerPolicy::learned(PowerLearner::new(params.clone(), 4).unwrap());
+            run(&mut pol, &hop, 400, 30 + seed);
+            let l = pol.learner().unwrap();
+            let s = l.state(&LinkObservation {
+                reply_margin_db: Some(12.0),
+                distance_frac: None,
+                previous_first_try: None,
+            });
+            assert_eq!(l.greedy(s), best, "seed {seed}: {:?} vs {qv:?}", l.q_row(s));
         }
     }
 
-    /// Two channel states with different thresholds: one policy per state.
+    /// Two link qualities with different thresholds: one policy per state,
+    /// from one table.
     #[test]
-    fn learns_a_policy_per_state() {
-        let good = Channel::threshold(6, 1);
-        let bad = Channel::threshold(6, 4);
-        let mut l = PowerLearner::new(QLearnParams::default(), 6).unwrap();
-        let mut explore = stream_rng(5, 1, Purpose::PowerLearner);
-        let mut chan = stream_rng(5, 2, Purpose::Decode);
-        let mut weather = stream_rng(5, 3, Purpose::Noise);
-        let mut s = 0usize;
-        for _ in 0..4 * 3000 {
-            let a = l.choose(s, &mut explore);
-            let ch = if s == 0 { &good } else { &bad };
-            let o = ch.send(a, &mut chan);
-            // The state changes only between episodes (every 4 packets).
-            let next = if l.observe(s, a, o, s).is_some() && weather.random::<f64>() < 0.3 { 1 - s } else { s };
-            s = next;
+    fn learns_a_level_per_link_quality() {
+        let good = Hop::threshold(4, 0, 27.0);
+        let weak = Hop::threshold(4, 2, 7.0);
+        let mut pol = PowerPolicy::learned(PowerLearner::new(QLearnParams::default(), 4).unwrap());
+        for round in 0..40 {
+            run(&mut pol, &good, 3, round);
+            run(&mut pol, &weak, 3, 1000 + round);
         }
-        assert_eq!(l.greedy(0), 1, "{:?}", l.q_row(0));
-        assert_eq!(l.greedy(1), 4, "{:?}", l.q_row(1));
+        let l = pol.learner().unwrap();
+        let s =
+            |m| l.state(&LinkObservation { reply_margin_db: Some(m), distance_frac: None, previous_first_try: None });
+        assert_eq!(l.greedy(s(27.0)), 0, "{:?}", l.q_row(s(27.0)));
+        assert_eq!(l.greedy(s(7.0)), 2, "{:?}", l.q_row(s(7.0)));
+    }
+
+    #[test]
+    fn untried_levels_go_from_the_top_down() {
+        let mut l =
+            PowerLearner::new(QLearnParams { epsilon_start: 0.0, epsilon_end: 0.0, ..QLearnParams::default() }, 4)
+                .unwrap();
+        let mut rng = stream_rng(1, 0, Purpose::PowerLearner);
+        let mut tried = Vec::new();
+        for _ in 0..4 {
+            let a = l.choose(0, &mut rng);
+            tried.push(a);
+            l.observe(0, a, true, 0.1, 0);
+        }
+        assert_eq!(tried, vec![3, 2, 1, 0]);
+        assert_eq!(l.decisions(0), 4);
     }
 
     #[test]
     fn deterministic_given_the_stream() {
-        let ch = Channel { p: vec![0.2, 0.6, 0.95, 1.0], e: vec![1.0, 2.0, 3.0, 4.0] };
-        let run = |seed: u64| {
-            let mut l = PowerLearner::new(QLearnParams::default(), 4).unwrap();
-            train(&mut l, &ch, 2000, seed);
-            l.q_row(0).iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        let hop = Hop { p: vec![0.2, 0.6, 0.95, 1.0], e: vec![1.0, 2.0, 3.0, 4.0], margin: Some(5.0) };
+        let q = |seed: u64| {
+            let mut pol = PowerPolicy::learned(PowerLearner::new(QLearnParams::default(), 4).unwrap());
+            run(&mut pol, &hop, 300, seed);
+            pol.learner().unwrap().q_row(5).iter().map(|v| v.to_bits()).collect::<Vec<_>>()
         };
-        assert_eq!(run(8), run(8));
-        assert_ne!(run(8), run(9));
+        assert_eq!(q(8), q(8));
+        assert_ne!(q(8), q(9));
     }
 
     #[test]
-    fn fixed_max_uses_the_top_level_and_no_randomness() {
+    fn fixed_levels_use_no_randomness() {
         let mut p = PowerPolicy::fixed_max(5);
         let mut rng = stream_rng(1, 1, Purpose::PowerLearner);
         let before = rng.clone();
+        let o = LinkObservation::default();
         for _ in 0..10 {
-            assert_eq!(p.choose(3, &mut rng), 4);
+            assert_eq!(p.choose(&o, &mut rng).1, 4);
         }
+        assert_eq!(PowerPolicy::fixed_level(1, 5).choose(&o, &mut rng).1, 1);
+        assert_eq!(PowerPolicy::fixed_level(9, 5).choose(&o, &mut rng).1, 4);
         assert_eq!(rng, before);
-        let o = TxOutcome { delivered: true, energy_j: 1.0, energy_at_max_j: 1.0 };
-        assert_eq!(p.observe(0, 4, o, 0), None);
     }
 }

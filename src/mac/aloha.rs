@@ -151,6 +151,7 @@ impl Aloha {
                 }
             }
             FrameKind::Ack if f.dst == self.me && self.waiting_ack && f.seq == self.seq => {
+                out.push(MacAction::HopOutcome { peer: f.src, acked: true });
                 out.push(MacAction::CancelTimer(TimerKind::AckTimeout));
                 self.finish(PacketFate::Acked, out);
                 let _ = ctx;
@@ -195,6 +196,9 @@ impl Mac for Aloha {
             MacInput::Received(f) => self.on_frame(ctx, f, out),
             MacInput::Timer(TimerKind::AckTimeout) if self.waiting_ack => {
                 self.waiting_ack = false;
+                if let Some(p) = self.queue.front() {
+                    out.push(MacAction::HopOutcome { peer: p.dst, acked: false });
+                }
                 if self.attempt >= self.retry_limit {
                     self.finish(PacketFate::Dropped(DropReason::RetryLimit), out);
                 } else {
@@ -278,6 +282,13 @@ mod tests {
         // 2 · 1 s + ACK airtime (368 bits at 1 kbit/s = 0.368 s).
         assert_eq!(ack_bits(), 368);
         assert_eq!(out, vec![MacAction::SetTimer(TimerKind::AckTimeout, SimTime(1_000 + 2_368_000_000))]);
+        // The ACK closes the hop attempt (told first), then the packet.
+        let mut a = Frame::new(FrameKind::Ack, 1, 0);
+        a.seq = 0;
+        out.clear();
+        m.handle(&ctx(&t, 2_000), MacInput::Received(&a), &mut rng, &mut out);
+        assert_eq!(out[0], MacAction::HopOutcome { peer: 1, acked: true });
+        assert!(out.contains(&MacAction::Done { uid: 1, fate: PacketFate::Acked }));
     }
 
     #[test]
@@ -296,7 +307,9 @@ mod tests {
             now += 100;
             out.clear();
             m.handle(&ctx(&t, now), MacInput::Timer(TimerKind::AckTimeout), &mut rng, &mut out);
-            if let Some(&MacAction::SetTimer(TimerKind::Backoff, at)) = out.first() {
+            // Every timeout is an unanswered hop attempt, told first.
+            assert_eq!(out.first(), Some(&MacAction::HopOutcome { peer: 1, acked: false }));
+            if let Some(&MacAction::SetTimer(TimerKind::Backoff, at)) = out.get(1) {
                 // Backoff within [0, 1 s · 2^attempt].
                 assert!(at.as_nanos() - now <= 4_000_000_000);
                 out.clear();

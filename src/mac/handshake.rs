@@ -425,6 +425,12 @@ impl Handshake {
                 self.core.deliver(f, out);
             }
         }
+        if kind == Ack {
+            // The ACK of this node's own hop closes its attempt to the
+            // sender (a relay's ACK, complete or not, means the relay
+            // got the DATA): power control learns from it.
+            out.push(MacAction::HopOutcome { peer: f.src, acked: true });
+        }
         if part.me_as == S {
             let complete = !linear || f.hops.iter().any(|h| h.node == part.ex.final_dst);
             if !complete {
@@ -591,6 +597,11 @@ impl Handshake {
     fn missed(&mut self, ctx: &MacCtx, i: usize, rng: &mut StreamRng, out: &mut Vec<MacAction>) {
         let part = self.part.as_ref().expect("missed within a part");
         let kind = part.ex.steps()[i].0;
+        if matches!(kind, Cts | Ack) && part.me_as != D {
+            // A reply to this node's request (its RTS or DATA) did not come.
+            let (_, from, _) = part.ex.steps()[i];
+            out.push(MacAction::HopOutcome { peer: part.ex.id(from), acked: false });
+        }
         match (part.me_as, kind) {
             (S, _) => {
                 let relayed = part.ex.relay.is_some();

@@ -156,6 +156,21 @@ pub enum MacAction {
         /// Payload size, bits.
         payload_bits: u32,
     },
+    /// A hop attempt of this node ended as it sees it (what its power
+    /// control learns from, DESIGN.md §8): the request frames it sent to
+    /// its next hop `peer` for one try of a packet (an RTS and its DATA, or
+    /// an ALOHA DATA waiting for an ACK) were `acked` — the ACK that closes
+    /// the hop came back (a relay's, complete or not, at a source whose
+    /// next hop is that relay; the destination's at a relay) — or an
+    /// awaited reply (CTS or ACK) from `peer` timed out. An attempt that
+    /// ends otherwise (the exchange failed beyond the hop, or was given up)
+    /// reports nothing.
+    HopOutcome {
+        /// The next hop.
+        peer: NodeId,
+        /// Its ACK came back.
+        acked: bool,
+    },
     /// A packet's fate at its origin.
     Done {
         /// The packet.

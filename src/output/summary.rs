@@ -100,8 +100,12 @@ pub struct FramesByKind {
 pub struct NetworkSummary {
     /// MAC protocol.
     pub mac: String,
-    /// Transmit-power control: `fixed_max` or `q_learning`.
+    /// Transmit-power control: `fixed_max`, `fixed_level` or `q_learning`.
     pub power_control: String,
+    /// Hop attempts by power level (ascending): each try of a packet over
+    /// one hop, its RTS and DATA (or an ALOHA DATA) at that level (DESIGN
+    /// §8; replies and broadcasts go at the maximum).
+    pub attempts_by_level: Vec<u64>,
     /// All frames transmitted.
     pub frames_sent: u64,
     /// Frames transmitted by type.

@@ -99,6 +99,10 @@ pub enum PowerControlKind {
     /// Every frame at the modem's highest level (the baseline).
     #[default]
     FixedMax,
+    /// Request frames (RTS, unicast DATA) at `power_control.level`,
+    /// replies and broadcasts at the highest: the "best single level"
+    /// comparison of a learner.
+    FixedLevel,
     /// The ε-greedy Q-learner over the power levels.
     QLearning,
 }
@@ -110,6 +114,10 @@ pub struct PowerControlSpec {
     /// Policy.
     #[serde(default)]
     pub kind: PowerControlKind,
+    /// The level of `fixed_level`, an index into the modem's ascending
+    /// `power_levels_w` (default 0, the lowest).
+    #[serde(default)]
+    pub level: usize,
     /// Learner parameters (used by `q_learning`).
     #[serde(default)]
     pub learner: QLearnParams,
@@ -425,6 +433,13 @@ impl Scenario {
         self.modem.validate().map_err(|e| e.prefixed("modem"))?;
         self.mac.validate().map_err(|e| e.prefixed("mac"))?;
         self.topology.validate().map_err(|e| e.prefixed("topology"))?;
+        let levels = self.modem.power_levels_w.len();
+        if self.power_control.kind == PowerControlKind::FixedLevel && self.power_control.level >= levels {
+            return Err(FieldError::new(
+                "power_control.level",
+                format!("expected a level index below {levels} (modem.power_levels_w has {levels})"),
+            ));
+        }
         if self.power_control.kind == PowerControlKind::QLearning {
             self.power_control.learner.validate().map_err(|e| e.prefixed("power_control.learner"))?;
             if self.mac.kind == crate::mac::MacKind::Aloha && !self.mac.ack {

@@ -91,6 +91,7 @@ pub fn network_setup<'a>(scn: &'a Scenario, positions: &[[f64; 3]]) -> NetworkSe
     let power = (0..n)
         .map(|_| match scn.power_control.kind {
             PowerControlKind::FixedMax => PowerPolicy::fixed_max(max),
+            PowerControlKind::FixedLevel => PowerPolicy::fixed_level(scn.power_control.level, max),
             PowerControlKind::QLearning => PowerPolicy::learned(
                 PowerLearner::new(scn.power_control.learner.clone(), max).expect("validated learner"),
             ),

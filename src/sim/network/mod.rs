@@ -265,7 +265,7 @@ impl Network {
             sources: setup.sources,
             saturated_of_node,
             data_header_bits: Frame::new(FrameKind::Data, 0, 1).header_bits(),
-            stats: Stats::default(),
+            stats: Stats { attempts_by_level: vec![0; setup.modem.power_levels_w.len()], ..Stats::default() },
             ledger: Ledger::default(),
             bins: vec![Bin::default(); nbins],
             bin: setup.bin,
@@ -463,6 +463,15 @@ impl Network {
                     b.delivered_bits += payload_bits as u64;
                 }
                 self.rec.deliver(now, n, origin, seq, payload_bits, lat);
+            }
+            MacAction::HopOutcome { peer, acked } => {
+                let own = self.place[n as usize].kin.pos_at(now);
+                let power = &mut self.nodes[n as usize].power;
+                if power.learns() {
+                    // What the learner learnt from (fixed levels learn nothing).
+                    self.rec.digest_mut().record(13, now).u32(n).u32(peer).u8(u8::from(acked));
+                }
+                power.outcome(peer, acked, now, own, self.modem.max_range_m);
             }
             MacAction::Done { uid, fate } => {
                 self.ledger.done(uid, fate);

@@ -27,6 +27,8 @@ pub(super) struct Stats {
     pub tx_time_s: f64,
     /// Size of the first frame of each kind actually sent (rts, cts, data, ack, bts).
     pub first_bits: [Option<u32>; 5],
+    /// Hop attempts (see `power`) by power level.
+    pub attempts_by_level: Vec<u64>,
 }
 
 impl Stats {
@@ -99,8 +101,8 @@ impl Network {
         debug_assert_eq!(lt.generated, s.generated);
         NetworkSummary {
             mac: mac.to_string(),
-            power_control: if self.nodes.iter().any(|n| n.power.learns()) { "q_learning" } else { "fixed_max" }
-                .to_string(),
+            power_control: self.nodes.first().map_or("fixed_max", |n| n.power.name()).to_string(),
+            attempts_by_level: s.attempts_by_level.clone(),
             frames_sent: s.frames_sent,
             frames_by_kind: s.frames.clone(),
             packets_generated: lt.generated,

@@ -137,21 +137,9 @@ impl Network {
         self.relay_view.record(node, relay)
     }
 
-    /// A packet of `n` ended: close its power-control step; a saturated
-    /// source makes the next one. The learner's outcome is the ledger's:
-    /// a packet given up after its retries but delivered (its ACK was
-    /// lost on the way back) is no failure of the power its DATA went
-    /// out at.
-    pub(super) fn packet_done(&mut self, now: SimTime, n: NodeId, uid: u64, fate: PacketFate) {
-        match fate {
-            PacketFate::Acked => self.nodes[n as usize].power.close(true),
-            PacketFate::Dropped(crate::mac::DropReason::RetryLimit) => {
-                let delivered = self.ledger.delivered(uid);
-                self.nodes[n as usize].power.close(delivered)
-            }
-            // No feedback (no ACK), or a packet that never reached service.
-            PacketFate::Sent | PacketFate::Dropped(_) => {}
-        }
+    /// A packet of `n` ended: a saturated source makes the next one.
+    /// (Power control learns from the MAC's hop outcomes, not from here.)
+    pub(super) fn packet_done(&mut self, now: SimTime, n: NodeId, _uid: u64, _fate: PacketFate) {
         if let Some(src) = self.saturated_of_node[n as usize] {
             if now < self.end {
                 self.queue.schedule_sparse(now, Event::Traffic { source: src });

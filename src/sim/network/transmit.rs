@@ -11,22 +11,15 @@ use crate::mac::{Frame, FrameKind, MacInput};
 use crate::phy::{decide_with, needs_draw, LossReason, PerBrackets, RxOutcome};
 
 impl Network {
-    /// The power level of a frame `f` that node `n` sends now.
-    fn level_of(&mut self, now: SimTime, n: NodeId, f: &Frame) -> usize {
+    /// How node `n` sends frame `f` now (see `power`).
+    fn level_of(&mut self, now: SimTime, n: NodeId, f: &Frame) -> super::power::FrameLevel {
         let top = self.modem.max_level();
-        let own = f.origin == n && matches!(f.kind, FrameKind::Rts | FrameKind::Data);
-        if !own || !self.nodes[n as usize].power.learns() {
-            return top;
+        let own = self.place[n as usize].kin.pos_at(now);
+        let fl = self.nodes[n as usize].power.frame_level(f, now, own, top, self.modem.max_range_m);
+        if fl.opened {
+            self.stats.attempts_by_level[fl.level] += 1;
         }
-        let dst = f.final_dst as usize;
-        let d = if dst < self.nodes.len() {
-            distance(self.place[n as usize].kin.pos_at(now), self.place[dst].kin.pos_at(now))
-        } else {
-            self.modem.max_range_m
-        };
-        let data_bits = self.data_header_bits + f.data_bits;
-        let link = super::power::LinkModel { channel: &self.channel, modem: &self.modem, budget: &self.budget };
-        self.nodes[n as usize].power.level(top, || link.observe(d, data_bits))
+        fl
     }
 
     pub(super) fn transmit(&mut self, now: SimTime, n: NodeId, mut f: Frame) {
@@ -58,7 +51,8 @@ impl Network {
             self.queue.schedule(now + airtime, Event::TxEnd { node: n, tx: slot_id });
             return;
         }
-        let level = self.level_of(now, n, &f);
+        let fl = self.level_of(now, n, &f);
+        let level = fl.level;
         let power_w = self.modem.power_levels_w[level];
         let uid = self.next_uid;
         self.next_uid += 1;
@@ -79,7 +73,7 @@ impl Network {
             let node = &mut self.nodes[n as usize];
             node.tx_time += airtime;
             node.tx_energy_j += power_w * airtime.as_secs_f64();
-            if f.origin == n && matches!(f.kind, FrameKind::Rts | FrameKind::Data) {
+            if fl.attempt {
                 node.power.charge(power_w, max_w, airtime.as_secs_f64());
             }
             node.rx.transmit(now, now + airtime);
@@ -220,6 +214,12 @@ impl Network {
                 // The frame is borrowed from its slot, not cloned.
                 let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
                 self.relay_view.heard(rx, frame);
+                if self.nodes[rx as usize].power.learns() {
+                    // The SNR the receiver measures, over its threshold.
+                    let margin_db =
+                        crate::acoustic::db(rec.signal / (self.budget.noise_power * self.budget.detect_snr));
+                    self.nodes[rx as usize].power.heard(frame, now, margin_db);
+                }
                 if let Some(h) = self.heard.as_mut() {
                     h.push(Heard {
                         at: now,
