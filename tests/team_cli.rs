@@ -101,7 +101,7 @@ fn bad_team_input_exits_2_naming_the_field() {
         ("team=None", "vehicles[0].control"),
         ("team.control_period_s=0.03", "team.control_period_s"),
         ("team.region.r_outer_m=-1.0", "team.region.r_outer_m"),
-        ("localization.loss_weight=0.0", "localization.loss_weight"),
+        ("localization.loss_window_s=0.0", "localization.loss_window_s"),
         (
             "team.shape.switching=Some((to_triangle_width_m: 30.0, to_line_width_m: 40.0))",
             "team.shape.switching.to_line_width_m",

@@ -51,6 +51,29 @@ fn a_silenced_modem() {
     }
     assert!(s.formation.min_separation_m.unwrap() > s.formation.innermost_collision_radius_m.unwrap());
     assert!(s.network.drops.silenced + s.network.drops.retry_limit > 0);
+    // The loss-rate feature (DESIGN §7): from the silence on, the leader
+    // observes only losses of follower1 — its reports that fall due and
+    // do not come (the one of the 125 s slot is due at 125 + 5 s of
+    // jitter + 15 s of grace = 145 s) and its own reports to it dropped at
+    // the retry limit — so the rate only rises, and steps at the deadline.
+    let lr = |holder: usize| -> Vec<(f64, f64)> {
+        r.loc_rows
+            .iter()
+            .filter(|x| x.vehicle == holder && x.neighbour == 1 && x.t_s > 121.0)
+            .map(|x| (x.t_s, x.loss_rate))
+            .collect()
+    };
+    let leader = lr(0);
+    for w in leader.windows(2) {
+        assert!(w[1].1 >= w[0].1, "{w:?}");
+    }
+    let at = |t: f64| leader.iter().find(|x| (x.0 - t).abs() < 1e-9).expect("sampled").1;
+    assert!(at(145.5) > at(144.5), "{} vs {}", at(145.5), at(144.5));
+    assert!(leader.last().unwrap().1 > 5.0 * at(121.5).max(0.01), "{leader:?}");
+    // follower2 expects no reports of follower1 (followers report to the
+    // leader) and sends it none: nothing more is observed, the rate holds.
+    let f2 = lr(2);
+    assert!(f2.windows(2).all(|w| w[1].1 == w[0].1), "{f2:?}");
 }
 
 /// The leader is lost at 150 s: it leaves the water — no more samples,

@@ -147,3 +147,17 @@ fn the_controller_acts_on_estimates_not_truth() {
     assert!(noisy.localization.mean_error_m.unwrap() > 2.0);
     std::fs::remove_dir_all(dir).ok();
 }
+
+/// `summary.json` records the learner's inputs, named as in scenario
+/// files, and the mean loss-rate feature of the sampled pairs.
+#[test]
+fn the_summary_names_the_learners_inputs() {
+    let exp = common::experiment("round_curve.ron");
+    let s = common::simulate(&exp, &["compare=None", "duration_s=60.0", "output.trace=false"]);
+    assert_eq!(s.localization.rbf_features, Some(vec!["Age".to_string(), "LossRate".to_string()]));
+    assert!(s.localization.mean_loss_rate.is_some_and(|l| (0.0..=1.0).contains(&l)));
+    let one = ["compare=None", "duration_s=60.0", "localization.rbf.features=[(feature: Delay, max: 2.0)]"];
+    assert_eq!(common::simulate(&exp, &one).localization.rbf_features, Some(vec!["Delay".to_string()]));
+    let json = serde_json::to_string(&s).unwrap();
+    assert!(json.contains(r#""rbf_features":["Age","LossRate"]"#), "{json}");
+}

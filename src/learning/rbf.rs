@@ -88,6 +88,18 @@ impl Feature {
     pub const ALL: [Feature; 6] =
         [Feature::LossRate, Feature::Delay, Feature::Age, Feature::Distance, Feature::Throughput, Feature::OwnSpeed];
 
+    /// The feature's name as written in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Feature::LossRate => "LossRate",
+            Feature::Delay => "Delay",
+            Feature::Age => "Age",
+            Feature::Distance => "Distance",
+            Feature::Throughput => "Throughput",
+            Feature::OwnSpeed => "OwnSpeed",
+        }
+    }
+
     /// A sensible saturation value in the feature's unit: 1 (loss rate),
     /// 2 s (delay), 30 s (age), 1000 m (distance), 1000 bit/s (throughput),
     /// 2.5 m/s (own speed).
@@ -151,6 +163,11 @@ pub struct FeatureAxis {
     /// z = 0.5). Ignored with [`CentreLayout::Given`].
     #[serde(default = "default_centres")]
     pub centres: usize,
+    /// Gaussian width along this axis, normalised units (`None`: the
+    /// network's `width`). An axis with few centres needs a width near its
+    /// own spacing, or the units leave gaps between their centres.
+    #[serde(default)]
+    pub width: Option<f64>,
 }
 
 /// Where the Gaussian centres sit, in normalised coordinates.
@@ -176,7 +193,10 @@ pub enum ErrorSignal {
 }
 
 fn default_features() -> Vec<FeatureAxis> {
-    vec![FeatureAxis { feature: Feature::Age, max: Feature::Age.default_max(), centres: 9 }]
+    vec![
+        FeatureAxis { feature: Feature::Age, max: Feature::Age.default_max(), centres: 9, width: None },
+        FeatureAxis { feature: Feature::LossRate, max: 1.0, centres: 2, width: Some(1.0) },
+    ]
 }
 fn default_true() -> bool {
     true
@@ -190,10 +210,14 @@ fn default_leakage() -> f64 {
 
 /// Parameters of the localization-error network.
 ///
-/// The default selects the age of the estimate alone (9 centres over
-/// 0–30 s, plus the constant unit): with velocity reported through the
-/// water, dead reckoning drifts by about current × age, so age carries most
-/// of the signal; add features when the data say they matter.
+/// The default selects the age of the estimate (9 centres over 0–30 s)
+/// and the link's loss rate (2 centres, at 0 and 1, with width 1 along
+/// that axis so that they blend), plus the constant unit. With velocity
+/// reported through the water, dead reckoning drifts by about current ×
+/// age, so age carries the signal; the loss rate is what the network
+/// observed of the link (DESIGN.md §7). The README's ablation shows it
+/// within noise of age alone: given the age, how an estimate got old says
+/// nothing more about its error.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RbfParams {
@@ -255,6 +279,9 @@ impl RbfParams {
                 ));
             }
             check::positive(&format!("{p}.max"), axis.max)?;
+            if let Some(w) = axis.width {
+                check::positive(&format!("{p}.width"), w)?;
+            }
             if axis.centres == 0 {
                 return Err(FieldError::new(format!("{p}.centres"), "expected at least one centre"));
             }
@@ -322,6 +349,8 @@ pub struct RbfBasis {
     inv_width_sq: f64,
     width: f64,
     bias: bool,
+    /// Per-axis `1/γ_k²` when some axis has its own width.
+    axis_inv_width_sq: Option<[f64; MAX_FEATURES]>,
 }
 
 impl RbfBasis {
@@ -377,7 +406,51 @@ impl RbfBasis {
 
     fn from_parts(dim: usize, centres: Vec<[f64; MAX_FEATURES]>, width: f64, bias: bool) -> Self {
         assert!(width.is_finite() && width > 0.0, "width must be > 0");
-        RbfBasis { dim, centres, inv_width_sq: 1.0 / (width * width), width, bias }
+        RbfBasis { dim, centres, inv_width_sq: 1.0 / (width * width), width, bias, axis_inv_width_sq: None }
+    }
+
+    /// Give axis `k` its own width `widths[k]` where set (normalised; the
+    /// others keep the common one): `σ_m(z) = exp(−Σ_k (z_k − r_mk)² / γ_k²)`.
+    ///
+    /// # Panics
+    /// On a length mismatch or a non-positive width.
+    pub fn with_axis_widths(mut self, widths: &[Option<f64>]) -> Self {
+        assert_eq!(widths.len(), self.dim, "one entry per axis");
+        if widths.iter().all(|w| w.is_none()) {
+            return self;
+        }
+        let mut inv = [self.inv_width_sq; MAX_FEATURES];
+        for (k, w) in widths.iter().enumerate() {
+            if let Some(w) = *w {
+                assert!(w.is_finite() && w > 0.0, "width must be > 0");
+                inv[k] = 1.0 / (w * w);
+            }
+        }
+        self.axis_inv_width_sq = Some(inv);
+        self
+    }
+
+    /// `‖z − r‖²/γ²` (or its per-axis form) of centre `c`.
+    #[inline]
+    fn scaled_d2(&self, z: &[f64], c: &[f64; MAX_FEATURES]) -> f64 {
+        match &self.axis_inv_width_sq {
+            None => {
+                let mut d2 = 0.0;
+                for k in 0..self.dim {
+                    let d = z[k] - c[k];
+                    d2 += d * d;
+                }
+                d2 * self.inv_width_sq
+            }
+            Some(inv) => {
+                let mut d2 = 0.0;
+                for k in 0..self.dim {
+                    let d = z[k] - c[k];
+                    d2 += d * d * inv[k];
+                }
+                d2
+            }
+        }
     }
 
     /// Input dimension d.
@@ -421,12 +494,7 @@ impl RbfBasis {
             out[0] = 1.0;
         }
         for (m, c) in self.centres.iter().enumerate() {
-            let mut d2 = 0.0;
-            for k in 0..self.dim {
-                let d = z[k] - c[k];
-                d2 += d * d;
-            }
-            out[off + m] = libm::exp(-d2 * self.inv_width_sq);
+            out[off + m] = libm::exp(-self.scaled_d2(z, c));
         }
     }
 
@@ -496,12 +564,7 @@ impl RbfNetwork {
         let off = usize::from(b.bias);
         let mut y = if b.bias { self.weights[0] } else { Vector3::zeros() };
         for (m, c) in b.centres.iter().enumerate() {
-            let mut d2 = 0.0;
-            for k in 0..b.dim {
-                let d = z[k] - c[k];
-                d2 += d * d;
-            }
-            y += self.weights[off + m] * libm::exp(-d2 * b.inv_width_sq);
+            y += self.weights[off + m] * libm::exp(-b.scaled_d2(z, c));
         }
         y
     }
@@ -573,6 +636,8 @@ impl LocalizationRbf {
                 RbfBasis::given(d, list, w, params.bias)
             }
         };
+        let widths: Vec<Option<f64>> = params.features.iter().map(|a| a.width).collect();
+        let basis = basis.with_axis_widths(&widths);
         Ok(LocalizationRbf {
             axes: params.features.clone(),
             net: RbfNetwork::new(basis, Vector3::repeat(params.gain), params.leakage, params.signal),
@@ -629,6 +694,15 @@ mod tests {
     use crate::kernel::{stream_rng, Purpose, StreamRng};
     use rand::RngExt;
 
+    /// The names the summary records are the ones scenario files use.
+    #[test]
+    fn feature_names_are_the_scenario_names() {
+        for f in Feature::ALL {
+            assert_eq!(ron::to_string(&f).unwrap(), f.name());
+            assert_eq!(ron::from_str::<Feature>(f.name()).unwrap(), f);
+        }
+    }
+
     /// Standard normal draw (Box–Muller), test helper.
     fn normal(rng: &mut StreamRng) -> f64 {
         let u1: f64 = 1.0 - rng.random::<f64>();
@@ -652,7 +726,10 @@ mod tests {
         assert_eq!(p.validate().unwrap_err().path, "features");
         let mut p = RbfParams::default();
         p.features.push(p.features[0].clone());
-        assert_eq!(p.validate().unwrap_err().path, "features[1].feature");
+        assert_eq!(p.validate().unwrap_err().path, "features[2].feature");
+        let mut p = RbfParams::default();
+        p.features[1].width = Some(0.0);
+        assert_eq!(p.validate().unwrap_err().path, "features[1].width");
         let mut p = RbfParams::default();
         p.features[0].max = 0.0;
         assert_eq!(p.validate().unwrap_err().path, "features[0].max");
@@ -661,10 +738,13 @@ mod tests {
         assert_eq!(p.validate().unwrap_err().path, "features[0].centres");
         let p = RbfParams { leakage: -1.0, ..RbfParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "leakage");
-        let p = RbfParams { centres: CentreLayout::Given(vec![vec![0.1, 0.2]]), ..RbfParams::default() };
+        let p = RbfParams { centres: CentreLayout::Given(vec![vec![0.1, 0.2, 0.3]]), ..RbfParams::default() };
         assert_eq!(p.validate().unwrap_err().path, "centres[0]");
         let p = RbfParams {
-            features: Feature::ALL.iter().map(|&f| FeatureAxis { feature: f, max: 1.0, centres: 5 }).collect(),
+            features: Feature::ALL
+                .iter()
+                .map(|&f| FeatureAxis { feature: f, max: 1.0, centres: 5, width: None })
+                .collect(),
             ..RbfParams::default()
         };
         // 5^6 = 15625 units is beyond the limit.
@@ -687,6 +767,23 @@ mod tests {
             let want = (-d2 / 0.16).exp();
             assert!((s[m + 1] - want).abs() < 1e-15);
         }
+        // A width of its own on the second axis: exp(−d0²/γ² − d1²/γ1²).
+        let b = RbfBasis::grid(&[3, 2], Some(0.4), true).with_axis_widths(&[None, Some(1.0)]);
+        let s = b.eval(&z);
+        for m in 0..6 {
+            let c = b.centre(m);
+            let want = (-(z[0] - c[0]).powi(2) / 0.16 - (z[1] - c[1]).powi(2)).exp();
+            assert!((s[m + 1] - want).abs() < 1e-15);
+            // The network's output takes the same form.
+            let mut net = RbfNetwork::new(b.clone(), Vector3::repeat(0.1), 0.0, ErrorSignal::Residual);
+            let mut w = vec![Vector3::zeros(); 7];
+            w[m + 1] = Vector3::new(1.0, 0.0, 0.0);
+            net.set_weights(&w);
+            assert!((net.output(&z).x - want).abs() < 1e-15);
+        }
+        // No axis of its own: the common form, bit for bit.
+        let plain = RbfBasis::grid(&[3, 2], Some(0.4), true);
+        assert_eq!(plain.clone().with_axis_widths(&[None, None]), plain);
         // Default width is the smallest spacing: 1/(3−1) vs 1/(2−1).
         assert_eq!(RbfBasis::grid(&[3, 2], None, false).width(), 0.5);
         assert_eq!(RbfBasis::grid(&[1], None, false).centre(0), &[0.5]);
@@ -696,8 +793,8 @@ mod tests {
     fn normalisation_clamps_and_scales() {
         let p = RbfParams {
             features: vec![
-                FeatureAxis { feature: Feature::Age, max: 20.0, centres: 3 },
-                FeatureAxis { feature: Feature::Distance, max: 500.0, centres: 3 },
+                FeatureAxis { feature: Feature::Age, max: 20.0, centres: 3, width: None },
+                FeatureAxis { feature: Feature::Distance, max: 500.0, centres: 3, width: None },
             ],
             ..RbfParams::default()
         };
@@ -752,8 +849,8 @@ mod tests {
         };
         let p = RbfParams {
             features: vec![
-                FeatureAxis { feature: Feature::LossRate, max: 1.0, centres: 7 },
-                FeatureAxis { feature: Feature::Age, max: 30.0, centres: 7 },
+                FeatureAxis { feature: Feature::LossRate, max: 1.0, centres: 7, width: None },
+                FeatureAxis { feature: Feature::Age, max: 30.0, centres: 7, width: None },
             ],
             gain: 0.02,
             leakage: 0.0,

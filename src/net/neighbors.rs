@@ -32,10 +32,24 @@
 //! - `throughput_bps`: bits decoded from the neighbour per second, an
 //!   exponentially weighted rate with time constant `rate_window_s`: each
 //!   reception adds `bits / W` to a level that decays as `e^{−Δt/W}`.
-//! - `loss_rate`: the fraction of the owner's report periods in which
-//!   nothing at all was decoded from the neighbour, an exponentially
-//!   weighted mean with weight `loss_weight` per period
-//!   ([`NeighborTable::close_period`]).
+//! - `loss_rate`: the fraction of the link events the owner observed of
+//!   the neighbour that were losses (DESIGN.md §7). The events, each
+//!   counted once as it happens ([`NeighborTable::link_event`]):
+//!   - a frame of the neighbour decoded (a success) or detected and lost
+//!     to collision, bit errors or half-duplex (a loss; a frame below the
+//!     detection threshold is not observed);
+//!   - a report of the neighbour that was due, by its deadline: arrived
+//!     (a success) or not (a loss);
+//!   - one of the owner's own packets to the neighbour: acknowledged (a
+//!     success) or dropped at the retry limit or a full queue (a loss).
+//!
+//!   Older events weigh less: both the loss count `L` and the event count
+//!   `N` decay as `e^{−Δt/W}` (`loss_window_s` W) and each event adds 1 to
+//!   `N` (and to `L` if a loss); `loss_rate = L / N`, 0 before any event.
+//!   (The ratio changes only at events; W sets how fast old ones fade
+//!   against new ones.) A handshake exchange gives several frame events
+//!   and one report event, so frame losses dominate on busy links and
+//!   missed reports on quiet ones.
 //! - `own_speed_mps`: passed in by the caller.
 //!
 //! Entries expire: [`NeighborTable::is_fresh`] is false once the age passes
@@ -68,10 +82,14 @@ pub struct NeighborEntry {
     /// Throughput level, bit/s, at `rate_t`.
     rate_level_bps: f64,
     rate_t: SimTime,
-    /// Anything decoded from the neighbour in the current report period.
-    heard_this_period: bool,
-    /// Estimated loss rate in [0, 1].
-    pub loss_rate: f64,
+}
+
+/// The decayed loss and event counts of one neighbour (module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LossCount {
+    lost: f64,
+    events: f64,
+    at: SimTime,
 }
 
 /// What a fresher report taught.
@@ -93,13 +111,13 @@ pub struct TableParams {
     pub stale_after_s: f64,
     /// Time constant of the throughput estimate, s.
     pub rate_window_s: f64,
-    /// Weight of one report period in the loss-rate estimate, in (0, 1].
-    pub loss_weight: f64,
+    /// Time constant W of the loss-rate counts, s.
+    pub loss_window_s: f64,
 }
 
 impl Default for TableParams {
     fn default() -> Self {
-        TableParams { stale_after_s: 60.0, rate_window_s: 60.0, loss_weight: 0.1 }
+        TableParams { stale_after_s: 60.0, rate_window_s: 60.0, loss_window_s: 120.0 }
     }
 }
 
@@ -109,6 +127,8 @@ pub struct NeighborTable {
     owner: NodeId,
     params: TableParams,
     entries: Vec<Option<NeighborEntry>>,
+    /// Per neighbour, whether or not it has an entry yet.
+    losses: Vec<LossCount>,
 }
 
 fn secs_between(later: SimTime, earlier: SimTime) -> f64 {
@@ -118,7 +138,7 @@ fn secs_between(later: SimTime, earlier: SimTime) -> f64 {
 impl NeighborTable {
     /// An empty table of node `owner` for neighbours `0..n_nodes`.
     pub fn new(owner: NodeId, n_nodes: usize, params: TableParams) -> Self {
-        NeighborTable { owner, params, entries: vec![None; n_nodes] }
+        NeighborTable { owner, params, entries: vec![None; n_nodes], losses: vec![LossCount::default(); n_nodes] }
     }
 
     /// The owner.
@@ -169,7 +189,7 @@ impl NeighborTable {
         let age = secs_between(now, e.stamp);
         let p = e.pos_m + e.vel_mps * age;
         Some(LinkFeatures {
-            loss_rate: e.loss_rate,
+            loss_rate: self.loss_rate(node),
             delay_s: secs_between(e.heard_at, e.stamp),
             age_s: age,
             distance_m: (p - own_pos_m).norm(),
@@ -190,7 +210,28 @@ impl NeighborTable {
             let dt = secs_between(at, e.rate_t).max(0.0);
             e.rate_level_bps = e.rate_level_bps * libm::exp(-dt / w) + bits as f64 / w;
             e.rate_t = e.rate_t.max(at);
-            e.heard_this_period = true;
+        }
+    }
+
+    /// One link event of `node` observed at `at` (module docs): a loss or
+    /// a success.
+    pub fn link_event(&mut self, node: NodeId, at: SimTime, lost: bool) {
+        let w = self.params.loss_window_s;
+        let Some(c) = self.losses.get_mut(node as usize) else { return };
+        if node == self.owner {
+            return;
+        }
+        let decay = libm::exp(-secs_between(at, c.at).max(0.0) / w);
+        c.lost = c.lost * decay + f64::from(u8::from(lost));
+        c.events = c.events * decay + 1.0;
+        c.at = c.at.max(at);
+    }
+
+    /// The loss rate of `node` in [0, 1] (module docs): 0 before any event.
+    pub fn loss_rate(&self, node: NodeId) -> f64 {
+        match self.losses.get(node as usize) {
+            Some(c) if c.events > 0.0 => c.lost / c.events,
+            _ => 0.0,
         }
     }
 
@@ -220,7 +261,7 @@ impl NeighborTable {
                 let predicted = self.predict(node, at).expect("entry exists");
                 (Some(brought - predicted), f)
             }
-            None => (None, LinkFeatures { own_speed_mps, ..LinkFeatures::default() }),
+            None => (None, LinkFeatures { own_speed_mps, loss_rate: self.loss_rate(node), ..LinkFeatures::default() }),
         };
         let slot = &mut self.entries[node as usize];
         match slot {
@@ -241,24 +282,10 @@ impl NeighborTable {
                     reports: 1,
                     rate_level_bps: 0.0,
                     rate_t: at,
-                    heard_this_period: true,
-                    loss_rate: 0.0,
                 });
             }
         }
         Some(FreshReport { node, observed_error_m: observed, features })
-    }
-
-    /// End of one of the owner's report periods: every known neighbour
-    /// from which nothing was decoded during it counts a miss in its loss
-    /// rate, the others a hit.
-    pub fn close_period(&mut self) {
-        let w = self.params.loss_weight;
-        for e in self.entries.iter_mut().flatten() {
-            let miss = if e.heard_this_period { 0.0 } else { 1.0 };
-            e.loss_rate += w * (miss - e.loss_rate);
-            e.heard_this_period = false;
-        }
     }
 
     /// Forget `node` (a neighbour known to be gone).
@@ -325,7 +352,7 @@ mod tests {
 
     #[test]
     fn freshness_throughput_and_loss_rate() {
-        let p = TableParams { stale_after_s: 10.0, rate_window_s: 20.0, loss_weight: 0.5 };
+        let p = TableParams { stale_after_s: 10.0, rate_window_s: 20.0, loss_window_s: 10.0 };
         let mut tb = NeighborTable::new(0, 3, p);
         tb.report(1, Vector3::zeros(), Vector3::zeros(), t(0.0), t(0.1), Vector3::zeros(), 0.0);
         assert!(tb.is_fresh(1, t(10.0)));
@@ -337,14 +364,25 @@ mod tests {
         let f = tb.features(1, t(20.1), Vector3::zeros(), 0.0).unwrap();
         let want = 50.0 * (libm::exp(-1.0) + 1.0);
         assert!((f.throughput_bps - want).abs() < 1e-9, "{}", f.throughput_bps);
-        // Heard in the first period, silent in the next two.
-        tb.close_period();
-        assert_eq!(tb.entry(1).unwrap().loss_rate, 0.0);
-        tb.close_period();
-        tb.close_period();
-        assert!((tb.entry(1).unwrap().loss_rate - 0.75).abs() < 1e-12);
+        // Loss rate: decayed losses over decayed events. Neighbour 2 has
+        // no entry, its losses count all the same.
+        assert_eq!(tb.loss_rate(2), 0.0);
+        tb.link_event(2, t(0.0), false);
+        tb.link_event(2, t(0.0), true);
+        assert!((tb.loss_rate(2) - 0.5).abs() < 1e-15);
+        // 10 s later (one time constant) a loss: (e^-1 + 1) / (2 e^-1 + 1).
+        tb.link_event(2, t(10.0), true);
+        let e = libm::exp(-1.0);
+        assert!((tb.loss_rate(2) - (e + 1.0) / (2.0 * e + 1.0)).abs() < 1e-12);
+        // The ratio does not move between events, and enters the features.
+        tb.report(2, Vector3::zeros(), Vector3::zeros(), t(11.0), t(11.0), Vector3::zeros(), 0.0);
+        let f = tb.features(2, t(50.0), Vector3::zeros(), 0.0).unwrap();
+        assert!((f.loss_rate - (e + 1.0) / (2.0 * e + 1.0)).abs() < 1e-12);
+        // The owner is not its own neighbour.
+        tb.link_event(0, t(12.0), true);
+        assert_eq!(tb.loss_rate(0), 0.0);
         tb.forget(1);
         assert!(tb.entry(1).is_none());
-        assert_eq!(tb.known().count(), 0);
+        assert_eq!(tb.known().collect::<Vec<_>>(), vec![2]);
     }
 }

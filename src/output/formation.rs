@@ -30,6 +30,8 @@ pub struct LocRow {
     pub raw_error_m: f64,
     /// Age of the estimate, s.
     pub age_s: f64,
+    /// The loss rate of the link in the member's table (`net::neighbors`).
+    pub loss_rate: f64,
 }
 
 /// Time series of the formation metrics.
@@ -87,7 +89,7 @@ pub type WallProfile = (Vec<(f64, f64)>, Vec<(f64, f64)>);
 
 /// Header of `localization.csv`.
 pub const LOCALIZATION_HEADER: &str =
-    "t_s,vehicle,neighbour,est_x_m,est_y_m,est_z_m,true_x_m,true_y_m,true_z_m,error_m,dead_reckoning_error_m,age_s";
+    "t_s,vehicle,neighbour,est_x_m,est_y_m,est_z_m,true_x_m,true_y_m,true_z_m,error_m,dead_reckoning_error_m,age_s,loss_rate";
 
 /// Write `localization.csv`: one row per (member, neighbour) pair and sample.
 pub fn write_localization_csv(path: &Path, rows: &[LocRow], names: &[String]) -> Result<(), Error> {
@@ -99,7 +101,7 @@ pub fn write_localization_csv(path: &Path, rows: &[LocRow], names: &[String]) ->
         for x in r.estimate_m.iter().chain(r.truth_m.iter()) {
             s.push_str(&format!(",{x}"));
         }
-        s.push_str(&format!(",{},{},{}\n", r.error_m, r.raw_error_m, r.age_s));
+        s.push_str(&format!(",{},{},{},{}\n", r.error_m, r.raw_error_m, r.age_s, r.loss_rate));
     }
     atomic_write(path, s.as_bytes())
 }

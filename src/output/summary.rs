@@ -242,6 +242,13 @@ pub struct LocalizationSummary {
     /// Mean age of the estimates sampled, s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_age_s: Option<f64>,
+    /// Mean loss-rate feature of the pairs sampled (`net::neighbors`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_loss_rate: Option<f64>,
+    /// The RBF learner's inputs, named as in scenario files
+    /// (`localization.rbf.features`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rbf_features: Option<Vec<String>>,
     /// Number of (pair, sample) values averaged.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub samples: Option<u64>,

@@ -357,8 +357,8 @@ fn d_stale() -> f64 {
 fn d_window() -> f64 {
     60.0
 }
-fn d_loss_w() -> f64 {
-    0.1
+fn d_loss_window() -> f64 {
+    120.0
 }
 fn d_sample() -> f64 {
     0.5
@@ -402,9 +402,16 @@ pub struct LocalizationSpec {
     /// Time constant of the throughput feature, s (default 60).
     #[serde(default = "d_window")]
     pub rate_window_s: f64,
-    /// Weight of one report period in the loss-rate feature (default 0.1).
-    #[serde(default = "d_loss_w")]
-    pub loss_weight: f64,
+    /// Time constant of the loss-rate feature's event counts, s (default
+    /// 120: the last several report periods; see `net::neighbors`).
+    #[serde(default = "d_loss_window")]
+    pub loss_window_s: f64,
+    /// A neighbour's report is due this long after the latest time the
+    /// plan lets it leave (its slot plus `team.reports.jitter_s`); one that
+    /// has not arrived by then counts as a loss in the loss rate, s
+    /// (`None`, default: one report period).
+    #[serde(default)]
+    pub report_grace_s: Option<f64>,
     /// Stride of the localization-error samples, s (a multiple of the tick;
     /// default 0.5).
     #[serde(default = "d_sample")]
@@ -421,7 +428,8 @@ impl Default for LocalizationSpec {
             report_noise_m: 0.0,
             stale_after_s: d_stale(),
             rate_window_s: d_window(),
-            loss_weight: d_loss_w(),
+            loss_window_s: d_loss_window(),
+            report_grace_s: None,
             sample_s: d_sample(),
         }
     }
@@ -599,9 +607,9 @@ impl LocalizationSpec {
         check::in_range("report_noise_m", self.report_noise_m, 0.0, 100.0)?;
         check::positive("stale_after_s", self.stale_after_s)?;
         check::positive("rate_window_s", self.rate_window_s)?;
-        check::in_range("loss_weight", self.loss_weight, 0.0, 1.0)?;
-        if self.loss_weight == 0.0 {
-            return Err(FieldError::new("loss_weight", "expected a weight in (0, 1]"));
+        check::positive("loss_window_s", self.loss_window_s)?;
+        if let Some(g) = self.report_grace_s {
+            check::non_negative("report_grace_s", g)?;
         }
         multiple_of_tick("sample_s", self.sample_s, dt_s)
     }

@@ -11,8 +11,9 @@
 //! still in the water ticks before any other has moved on: that tick takes
 //! the snapshot of the whole fleet at `k · dt` — the `timeseries.csv` rows
 //! on the sample stride, the minimum separation, and, with a team, the
-//! frames decoded since the last tick (fed to the neighbour tables), the
-//! shared shape update and the formation and localization metrics.
+//! shared shape update and the formation and localization metrics. What
+//! the network observes reaches the team as events of their own, at their
+//! instants (see `sim::team`), as do the team's report deadlines.
 //!
 //! With a team, the published position carries the vehicle's navigation
 //! noise (`localization.report_noise_m`) and the published velocity is the
@@ -24,8 +25,8 @@
 
 use nalgebra::Vector3;
 
-use super::network::{Event, Kinematics, Network};
-use super::team::Team;
+use super::network::{Event, Kinematics, Network, OBSERVATION_CODE};
+use super::team::{Team, REPORT_DUE_CODE};
 use rand::RngExt;
 
 use crate::kernel::{stream_rng, NodeId, Purpose, SimDuration, SimTime, StreamRng};
@@ -55,6 +56,8 @@ struct Vehicle {
     name: String,
     node: NodeId,
     state: VehicleState,
+    /// The time `state` is at (its next tick once it has ticked).
+    state_t: SimTime,
     control: Control,
     lost_at: Option<SimTime>,
     gone: bool,
@@ -119,6 +122,7 @@ impl Fleet {
                 name: v.name.clone(),
                 node: i as NodeId,
                 state,
+                state_t: SimTime::ZERO,
                 control,
                 lost_at: None,
                 gone: false,
@@ -204,6 +208,25 @@ impl Fleet {
         }
     }
 
+    /// An `Event::External` of code `code` at `now`: a vehicle's tick, an
+    /// observation of the network, or a report deadline of the team.
+    pub fn external(&mut self, net: &mut Network, now: SimTime, code: u32) {
+        if code == OBSERVATION_CODE {
+            let Some(o) = net.take_observation() else { return };
+            if let Some(team) = self.team.as_mut() {
+                let states: Vec<Option<(&VehicleState, SimTime)>> =
+                    self.vehicles.iter().map(|v| (!v.gone).then_some((&v.state, v.state_t))).collect();
+                team.observe(o, now, &states);
+            }
+        } else if code >= REPORT_DUE_CODE {
+            if let Some(team) = self.team.as_mut() {
+                team.report_due(net, now, (code - REPORT_DUE_CODE) as usize);
+            }
+        } else {
+            self.tick(net, now, code as usize);
+        }
+    }
+
     /// Vehicle `v`'s tick at `now` (a multiple of the tick).
     pub fn tick(&mut self, net: &mut Network, now: SimTime, v: usize) {
         if self.error.is_some() || self.vehicles[v].gone {
@@ -266,6 +289,7 @@ impl Fleet {
             return;
         }
         veh.state = next;
+        veh.state_t = t_next;
         if t_next <= self.end {
             net.queue.schedule(t_next, Event::External(tick_code(v)));
         }
@@ -281,7 +305,6 @@ impl Fleet {
         }
         let mut loc = None;
         if let Some(team) = self.team.as_mut() {
-            team.ingest(net.drain_heard(), &states);
             team.update_shape(now, net);
             loc = team.sample(now, k, &states);
         }

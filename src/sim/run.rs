@@ -79,7 +79,7 @@ fn simulate_with(
             p.set_position(t.as_nanos() / 1_000_000);
         }
     };
-    let reached = net.run_until(end, |net, t, code| fleet.tick(net, t, code as usize), &mut tick);
+    let reached = net.run_until(end, |net, t, code| fleet.external(net, t, code), &mut tick);
     let fleet_error = fleet.take_error();
     let failed = fleet_error.as_ref().map(|e| e.to_string()).or_else(|| net.error().map(|e| e.to_string()));
     let t_end = if failed.is_some() { reached } else { end };

@@ -139,6 +139,11 @@ impl Ledger {
         }
     }
 
+    /// The destination of `uid` (or [`BROADCAST`]).
+    pub fn destination(&self, uid: u64) -> Option<NodeId> {
+        self.recs.get(uid as usize).map(|r| r.dst)
+    }
+
     /// Was (every unit of) `uid` delivered?
     pub fn delivered(&self, uid: u64) -> bool {
         self.recs.get(uid as usize).is_some_and(|r| r.units > 0 && r.delivered == r.units)

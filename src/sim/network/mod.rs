@@ -35,7 +35,11 @@ mod types;
 pub use ledger::{Fate, Ledger, Totals};
 pub use power::PowerCtl;
 pub use stats::template_frame_bits;
-pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, TrafficSource};
+pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, Observation, TrafficSource};
+
+/// The `Event::External` code of an observation: the next one of
+/// [`Network::take_observation`] is due (codes below it are the owner's).
+pub const OBSERVATION_CODE: u32 = u32::MAX;
 
 use rand::RngExt;
 
@@ -190,8 +194,10 @@ pub struct Network {
     link_memo: Vec<Vec<LinkMemo>>,
     /// Packet-error brackets per frame size.
     per_brackets: Vec<crate::phy::PerBrackets>,
-    /// Frames decoded since the owner last drained them (when collected).
-    heard: Option<Vec<Heard>>,
+    /// Observations not yet taken by the owner, in the order of their
+    /// events, and which nodes are observed (empty: none).
+    observations: std::collections::VecDeque<Observation>,
+    observed: Vec<bool>,
     /// Emptied action buffers, reused by the MAC calls.
     action_pool: Vec<Vec<MacAction>>,
     /// Emptied arrival trains, reused by the transmissions.
@@ -279,7 +285,8 @@ impl Network {
             candidates: Vec::new(),
             link_memo: vec![Vec::new(); n],
             per_brackets: Vec::new(),
-            heard: None,
+            observations: std::collections::VecDeque::new(),
+            observed: Vec::new(),
             action_pool: Vec::new(),
             train_pool: Vec::new(),
             train_scratch: Vec::new(),
@@ -334,9 +341,38 @@ impl Network {
         *s = (*s).min(at);
     }
 
-    /// Start collecting the frames every node decodes (see [`Network::drain_heard`]).
-    pub fn collect_heard(&mut self) {
-        self.heard.get_or_insert_with(Vec::new);
+    /// Observe `nodes` from now on: every frame each decodes, every frame
+    /// it detects and loses, and the end of each of its own unicast
+    /// packets become [`Observation`]s, each announced by an
+    /// `Event::External(OBSERVATION_CODE)` scheduled at its instant; the
+    /// owner takes it with [`Network::take_observation`] when the event
+    /// pops.
+    pub fn observe_nodes(&mut self, nodes: &[NodeId]) {
+        if self.observed.is_empty() {
+            self.observed = vec![false; self.nodes.len()];
+        }
+        for &n in nodes {
+            if let Some(o) = self.observed.get_mut(n as usize) {
+                *o = true;
+            }
+        }
+    }
+
+    /// Is node `n` observed?
+    #[inline]
+    fn observes(&self, n: NodeId) -> bool {
+        self.observed.get(n as usize).copied().unwrap_or(false)
+    }
+
+    /// Queue an observation at `now` (see [`Network::observe_nodes`]).
+    fn push_observation(&mut self, now: SimTime, o: Observation) {
+        self.observations.push_back(o);
+        self.queue.schedule(now, Event::External(OBSERVATION_CODE));
+    }
+
+    /// The observation whose event has just popped.
+    pub fn take_observation(&mut self) -> Option<Observation> {
+        self.observations.pop_front()
     }
 
     /// The fate of packet `uid` so far (at final receiver `node` for a
@@ -359,11 +395,6 @@ impl Network {
                 && s.frame.packet == uid
                 && s.train[s.next as usize..].iter().any(|&(_, _, r)| r == node)
         })
-    }
-
-    /// Frames decoded since the last call, in order of reception.
-    pub fn drain_heard(&mut self) -> Vec<Heard> {
-        self.heard.as_mut().map(std::mem::take).unwrap_or_default()
     }
 
     /// The first internal error, if any (a MAC asked for the impossible).
@@ -474,6 +505,19 @@ impl Network {
                 power.outcome(peer, acked, now, own, self.modem.max_range_m);
             }
             MacAction::Done { uid, fate } => {
+                if self.observes(n) {
+                    let acked = match fate {
+                        crate::mac::PacketFate::Acked => Some(true),
+                        crate::mac::PacketFate::Dropped(
+                            crate::mac::DropReason::RetryLimit | crate::mac::DropReason::QueueFull,
+                        ) => Some(false),
+                        _ => None,
+                    };
+                    let dst = self.ledger.destination(uid);
+                    if let (Some(acked), Some(dst)) = (acked, dst.filter(|&d| d != crate::mac::BROADCAST)) {
+                        self.push_observation(now, Observation::OwnPacket { at: now, node: n, dst, acked });
+                    }
+                }
                 self.ledger.done(uid, fate);
                 self.relay_view.done(n, fate);
                 self.rec.done(now, n, uid, fate);

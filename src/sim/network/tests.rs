@@ -99,3 +99,163 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
     // difference is the receiver's motion during propagation and frame.
     assert!(expect - air.as_nanos() > 1_001_000_000);
 }
+
+fn three_nodes(mac: MacConfig, xs: [f64; 3], power_w: f64) -> (ModemParams, ChannelModel, Vec<Kinematics>, MacConfig) {
+    let mut m = modem();
+    m.power_levels_w = vec![power_w];
+    let nodes = xs.iter().map(|&x| Kinematics { pos: [x, 0.0, 10.0], vel: [0.0; 3], t_ref: SimTime::ZERO }).collect();
+    (m, ChannelModel::default(), nodes, mac)
+}
+
+fn net_of<'a>(modem: &'a ModemParams, channel: &'a ChannelModel, nodes: Vec<Kinematics>, cfg: &MacConfig) -> Network {
+    let n = nodes.len() as u32;
+    let setup = NetworkSetup {
+        modem,
+        channel,
+        collision: CollisionModel::Sinr,
+        nodes,
+        macs: (0..n).map(|i| crate::mac::build(cfg, i)).collect(),
+        mac_rngs: (0..n).map(|i| stream_rng(1, i as u64, Purpose::MacBackoff)).collect(),
+        decode_rngs: (0..n).map(|i| stream_rng(1, i as u64, Purpose::Decode)).collect(),
+        power: (0..n).map(|_| crate::learning::qlearn::PowerPolicy::fixed_max(1)).collect(),
+        power_rngs: (0..n).map(|i| stream_rng(1, i as u64, Purpose::PowerLearner)).collect(),
+        mac_kind: cfg.kind,
+        topology: None,
+        sources: vec![],
+        traffic_start: SimTime::ZERO,
+        bin: SimDuration::from_secs_f64(1.0),
+        end: SimTime::from_secs_f64(100.0),
+        force_grid: false,
+    };
+    Network::new(setup, Recorder::new(None))
+}
+
+fn aloha(ack: bool) -> MacConfig {
+    MacConfig {
+        kind: MacKind::Aloha,
+        ack,
+        retry_limit: 1,
+        backoff_max_s: 1.0,
+        cw_min_slots: 2,
+        cw_max_slots: 8,
+        defer_cw_slots: 4,
+        queue_limit: 4,
+        relay_attempts: 2,
+    }
+}
+
+/// Run to `end`, collecting every observation with the time its event
+/// popped.
+fn observations(net: &mut Network, end: f64) -> Vec<(SimTime, Observation)> {
+    let mut seen = Vec::new();
+    net.run_until(
+        SimTime::from_secs_f64(end),
+        |net, t, code| {
+            if code == OBSERVATION_CODE {
+                seen.push((t, net.take_observation().expect("an observation per event")));
+            }
+        },
+        &mut |_| {},
+    );
+    seen
+}
+
+fn packet(uid: u64, origin: NodeId, dst: NodeId) -> Packet {
+    Packet { uid, origin, dst, created: SimTime::ZERO, payload_bits: 1000, relays: vec![] }
+}
+
+/// DESIGN §7: what a receiver observes reaches the layer above as events
+/// on the queue, at the instant it happens — each frame decoded, and
+/// each frame detected and lost, with its reason and its sender.
+#[test]
+fn receptions_and_losses_are_observed_as_events_at_their_instant() {
+    // Nodes 0 and 2 send at once to node 1 (1500 m each side): both frames
+    // overlap at 1 with equal power: a collision of each, observed as such.
+    let (m, ch, nodes, cfg) = three_nodes(aloha(false), [0.0, 1500.0, 3000.0], 100.0);
+    let mut net = net_of(&m, &ch, nodes, &cfg);
+    net.observe_nodes(&[1]);
+    net.mac_input(SimTime::ZERO, 0, MacInput::Packet(packet(0, 0, 1)));
+    net.mac_input(SimTime::ZERO, 2, MacInput::Packet(packet(1, 2, 1)));
+    let seen = observations(&mut net, 20.0);
+    let lost: Vec<_> = seen
+        .iter()
+        .filter_map(|(t, o)| match o {
+            Observation::Lost { at, rx, src, reason } => Some((*t, *at, *rx, *src, *reason)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(lost.len(), 2, "{seen:?}");
+    for (t, at, rx, _, reason) in &lost {
+        assert_eq!((t, rx, *reason), (at, &1, crate::phy::LossReason::Collision));
+    }
+    assert_eq!(lost.iter().map(|l| l.3).collect::<Vec<_>>(), vec![0, 2]);
+    // Nothing of the nodes not observed.
+    assert!(seen.iter().all(|(_, o)| !matches!(o, Observation::Decoded(h) if h.rx != 1)));
+
+    // One sender alone: the frame decoded at 1, at its arrival end; node 2
+    // (observed too) decodes it 3000 m away as well.
+    let (m, ch, nodes, cfg) = three_nodes(aloha(false), [0.0, 1500.0, 3000.0], 100.0);
+    let mut net = net_of(&m, &ch, nodes, &cfg);
+    net.observe_nodes(&[1, 2]);
+    net.mac_input(SimTime::ZERO, 0, MacInput::Packet(packet(0, 0, 1)));
+    let seen = observations(&mut net, 20.0);
+    let decoded: Vec<_> = seen
+        .iter()
+        .filter_map(|(t, o)| match o {
+            Observation::Decoded(h) => Some((*t, h.at, h.rx, h.src, h.kind, h.final_dst, h.data_bits)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(decoded.len(), 2);
+    for d in &decoded {
+        assert_eq!((d.0, d.3, d.4, d.5, d.6), (d.1, 0, FrameKind::Data, 1, 1000));
+    }
+    assert!(decoded[0].1 < decoded[1].1, "in time order");
+}
+
+/// A frame below the detection threshold is not observed at all; one the
+/// receiver missed because it was transmitting is (half-duplex).
+#[test]
+fn below_threshold_frames_are_not_observed_half_duplex_ones_are() {
+    // 1 mW: at 1500 m the frame is far below the 0 dB threshold.
+    let (m, ch, nodes, cfg) = three_nodes(aloha(false), [0.0, 1500.0, 9000.0], 1e-9);
+    let mut net = net_of(&m, &ch, nodes, &cfg);
+    net.observe_nodes(&[1]);
+    net.mac_input(SimTime::ZERO, 0, MacInput::Packet(packet(0, 0, 1)));
+    assert!(observations(&mut net, 20.0).is_empty());
+    // Node 1 sends at the instant 0's frame starts arriving: it loses it
+    // to half-duplex, and observes that loss.
+    let (m, ch, nodes, cfg) = three_nodes(aloha(false), [0.0, 1500.0, 9000.0], 100.0);
+    let mut net = net_of(&m, &ch, nodes, &cfg);
+    net.observe_nodes(&[1]);
+    net.mac_input(SimTime::ZERO, 0, MacInput::Packet(packet(0, 0, 1)));
+    net.mac_input(SimTime::from_secs_f64(1.0), 1, MacInput::Packet(packet(1, 1, 2)));
+    let seen = observations(&mut net, 20.0);
+    assert!(
+        seen.iter().any(|(_, o)| matches!(
+            o,
+            Observation::Lost { rx: 1, src: 0, reason: crate::phy::LossReason::HalfDuplex, .. }
+        )),
+        "{seen:?}"
+    );
+}
+
+/// The end of an observed node's own unicast packet: acknowledged, or
+/// dropped at the retry limit when the destination never answers.
+#[test]
+fn own_packets_acknowledged_or_dropped_are_observed() {
+    let (m, ch, nodes, cfg) = three_nodes(aloha(true), [0.0, 1500.0, 9000.0], 100.0);
+    let mut net = net_of(&m, &ch, nodes, &cfg);
+    net.observe_nodes(&[0]);
+    net.silence(2, SimTime::ZERO);
+    net.generate_packet(SimTime::ZERO, 0, 1, 1000, None);
+    net.generate_packet(SimTime::ZERO, 0, 2, 1000, None);
+    let own: Vec<_> = observations(&mut net, 60.0)
+        .into_iter()
+        .filter_map(|(t, o)| match o {
+            Observation::OwnPacket { at, node, dst, acked } => Some((t == at, node, dst, acked)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(own, vec![(true, 0, 1, true), (true, 0, 2, false)]);
+}

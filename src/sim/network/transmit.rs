@@ -4,7 +4,7 @@
 
 use rand::RngExt;
 
-use super::{call_mac, distance, Event, Heard, LinkMemo, Network, TxSlot};
+use super::{call_mac, distance, Event, Heard, LinkMemo, Network, Observation, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
@@ -220,8 +220,8 @@ impl Network {
                         crate::acoustic::db(rec.signal / (self.budget.noise_power * self.budget.detect_snr));
                     self.nodes[rx as usize].power.heard(frame, now, margin_db);
                 }
-                if let Some(h) = self.heard.as_mut() {
-                    h.push(Heard {
+                if self.observes(rx) {
+                    let h = Heard {
                         at: now,
                         rx,
                         kind: frame.kind,
@@ -231,8 +231,13 @@ impl Network {
                         vel: frame.vel,
                         stamp_ns: frame.stamp_ns,
                         hops: frame.hops.clone(),
-                    });
+                        final_dst: frame.final_dst,
+                        data_bits: if frame.kind == FrameKind::Data { frame.data_bits } else { 0 },
+                        created_ns: if frame.kind == FrameKind::Data { frame.created_ns } else { 0 },
+                    };
+                    self.push_observation(now, Observation::Decoded(h));
                 }
+                let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
                 if frame.is_for(rx) || !self.nodes[rx as usize].mac.ignores_overheard() {
                     let mut out = self.action_pool.pop().unwrap_or_default();
                     let kin = self.place[rx as usize].kin;
@@ -251,6 +256,13 @@ impl Network {
             RxOutcome::Lost(r) => {
                 self.stats.losses[r.index()] += 1;
                 self.bin_of(now).lost[r.index()] += 1;
+                // What the receiver can observe of the loss (see `Observation::Lost`).
+                let detected = rec.signal >= self.budget.detect_snr * self.budget.noise_power;
+                let observable = matches!(r, LossReason::Collision | LossReason::BitErrors | LossReason::HalfDuplex);
+                if detected && observable && !silent && self.observes(rx) {
+                    let src = self.txs[tx as usize].as_ref().expect("live tx").frame.src;
+                    self.push_observation(now, Observation::Lost { at: now, rx, src, reason: r });
+                }
             }
         }
         self.release(tx);

@@ -1,12 +1,12 @@
 //! Plain types of the network: events, traffic sources, kinematics, what
-//! a node heard, and the setup the network is built from.
+//! a node heard or observed lost, and the setup the network is built from.
 
 use crate::acoustic::ChannelModel;
 use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
 use crate::learning::qlearn::PowerPolicy;
 use crate::mac::{FrameKind, HopInfo, Mac, MacKind};
 use crate::net::topology::TopologyConfig;
-use crate::phy::{CollisionModel, ModemParams};
+use crate::phy::{CollisionModel, LossReason, ModemParams};
 
 /// One-shot events of the network.
 #[derive(Debug, Clone, Copy)]
@@ -118,6 +118,51 @@ pub struct Heard {
     pub stamp_ns: u64,
     /// Aggregated per-hop records (linear CTS/ACK).
     pub hops: Vec<HopInfo>,
+    /// Final destination of the exchange.
+    pub final_dst: NodeId,
+    /// DATA: payload bits and the packet's creation time, ns (0 otherwise).
+    pub data_bits: u32,
+    /// See `data_bits`.
+    pub created_ns: u64,
+}
+
+/// What a node observes of the network, handed to the layer above as an
+/// event on the queue at the instant it happens (see
+/// [`super::Network::observe_nodes`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Observation {
+    /// A frame decoded.
+    Decoded(Heard),
+    /// A frame that `rx` detected (its signal above the detection
+    /// threshold) but lost, to `reason`: collision, bit errors, or
+    /// half-duplex (it arrived while `rx` transmitted). The modem is taken
+    /// to know whose frame it lost (the sender's id leads the frame, as a
+    /// preamble signature would tell it); frames below the threshold are
+    /// not observed at all.
+    Lost {
+        /// When the reception ended.
+        at: SimTime,
+        /// The receiver.
+        rx: NodeId,
+        /// The sender.
+        src: NodeId,
+        /// Why it was lost.
+        reason: LossReason,
+    },
+    /// `node`'s own unicast packet to `dst` ended at its MAC: acknowledged,
+    /// or given up (retry limit, full queue). Packets without an
+    /// acknowledgement to wait for (ALOHA without ACK, broadcasts) and
+    /// those of a silenced modem tell nothing and are not observed.
+    OwnPacket {
+        /// When.
+        at: SimTime,
+        /// The origin.
+        node: NodeId,
+        /// The destination.
+        dst: NodeId,
+        /// Acknowledged (true) or dropped.
+        acked: bool,
+    },
 }
 
 /// Static description the network is built from.

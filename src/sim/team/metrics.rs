@@ -64,6 +64,7 @@ pub(super) struct Metrics {
     loc: Acc,
     raw_sum: f64,
     age_sum: f64,
+    loss_sum: f64,
     sample_sum: f64,
     sample_raw: f64,
     sample_n: u64,
@@ -96,6 +97,7 @@ impl Metrics {
             loc: Acc::default(),
             raw_sum: 0.0,
             age_sum: 0.0,
+            loss_sum: 0.0,
             sample_sum: 0.0,
             sample_raw: 0.0,
             sample_n: 0,
@@ -170,6 +172,7 @@ impl Metrics {
         self.loc.add(row.error_m);
         self.raw_sum += row.raw_error_m;
         self.age_sum += row.age_s;
+        self.loss_sum += row.loss_rate;
         self.sample_sum += row.error_m;
         self.sample_raw += row.raw_error_m;
         self.sample_n += 1;
@@ -194,6 +197,7 @@ impl Metrics {
         obstacle_radius_m: Option<f64>,
         switches: u64,
         compensation: bool,
+        rbf_features: Vec<String>,
         path: Vec<(f64, f64)>,
         walls: Vec<Vec<(f64, f64)>>,
         width_thresholds_m: Option<(f64, f64)>,
@@ -232,6 +236,8 @@ impl Metrics {
             rbf_compensation: Some(compensation),
             uncompensated_mean_error_m: (self.loc.n > 0).then(|| self.raw_sum / n),
             mean_age_s: (self.loc.n > 0).then(|| self.age_sum / n),
+            mean_loss_rate: (self.loc.n > 0).then(|| self.loss_sum / n),
+            rbf_features: Some(rbf_features),
             samples: Some(self.loc.n),
         };
         TeamResults {

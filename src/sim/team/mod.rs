@@ -18,6 +18,25 @@
 //!   aggregated CTS/ACK. The controller never reads a neighbour's true
 //!   state; only the metrics do.
 //!
+//! # What reaches the tables, and when
+//!
+//! Everything a member observes arrives as an event on the queue at the
+//! instant it happens (`network::Observation`, DESIGN.md §7), not in a
+//! batch at the next physics tick: each frame decoded (its reports feed
+//! the table and the learner), each frame of a neighbour detected and
+//! lost (collision, bit errors, half-duplex), and the end of each of the
+//! member's own unicast packets (acknowledged or dropped). The team adds
+//! its own events: for every neighbour that reports to a member (the
+//! report pattern is part of the plan), each report is due at its slot
+//! plus `team.reports.jitter_s` plus `localization.report_grace_s` (one
+//! report period by default); at that instant it counts as arrived if a
+//! report of that slot (DATA of the report size from the neighbour, to
+//! the member; its slot from its creation time) was decoded, else as
+//! missed. All of these are the link events of the loss-rate feature
+//! (`net::neighbors`). The member's own position and speed at an
+//! observation are its last tick state brought to the instant with its
+//! velocity.
+//!
 //! # Reports and what they carry
 //!
 //! The vehicle publishes its position and its *reported* velocity to the
@@ -113,7 +132,7 @@ pub use crate::output::formation::{LocRow, TeamResults};
 
 use nalgebra::Vector3;
 
-use super::network::{Heard, Network};
+use super::network::{Event, Heard, Network, Observation};
 use crate::error::FieldError;
 use crate::formation::collision::{obstacle_repulsion, vehicle_repulsion};
 use crate::formation::controller::{AttitudeInputs, ControllerInputs, SurgeInputs};
@@ -141,6 +160,23 @@ use metrics::Metrics;
 /// vehicle index below it, so they never coincide with a network traffic
 /// source's stream (entity = node id < 2¹⁶).
 const REPORT_STREAM_ENTITY: u64 = 1 << 40;
+
+/// `Event::External` codes from this one up (below the network's
+/// observation code) are report deadlines: the code minus this is the
+/// index of the expectation.
+pub const REPORT_DUE_CODE: u32 = 1 << 30;
+
+/// A member's expectation of one neighbour's reports (module docs).
+struct Expectation {
+    /// The member expecting.
+    owner: usize,
+    /// The member reporting.
+    from: usize,
+    /// The slot whose deadline comes next.
+    next: u64,
+    /// Slots ≥ `next` of reports already decoded.
+    got: std::collections::BTreeSet<u64>,
+}
 
 /// What the controller of one member did at its last step (for the time
 /// series).
@@ -248,6 +284,12 @@ pub struct Team {
     control_dt_s: f64,
     loc: LocalizationSpec,
     hop_back: [SimDuration; 2],
+    /// Report slot offset of each member (slot m at `phase + m · period`).
+    phases: Vec<SimDuration>,
+    /// Slot start to deadline: jitter plus grace.
+    due_after: SimDuration,
+    expectations: Vec<Expectation>,
+    end: SimTime,
     agents: Vec<Agent>,
     metrics: Metrics,
     n_vehicles: usize,
@@ -319,6 +361,15 @@ fn own(state: &VehicleState) -> Own {
     Own { p: state.position_m(), psi: state.eta[5], v_ground: v, speed: v.norm() }
 }
 
+/// [`own`] brought from the state's time `state_t` to `now` with its
+/// ground velocity (a tick's state is at most one tick away).
+fn own_at(state: &VehicleState, state_t: SimTime, now: SimTime) -> Own {
+    let mut o = own(state);
+    let dt = (now.as_nanos() as f64 - state_t.as_nanos() as f64) * 1e-9;
+    o.p += o.v_ground * dt;
+    o
+}
+
 impl Team {
     /// The team of `scn` (which must have one) over the fleet's models;
     /// silences nothing (faults are the fleet's).
@@ -349,7 +400,7 @@ impl Team {
         let tparams = TableParams {
             stale_after_s: scn.localization.stale_after_s,
             rate_window_s: scn.localization.rate_window_s,
-            loss_weight: scn.localization.loss_weight,
+            loss_window_s: scn.localization.loss_window_s,
         };
         let n_nodes = net.node_count();
         let period = SimDuration::from_secs_f64(spec.reports.period_s);
@@ -405,7 +456,27 @@ impl Team {
         let mut regions = vec![spec.region.clone()];
         regions.extend(spec.inner_regions.iter().cloned());
         let walls = spec.obstacles.iter().filter(|o| matches!(o, Obstacle::Wall { .. })).cloned().collect();
-        net.collect_heard();
+        let nodes: Vec<NodeId> = members.iter().map(|&v| v as NodeId).collect();
+        net.observe_nodes(&nodes);
+        let phases: Vec<SimDuration> = (0..members.len())
+            .map(|k| SimDuration::from_nanos(period.as_nanos() * k as u64 / members.len() as u64))
+            .collect();
+        let grace = SimDuration::from_secs_f64(scn.localization.report_grace_s.unwrap_or(spec.reports.period_s));
+        let due_after = SimDuration::from_secs_f64(spec.reports.jitter_s) + grace;
+        let mut expectations = Vec::new();
+        for (j, a) in agents.iter().enumerate() {
+            for &owner in &a.report_to {
+                expectations.push(Expectation { owner, from: j, next: 0, got: Default::default() });
+            }
+        }
+        expectations.sort_by_key(|e| (e.owner, e.from));
+        let end = SimTime::from_secs_f64(scn.duration_s);
+        for (i, e) in expectations.iter().enumerate() {
+            let due = SimTime::ZERO + phases[e.from] + due_after;
+            if due <= end {
+                net.queue.schedule(due, Event::External(REPORT_DUE_CODE + i as u32));
+            }
+        }
         let metrics = Metrics::new(
             members.len(),
             SimTime::from_secs_f64(spec.convergence_s),
@@ -453,6 +524,10 @@ impl Team {
             control_dt_s: control_every as f64 * dt.as_secs_f64(),
             loc: scn.localization.clone(),
             hop_back,
+            phases,
+            due_after,
+            expectations,
+            end,
             agents,
             metrics,
             n_vehicles,
@@ -545,43 +620,91 @@ impl Team {
         }
     }
 
-    /// Feed every decoded frame to the receiving member's table and
-    /// learner. `states[v]` is vehicle v's state at `now` (`None` when gone).
-    pub fn ingest(&mut self, heard: Vec<Heard>, states: &[Option<&VehicleState>]) {
-        for h in heard {
-            let Some(k) = self.member_of.get(h.rx as usize).copied().flatten() else { continue };
-            if h.src as usize >= self.n_vehicles {
-                continue;
+    /// An observation of the network at `now` (module docs). `states[v]`
+    /// is vehicle v's last tick state and its time (`None` when gone).
+    pub fn observe(&mut self, o: Observation, now: SimTime, states: &[Option<(&VehicleState, SimTime)>]) {
+        match o {
+            Observation::Decoded(h) => self.decoded(h, now, states),
+            Observation::Lost { at, rx, src, .. } => {
+                if let Some(k) = self.member_of.get(rx as usize).copied().flatten() {
+                    self.agents[k].table.link_event(src, at, true);
+                }
             }
-            let Some(st) = states[h.rx as usize] else { continue };
-            let me = own(st);
-            let data = if h.kind == FrameKind::Data { self.report_bits } else { 0 };
-            let bits = frame_bits(h.kind, h.hops.len(), data);
-            let back = match h.kind {
-                FrameKind::Cts => Some(self.hop_back[0]),
-                FrameKind::Ack => Some(self.hop_back[1]),
-                _ => None,
-            };
-            let comp = &mut self.agents[k];
-            comp.table.count_bits(h.src, h.at, bits);
-            let reports = reports_of(&h, back, self.n_vehicles);
-            for (node, p, v, stamp) in reports {
-                if let Some(fr) = comp.table.report(node, p, v, stamp, h.at, me.p, me.speed) {
-                    if let Some(e) = fr.observed_error_m {
-                        match comp.rbf_heading.as_mut() {
-                            None => {
-                                comp.rbf.learn(&fr.features, e, 1.0);
-                            }
-                            Some(hb) => {
-                                // Joint fit, one block at a time: the NED
-                                // network on what the heading-frame one
-                                // leaves, then the other way round.
-                                let r = rot_z(st.eta[5]);
-                                let b = r * hb.correction_m(&fr.features);
-                                comp.rbf.learn(&fr.features, e - b, 1.0);
-                                let a = comp.rbf.correction_m(&fr.features);
-                                hb.learn(&fr.features, r.transpose() * (e - a), 1.0);
-                            }
+            Observation::OwnPacket { at, node, dst, acked } => {
+                if let Some(k) = self.member_of.get(node as usize).copied().flatten() {
+                    self.agents[k].table.link_event(dst, at, !acked);
+                }
+            }
+        }
+    }
+
+    /// The deadline of expectation `e`'s next report slot: a link event,
+    /// arrived or missed; the next deadline goes on the queue.
+    pub fn report_due(&mut self, net: &mut Network, now: SimTime, e: usize) {
+        let Some(ex) = self.expectations.get_mut(e) else { return };
+        let arrived = ex.got.remove(&ex.next);
+        ex.next += 1;
+        let next = ex.next;
+        ex.got.retain(|&m| m >= next);
+        let (owner, from) = (ex.owner, ex.from);
+        let node = self.members[from] as NodeId;
+        self.agents[owner].table.link_event(node, now, !arrived);
+        let due = SimTime::ZERO + self.phases[from] + self.report_period * next + self.due_after;
+        if due <= self.end {
+            net.queue.schedule(due, Event::External(REPORT_DUE_CODE + e as u32));
+        }
+    }
+
+    /// A frame decoded at a member: the reports it carries go to the
+    /// member's table and learner, and a report of a neighbour to it is
+    /// noted for its deadline.
+    fn decoded(&mut self, h: Heard, now: SimTime, states: &[Option<(&VehicleState, SimTime)>]) {
+        let Some(k) = self.member_of.get(h.rx as usize).copied().flatten() else { return };
+        self.agents[k].table.link_event(h.src, h.at, false);
+        if h.kind == FrameKind::Data && h.final_dst == h.rx && h.data_bits == self.report_bits {
+            if let Some(j) = self.member_of.get(h.origin as usize).copied().flatten() {
+                let from_phase = h.created_ns.checked_sub(self.phases[j].as_nanos());
+                if let Some(dt) = from_phase {
+                    let slot = dt / self.report_period.as_nanos().max(1);
+                    if let Some(ex) = self.expectations.iter_mut().find(|e| e.owner == k && e.from == j) {
+                        if slot >= ex.next {
+                            ex.got.insert(slot);
+                        }
+                    }
+                }
+            }
+        }
+        if h.src as usize >= self.n_vehicles {
+            return;
+        }
+        let Some((st, st_t)) = states[h.rx as usize] else { return };
+        let me = own_at(st, st_t, now);
+        let data = if h.kind == FrameKind::Data { self.report_bits } else { 0 };
+        let bits = frame_bits(h.kind, h.hops.len(), data);
+        let back = match h.kind {
+            FrameKind::Cts => Some(self.hop_back[0]),
+            FrameKind::Ack => Some(self.hop_back[1]),
+            _ => None,
+        };
+        let comp = &mut self.agents[k];
+        comp.table.count_bits(h.src, h.at, bits);
+        let reports = reports_of(&h, back, self.n_vehicles);
+        for (node, p, v, stamp) in reports {
+            if let Some(fr) = comp.table.report(node, p, v, stamp, h.at, me.p, me.speed) {
+                if let Some(e) = fr.observed_error_m {
+                    match comp.rbf_heading.as_mut() {
+                        None => {
+                            comp.rbf.learn(&fr.features, e, 1.0);
+                        }
+                        Some(hb) => {
+                            // Joint fit, one block at a time: the NED
+                            // network on what the heading-frame one
+                            // leaves, then the other way round.
+                            let r = rot_z(me.psi);
+                            let b = r * hb.correction_m(&fr.features);
+                            comp.rbf.learn(&fr.features, e - b, 1.0);
+                            let a = comp.rbf.correction_m(&fr.features);
+                            hb.learn(&fr.features, r.transpose() * (e - a), 1.0);
                         }
                     }
                 }
@@ -663,7 +786,6 @@ impl Team {
                 net.generate_packet(now, src, dnode, self.report_bits, Some(relays));
             }
             let a = &mut self.agents[k];
-            a.table.close_period();
             while a.next_report <= now {
                 a.next_report += self.report_period;
             }
@@ -827,6 +949,7 @@ impl Team {
                     continue;
                 };
                 let age = self.agents[k].table.age_s(j as NodeId, now).unwrap_or(0.0);
+                let loss_rate = self.agents[k].table.loss_rate(j as NodeId);
                 let e = (used - truth).norm();
                 self.metrics.localization(LocRow {
                     t_s: t,
@@ -837,6 +960,7 @@ impl Team {
                     error_m: e,
                     raw_error_m: (raw - truth).norm(),
                     age_s: age,
+                    loss_rate,
                 });
                 sum += e;
                 n += 1;
@@ -881,6 +1005,7 @@ impl Team {
             if self.obstacles.is_empty() { None } else { Some(self.obstacle_layers.inner_radius_m()) },
             self.shape.switches,
             self.loc.rbf_compensation,
+            self.loc.rbf.features.iter().map(|a| a.feature.name().to_string()).collect(),
             path_pts,
             walls,
             thresholds,
@@ -950,6 +1075,9 @@ mod tests {
             vel: [0.5, 0.0, 0.0],
             stamp_ns: 10_000_000_000,
             hops,
+            final_dst: 0,
+            data_bits: 0,
+            created_ns: 0,
         }
     }
 
