@@ -66,13 +66,23 @@ fn by_point(m: &Manifest, records: &[Option<RunRecord>]) -> Vec<PointMeans> {
         .collect()
 }
 
+/// A CSV field: quoted (quotes doubled) when it holds a comma, a quote or
+/// a line break — grid values are RON text, `(kind: fixed_level, level: 2)`.
+fn csv_field(v: &str) -> std::borrow::Cow<'_, str> {
+    if v.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", v.replace('"', "\"\"")).into()
+    } else {
+        v.into()
+    }
+}
+
 /// Write `summary.csv` and the charts of `m.plots` into `dir`.
 pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
     let points = by_point(m, records);
     let numeric: Vec<usize> = (0..m.columns.len()).filter(|&i| points.iter().any(|p| p.2[i].is_some())).collect();
     let mut csv = String::new();
     for a in &m.axes {
-        csv.push_str(a);
+        csv.push_str(&csv_field(a));
         csv.push(',');
     }
     csv.push_str("runs_ok");
@@ -83,7 +93,7 @@ pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) ->
     csv.push('\n');
     for (params, n, means) in &points {
         for v in params {
-            csv.push_str(v);
+            csv.push_str(&csv_field(v));
             csv.push(',');
         }
         csv.push_str(&n.to_string());
@@ -144,4 +154,16 @@ pub fn write_summary(dir: &Path, m: &Manifest, records: &[Option<RunRecord>]) ->
 /// The last component of a dotted path.
 fn short(path: &str) -> &str {
     path.rsplit('.').next().unwrap_or(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_field;
+
+    #[test]
+    fn grid_values_with_commas_are_quoted() {
+        assert_eq!(csv_field("0.05"), "0.05");
+        assert_eq!(csv_field("(kind: fixed_level, level: 2)"), "\"(kind: fixed_level, level: 2)\"");
+        assert_eq!(csv_field("say \"hi\", twice"), "\"say \"\"hi\"\", twice\"");
+    }
 }
