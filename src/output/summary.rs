@@ -100,8 +100,12 @@ pub struct FramesByKind {
 pub struct NetworkSummary {
     /// MAC protocol.
     pub mac: String,
-    /// Transmit-power control: `fixed_max` or `q_learning`.
+    /// Transmit-power control: `fixed_max`, `fixed_level` or `q_learning`.
     pub power_control: String,
+    /// Hop attempts by power level (ascending): each try of a packet over
+    /// one hop, its RTS and DATA (or an ALOHA DATA) at that level (DESIGN
+    /// §8; replies and broadcasts go at the maximum).
+    pub attempts_by_level: Vec<u64>,
     /// All frames transmitted.
     pub frames_sent: u64,
     /// Frames transmitted by type.
@@ -242,6 +246,13 @@ pub struct LocalizationSummary {
     /// Mean age of the estimates sampled, s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mean_age_s: Option<f64>,
+    /// Mean loss-rate feature of the pairs sampled (`net::neighbors`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_loss_rate: Option<f64>,
+    /// The RBF learner's inputs, named as in scenario files
+    /// (`localization.rbf.features`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rbf_features: Option<Vec<String>>,
     /// Number of (pair, sample) values averaged.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub samples: Option<u64>,

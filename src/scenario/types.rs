@@ -100,6 +100,10 @@ pub enum PowerControlKind {
     /// Every frame at the modem's highest level (the baseline).
     #[default]
     FixedMax,
+    /// Request frames (RTS, unicast DATA) at `power_control.level`,
+    /// replies and broadcasts at the highest: the "best single level"
+    /// comparison of a learner.
+    FixedLevel,
     /// The ε-greedy Q-learner over the power levels.
     QLearning,
 }
@@ -111,6 +115,10 @@ pub struct PowerControlSpec {
     /// Policy.
     #[serde(default)]
     pub kind: PowerControlKind,
+    /// The level of `fixed_level`, an index into the modem's ascending
+    /// `power_levels_w` (default 0, the lowest).
+    #[serde(default)]
+    pub level: usize,
     /// Learner parameters (used by `q_learning`).
     #[serde(default)]
     pub learner: QLearnParams,

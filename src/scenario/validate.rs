@@ -103,6 +103,13 @@ impl Scenario {
         self.modem.validate().map_err(|e| e.prefixed("modem"))?;
         self.mac.validate().map_err(|e| e.prefixed("mac"))?;
         self.topology.validate().map_err(|e| e.prefixed("topology"))?;
+        let levels = self.modem.power_levels_w.len();
+        if self.power_control.kind == PowerControlKind::FixedLevel && self.power_control.level >= levels {
+            return Err(FieldError::new(
+                "power_control.level",
+                format!("expected a level index below {levels} (modem.power_levels_w has {levels})"),
+            ));
+        }
         if self.power_control.kind == PowerControlKind::QLearning {
             self.power_control.learner.validate().map_err(|e| e.prefixed("power_control.learner"))?;
             if self.mac.kind == MacKind::Aloha && !self.mac.ack {
