@@ -23,6 +23,8 @@
 //! - [`limits`]: every bound put on input (times, counts, resources, files).
 //! - [`verify`]: golden files of digests and figures (`mauv verify`).
 
+#![forbid(unsafe_code)]
+
 pub mod acoustic;
 pub mod error;
 pub mod formation;

@@ -1,6 +1,8 @@
 //! The `mauv` command line (DESIGN.md §12). Thin: parse, call the library,
 //! print, map errors to exit codes (0 success, 2 bad input, 1 failure).
 
+#![forbid(unsafe_code)]
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 

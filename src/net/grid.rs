@@ -9,6 +9,10 @@
 //! Only the depth layers that hold nodes are visited (most scenarios have
 //! a single layer: 9 lookups, not 27).
 
+// The cell map is only looked up, never iterated (see above): its order
+// cannot reach a result.
+#![allow(clippy::disallowed_types)]
+
 use std::collections::HashMap;
 
 use crate::kernel::{FastBuild, NodeId};
