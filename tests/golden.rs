@@ -14,12 +14,22 @@
 //! Blessing also adds an entry for a new experiment. Experiments too long
 //! for CI are listed, with a reason, in `tests/golden/SKIP` (one
 //! `file.ron  reason` per line).
+//!
+//! Beside each digest, `tests/golden/summaries/NAME.txt` holds the whole
+//! `summary.json` of the run as `path = value` lines (numbers at six
+//! significant digits, `wall_time_s` left out), so that `git diff
+//! tests/golden/` tells a 0.1 % drift from a broken protocol. When a
+//! digest changes, the failure message lists the lines that moved; a
+//! snapshot that disagrees with a matching digest fails too (it was not
+//! re-blessed with its digest).
 
 mod common;
 
 use std::fs;
 
-use mauv::verify::{self, GoldenEntry, VerifyOptions};
+use std::path::PathBuf;
+
+use mauv::verify::{self, figure_text, GoldenEntry, VerifyOptions};
 
 fn skipped() -> Vec<String> {
     fs::read_to_string(common::root().join("tests/golden/SKIP"))
@@ -44,6 +54,57 @@ fn experiments() -> Vec<String> {
         .collect();
     v.sort();
     v
+}
+
+/// `v` flattened to one `path = value` line per leaf, in its
+/// keys' order (sorted); `wall_time_s` (the only figure that depends on the
+/// machine) is left out.
+fn flatten(v: &serde_json::Value, path: &str, out: &mut Vec<String>) {
+    use serde_json::Value;
+    match v {
+        Value::Object(m) => {
+            for (k, x) in m {
+                if k != "wall_time_s" {
+                    flatten(x, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") }, out);
+                }
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                flatten(x, &format!("{path}[{i}]"), out);
+            }
+        }
+        Value::Number(n) => out.push(format!("{path} = {}", figure_text(n.as_f64().unwrap_or(f64::NAN)))),
+        Value::String(t) => out.push(format!("{path} = {t}")),
+        other => out.push(format!("{path} = {other}")),
+    }
+}
+
+fn snapshot_path(name: &str) -> PathBuf {
+    common::root().join("tests/golden/summaries").join(format!("{name}.txt"))
+}
+
+/// The lines of `new` that are not in `old` (`+`) and the reverse (`-`),
+/// paired by path.
+fn line_diff(old: &str, new: &str) -> Vec<String> {
+    let key = |l: &str| l.split(" = ").next().unwrap_or("").to_string();
+    let old: Vec<&str> = old.lines().collect();
+    let new: Vec<&str> = new.lines().collect();
+    let mut out = Vec::new();
+    for l in &old {
+        if !new.contains(l) {
+            out.push(format!("  - {l}"));
+            if let Some(n) = new.iter().find(|n| key(n) == key(l)) {
+                out.push(format!("  + {n}"));
+            }
+        }
+    }
+    for n in &new {
+        if !old.contains(n) && !old.iter().any(|l| key(l) == key(n)) {
+            out.push(format!("  + {n}"));
+        }
+    }
+    out
 }
 
 /// Every `*_ratio`, `*_fraction` and `normalized_throughput` outside [0, 1].
@@ -105,6 +166,33 @@ fn golden_digests() {
         ratios(&serde_json::to_value(s.as_ref()).unwrap(), &e.name, &mut bad);
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
+    // The readable snapshots: rewritten on bless, else compared.
+    let mut moved = Vec::new();
+    for e in &report.entries {
+        let mut lines = Vec::new();
+        flatten(&serde_json::to_value(e.summary.as_ref().unwrap().as_ref()).unwrap(), "", &mut lines);
+        let text = lines.join("\n") + "\n";
+        let file = snapshot_path(&e.name);
+        if bless {
+            fs::create_dir_all(file.parent().unwrap()).unwrap();
+            if fs::read_to_string(&file).ok().as_deref() != Some(text.as_str()) {
+                fs::write(&file, &text).unwrap();
+            }
+            continue;
+        }
+        let old = fs::read_to_string(&file).unwrap_or_default();
+        if old != text {
+            let what = if e.old_digest == e.new_digest { "snapshot out of date" } else { "digest changed" };
+            moved.push(format!("{} ({what}; {}):\n{}", e.name, file.display(), line_diff(&old, &text).join("\n")));
+        }
+    }
+    if !bless {
+        assert!(
+            moved.is_empty(),
+            "{}\nIf the change is deliberate, bless it: MAUV_BLESS=1 cargo test --test golden (and commit tests/golden/)",
+            moved.join("\n")
+        );
+    }
     if !bless {
         assert_eq!(
             report.mismatches(),
