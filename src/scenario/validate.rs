@@ -19,7 +19,7 @@
 //! `period_s`; anything that multiplies the work of a run goes into
 //! [`Scenario::work`]; a relation between two fields names the other one
 //! with [`FieldError::related`] so that a default the user never wrote is
-//! not blamed. A rejected value gets a test in `tests/hostile.rs`.
+//! not blamed. A rejected value gets a test in `tests/integration/hostile.rs`.
 
 use serde::Serialize;
 

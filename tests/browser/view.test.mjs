@@ -8,7 +8,7 @@
 //
 //   MAUV_BIN=target/release/mauv node --test tests/browser/
 //
-// (cargo test --test view_browser -- --ignored does the same with the
+// (cargo test --test integration view_browser:: -- --ignored does the same with the
 // test build of mauv; .ci/run runs it as its own step.)
 import { test, before, after } from "node:test";
 import assert from "node:assert/strict";

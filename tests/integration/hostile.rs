@@ -4,7 +4,7 @@
 //! (none, unless the class is about what is left). Most call the library;
 //! a few spawn the binary where the command line itself is the subject.
 
-mod common;
+use crate::common;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -14,8 +14,8 @@ use mauv::scenario::{Scenario, Source};
 use mauv::sweep::{run_sweep, SweepOptions};
 use mauv::Error;
 
-const QUICK: &str = include_str!("../experiments/network_basics.ron");
-const MODEM: &str = include_str!("../models/modem_4096.ron");
+const QUICK: &str = include_str!("../../experiments/network_basics.ron");
+const MODEM: &str = include_str!("../../models/modem_4096.ron");
 
 /// The quickstart with its include pasted in, as `t.ron`.
 fn quick() -> String {

@@ -3,7 +3,7 @@
 //! to the file that names it, and bad files are refused with the CSV's
 //! file, line and column (exit 2, no output).
 
-mod common;
+use crate::common;
 
 use std::fs;
 use std::path::{Path, PathBuf};

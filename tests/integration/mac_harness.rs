@@ -1,6 +1,5 @@
 //! A tiny scripted event loop for the MAC state machines, shared by the
-//! `mac_*` tests (included with `#[path]`; compiled on its own it has no
-//! tests).
+//! `mac_*` test modules.
 //!
 //! Static nodes by default; a frame sent at `t` by `n` ends arriving at
 //! every node within `range_m` at `t + delay(d) + airtime` (the MAC's own
@@ -14,7 +13,6 @@
 //! instant run in the order they were scheduled; timers are keyed by
 //! (node, kind), re-arming replaces. The loop panics when a MAC transmits
 //! while its own frame is on the air or sets a timer in the past.
-#![allow(dead_code)]
 
 use std::collections::BTreeMap;
 
@@ -362,9 +360,5 @@ impl Net {
     /// (origin, dst) of packet `uid`.
     pub fn packet_ends(&self, uid: u64) -> (NodeId, NodeId) {
         self.packets[uid as usize]
-    }
-
-    pub fn delay(&self, a: NodeId, b: NodeId) -> u64 {
-        ns(self.distance(a, b) / self.timing.sound_speed_mps)
     }
 }

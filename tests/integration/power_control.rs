@@ -21,7 +21,7 @@
 //! The same judgement is run on "always the lowest level" and "always the
 //! maximum" in each test, and must fail for both.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 

@@ -3,7 +3,7 @@
 //! summary; the RBF switches users script work as `--set` paths on files
 //! that do not mention them; bad team input exits 2 naming the field.
 
-mod common;
+use crate::common;
 
 use std::fs;
 

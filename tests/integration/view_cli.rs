@@ -4,7 +4,7 @@
 //! nothing from elsewhere, and a directory that is not a run's is bad
 //! input (exit 2).
 
-mod common;
+use crate::common;
 
 use std::fs;
 

@@ -2,8 +2,7 @@
 //! adjustment, BTS, deferral — scripted exchanges with hand-computed
 //! nanoseconds (schedule in `mauv::mac::contending`).
 
-#[path = "mac_harness.rs"]
-mod harness;
+use crate::mac_harness as harness;
 
 use harness::*;
 use mauv::mac::contending;

@@ -1,8 +1,7 @@
 //! Plain RTS/CTS state machine, scripted exchanges with hand-computed
 //! nanoseconds (see `mauv::mac::rts_cts` for the schedule).
 
-#[path = "mac_harness.rs"]
-mod harness;
+use crate::mac_harness as harness;
 
 use harness::*;
 use mauv::mac::rts_cts;

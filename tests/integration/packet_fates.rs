@@ -4,7 +4,7 @@
 //! ledger agrees with the packets' own lines in the trace (generation,
 //! delivery at the destination, the origin's MAC giving up).
 
-mod common;
+use crate::common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;

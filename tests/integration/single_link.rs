@@ -11,7 +11,7 @@
 //! (T_cts + T_bts + CML) after the CTS, ACK one CML after the DATA, and the
 //! source's next RTS as soon as the ACK has reached it (τ after the ACK).
 
-mod common;
+use crate::common;
 
 use mauv::mac::{Frame, FrameKind};
 

@@ -22,7 +22,7 @@
 //!   noise (UanNoiseModelDefault) and path loss (UanPropModelThorp),
 //!   computed here from their published formulas.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::path::Path;

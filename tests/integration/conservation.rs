@@ -2,7 +2,7 @@
 //! lost with a reason — checked independently from `trace.tr` and the
 //! node positions, and against the summary's ledger.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeMap;
 use std::fs;

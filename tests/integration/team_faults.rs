@@ -2,7 +2,7 @@
 //! is lost. The others keep formation with what they still hear, the
 //! silent vehicle's estimates age and then drop out, and nothing panics.
 
-mod common;
+use crate::common;
 
 use mauv::output::formation::TeamResults;
 use mauv::output::summary::Summary;

@@ -3,7 +3,7 @@
 //! run with exit 1, the vehicle's name and the time, and outputs marked
 //! incomplete.
 
-mod common;
+use crate::common;
 
 use std::fs;
 

@@ -1,7 +1,7 @@
 //! Bad input: one clear message naming the file and line:column or the
 //! field path, exit code 2, and no output directory (issue 2).
 
-mod common;
+use crate::common;
 
 use std::fs;
 use std::path::Path;

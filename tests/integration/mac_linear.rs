@@ -3,8 +3,7 @@
 //! reselection and the fall-back to a direct exchange — scripted three-node exchanges with hand-computed
 //! nanoseconds (schedule table in `mauv::mac::linear`).
 
-#[path = "mac_harness.rs"]
-mod harness;
+use crate::mac_harness as harness;
 
 use harness::*;
 use mauv::kernel::NodeId;

@@ -8,7 +8,7 @@
 //! shows the figures that moved):
 //!
 //! ```text
-//! MAUV_BLESS=1 cargo test --test golden      # or: mauv verify tests/golden/experiments.ron --bless
+//! MAUV_BLESS=1 cargo test --test integration golden::      # or: mauv verify tests/golden/experiments.ron --bless
 //! ```
 //!
 //! Blessing also adds an entry for a new experiment. Experiments too long
@@ -23,7 +23,7 @@
 //! snapshot that disagrees with a matching digest fails too (it was not
 //! re-blessed with its digest).
 
-mod common;
+use crate::common;
 
 use std::fs;
 
@@ -148,7 +148,7 @@ fn golden_digests() {
     if !bless {
         assert!(
             missing.is_empty(),
-            "no golden entry for {missing:?}: add one with MAUV_BLESS=1 cargo test --test golden (or list it in tests/golden/SKIP)"
+            "no golden entry for {missing:?}: add one with MAUV_BLESS=1 cargo test --test integration golden:: (or list it in tests/golden/SKIP)"
         );
     }
     let report = verify::verify_entries(&path, &g, &VerifyOptions { bless, jobs: None }).expect("entries load");
@@ -189,7 +189,7 @@ fn golden_digests() {
     if !bless {
         assert!(
             moved.is_empty(),
-            "{}\nIf the change is deliberate, bless it: MAUV_BLESS=1 cargo test --test golden (and commit tests/golden/)",
+            "{}\nIf the change is deliberate, bless it: MAUV_BLESS=1 cargo test --test integration golden:: (and commit tests/golden/)",
             moved.join("\n")
         );
     }
@@ -197,7 +197,7 @@ fn golden_digests() {
         assert_eq!(
             report.mismatches(),
             0,
-            "{}\nIf the change is deliberate, bless it: MAUV_BLESS=1 cargo test --test golden (and commit tests/golden/experiments.ron)",
+            "{}\nIf the change is deliberate, bless it: MAUV_BLESS=1 cargo test --test integration golden:: (and commit tests/golden/experiments.ron)",
             lines.join("\n")
         );
     }

@@ -6,8 +6,7 @@
 //! one sender's back-to-back frames (the contending CTS and BTS) back to
 //! back at every receiver.
 
-#[path = "mac_harness.rs"]
-mod harness;
+use crate::mac_harness as harness;
 
 use harness::*;
 use mauv::kernel::NodeId;

@@ -6,7 +6,7 @@
 //! observed errors; every decoded frame, not only the reports, refreshes
 //! the tables; and the controller acts on the estimates, not on the truth.
 
-mod common;
+use crate::common;
 
 use mauv::output::formation::TeamResults;
 use mauv::scenario::Scenario;

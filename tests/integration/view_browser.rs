@@ -1,11 +1,11 @@
 //! The browser tests of `view.html` (tests/browser/view.test.mjs, headless
 //! Chromium through playwright-core), run with this build of `mauv`.
 //! Ignored in the plain `cargo test` run: `.ci/run` runs them as their own
-//! step, `cargo test --locked --test view_browser -- --ignored`, after
+//! step, `cargo test --locked --test integration view_browser:: -- --ignored`, after
 //! installing Chromium and `npm ci` in tests/browser. Without Chromium,
 //! Node.js or the npm packages the test fails and says which is missing.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 

@@ -6,8 +6,8 @@
 use mauv::scenario::{rontree, Scenario, Source};
 use proptest::prelude::*;
 
-const NETWORK_BASICS: &str = include_str!("../experiments/network_basics.ron");
-const MODEM: &str = include_str!("../models/modem_4096.ron");
+const NETWORK_BASICS: &str = include_str!("../../experiments/network_basics.ron");
+const MODEM: &str = include_str!("../../models/modem_4096.ron");
 
 /// network_basics.ron with its include pasted in (no file system needed).
 fn base() -> String {

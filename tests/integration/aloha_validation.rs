@@ -3,7 +3,7 @@
 //! `experiments/aloha_validation.ron` at its default duration; the offered
 //! load is set with `--set traffic.offered_load=G` exactly as a user would.
 
-mod common;
+use crate::common;
 
 fn check(g: f64) {
     let s = common::simulate(&common::experiment("aloha_validation.ron"), &[&format!("traffic.offered_load={g}")]);

@@ -4,7 +4,7 @@
 //! worsening the formation), the shape switching and the topology that
 //! follows it, bit-reproducible runs.
 
-mod common;
+use crate::common;
 
 use std::io::Write;
 

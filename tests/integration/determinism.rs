@@ -1,6 +1,6 @@
 //! Same scenario and seed ⇒ identical bytes; another seed ⇒ another digest.
 
-mod common;
+use crate::common;
 
 use std::fs;
 

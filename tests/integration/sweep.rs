@@ -1,9 +1,9 @@
 //! Sweeps: `--jobs 1`, `--jobs 2` and three shards merged give
 //! byte-identical `results.csv`; resume skips finished runs; merge refuses
 //! when a run is missing. (A run failing during the run is recorded, the
-//! others finish and the sweep exits 1: `tests/hostile.rs`.)
+//! others finish and the sweep exits 1: `tests/integration/hostile.rs`.)
 
-mod common;
+use crate::common;
 
 use std::fs;
 use std::path::Path;

@@ -1,7 +1,7 @@
 //! Every shipped model file parses and validates, and the modem presets
 //! give the link margins their comments promise.
 
-mod common;
+use crate::common;
 
 use mauv::acoustic::ChannelModel;
 use mauv::phy::{LinkBudget, ModemParams};

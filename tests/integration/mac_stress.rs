@@ -2,8 +2,7 @@
 //! harness panics if a MAC transmits over its own frame or sets a timer in
 //! the past; the test checks the end-to-end invariants.
 
-#[path = "mac_harness.rs"]
-mod harness;
+use crate::mac_harness as harness;
 
 use std::collections::BTreeMap;
 

@@ -4,7 +4,7 @@
 //! itself reports, after which it passes; bad golden files exit 2 with a
 //! location; `--expect-digest` passes and fails on the digest.
 
-mod common;
+use crate::common;
 
 use std::fs;
 use std::path::Path;
