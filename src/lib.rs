@@ -24,6 +24,7 @@
 //! - [`verify`]: golden files of digests and figures (`mauv verify`).
 
 pub mod acoustic;
+mod defaults;
 pub mod error;
 pub mod formation;
 pub mod kernel;

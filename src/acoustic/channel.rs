@@ -41,61 +41,38 @@ pub enum AbsorptionModel {
     },
 }
 
-fn default_sound_speed() -> SoundSpeedModel {
-    SoundSpeedModel::Constant(1500.0)
-}
-fn default_spreading() -> f64 {
-    1.5
-}
-fn default_ref() -> f64 {
-    1.0
-}
-fn default_shipping() -> f64 {
-    0.5
-}
-fn default_wind() -> f64 {
-    5.0
-}
-fn default_absorption() -> AbsorptionModel {
-    AbsorptionModel::Thorp
-}
-
 /// Acoustic channel parameters (DESIGN.md §3).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ChannelModel {
     /// Sound speed model (default constant 1500 m/s).
-    #[serde(default = "default_sound_speed")]
     pub sound_speed: SoundSpeedModel,
     /// Absorption model (default Thorp).
-    #[serde(default = "default_absorption")]
     pub absorption: AbsorptionModel,
-    /// Geometric spreading factor k (1 cylindrical, 1.5 practical, 2 spherical).
-    #[serde(default = "default_spreading")]
+    /// Geometric spreading factor k (1 cylindrical, 1.5 practical, 2
+    /// spherical; default 1.5).
     pub spreading_k: f64,
-    /// Reference distance of the spreading term, m (1 m: ns-3 convention).
-    #[serde(default = "default_ref")]
+    /// Reference distance of the spreading term, m (default 1: the ns-3
+    /// convention).
     pub ref_distance_m: f64,
-    /// Shipping activity s ∈ [0, 1].
-    #[serde(default = "default_shipping")]
+    /// Shipping activity s ∈ [0, 1] (default 0.5).
     pub shipping: f64,
-    /// Wind speed, m/s.
-    #[serde(default = "default_wind")]
+    /// Wind speed, m/s (default 5).
     pub wind_mps: f64,
-    /// The paper's vehicle self-noise N_v, dB re 1 µPa²/Hz (flat), if any.
-    #[serde(default)]
+    /// The paper's vehicle self-noise N_v, dB re 1 µPa²/Hz (flat), if any
+    /// (default none).
     pub vehicle_noise_db: Option<f64>,
 }
 
 impl Default for ChannelModel {
     fn default() -> Self {
         ChannelModel {
-            sound_speed: default_sound_speed(),
-            absorption: default_absorption(),
-            spreading_k: default_spreading(),
-            ref_distance_m: default_ref(),
-            shipping: default_shipping(),
-            wind_mps: default_wind(),
+            sound_speed: SoundSpeedModel::Constant(1500.0),
+            absorption: AbsorptionModel::Thorp,
+            spreading_k: 1.5,
+            ref_distance_m: 1.0,
+            shipping: 0.5,
+            wind_mps: 5.0,
             vehicle_noise_db: None,
         }
     }

@@ -37,32 +37,26 @@ use serde::{Deserialize, Serialize};
 use super::potential::PotentialShape;
 use crate::error::{check, FieldError};
 
-fn d_radii() -> Vec<f64> {
-    vec![8.0, 5.0, 3.0]
-}
-fn d_gains() -> Vec<f64> {
-    vec![0.01, 0.05, 0.5]
-}
-
 /// Collision layers: radii (outermost first) and gains (ascending).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct CollisionLayers {
     /// R_1 > R_2 > … > R_N > 0, m (default 8, 5, 3).
-    #[serde(default = "d_radii")]
     pub radii_m: Vec<f64>,
     /// k_1 < k_2 < … < k_N, positive, one per radius (default 0.01, 0.05,
     /// 0.5); units 1/(m²·s) for the quadratic shape, so Δρ is in m/s.
-    #[serde(default = "d_gains")]
     pub gains: Vec<f64>,
     /// Potential shape (default magnitude-reduced, f₀ = 25 m²).
-    #[serde(default)]
     pub shape: PotentialShape,
 }
 
 impl Default for CollisionLayers {
     fn default() -> Self {
-        CollisionLayers { radii_m: d_radii(), gains: d_gains(), shape: PotentialShape::default() }
+        CollisionLayers {
+            radii_m: vec![8.0, 5.0, 3.0],
+            gains: vec![0.01, 0.05, 0.5],
+            shape: PotentialShape::default(),
+        }
     }
 }
 

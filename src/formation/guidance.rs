@@ -35,56 +35,26 @@ use super::path::Path;
 use super::wrap_angle_rad;
 use crate::error::{check, FieldError};
 
-fn d_one() -> f64 {
-    1.0
-}
-fn d_max_corr() -> Option<f64> {
-    Some(1.0)
-}
-fn d_umin() -> f64 {
-    0.3
-}
-fn d_umax() -> f64 {
-    2.5
-}
-fn d_pitch() -> f64 {
-    0.35
-}
-fn d_head_off() -> Option<f64> {
-    Some(std::f64::consts::FRAC_PI_2)
-}
-fn d_look() -> f64 {
-    10.0
-}
-
 /// Guidance parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct GuidanceParams {
     /// α_i, weight of the region term (default 1).
-    #[serde(default = "d_one")]
     pub alpha: f64,
     /// γ, weight of the collision terms (default 1).
-    #[serde(default = "d_one")]
     pub gamma: f64,
     /// Cap on ‖Δε‖, m/s (default 1; `None`: no cap).
-    #[serde(default = "d_max_corr")]
     pub max_correction_mps: Option<f64>,
     /// Least surge reference, m/s (keeps steerage; default 0.3).
-    #[serde(default = "d_umin")]
     pub u_min_mps: f64,
     /// Greatest surge reference, m/s (default 2.5).
-    #[serde(default = "d_umax")]
     pub u_max_mps: f64,
     /// Pitch reference limit, rad (default 0.35 ≈ 20°).
-    #[serde(default = "d_pitch")]
     pub max_pitch_rad: f64,
     /// Largest heading reference offset from the path heading, rad
     /// (default π/2; `None`: unlimited).
-    #[serde(default = "d_head_off")]
     pub max_heading_offset_rad: Option<f64>,
     /// LOS look-ahead distance Δ, m (default 10).
-    #[serde(default = "d_look")]
     pub lookahead_m: f64,
 }
 
@@ -93,12 +63,12 @@ impl Default for GuidanceParams {
         GuidanceParams {
             alpha: 1.0,
             gamma: 1.0,
-            max_correction_mps: d_max_corr(),
-            u_min_mps: d_umin(),
-            u_max_mps: d_umax(),
-            max_pitch_rad: d_pitch(),
-            max_heading_offset_rad: d_head_off(),
-            lookahead_m: d_look(),
+            max_correction_mps: Some(1.0),
+            u_min_mps: 0.3,
+            u_max_mps: 2.5,
+            max_pitch_rad: 0.35,
+            max_heading_offset_rad: Some(std::f64::consts::FRAC_PI_2),
+            lookahead_m: 10.0,
         }
     }
 }

@@ -40,10 +40,6 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use super::{heading_unit, rot_z, starboard_unit, wrap_angle_rad};
 use crate::error::{check, FieldError};
 
-fn d_true() -> bool {
-    true
-}
-
 /// A desired path as a scenario describes it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -57,7 +53,7 @@ pub enum PathSpec {
         /// Depth, m (z down).
         depth_m: f64,
         /// Clockwise seen from above, i.e. starboard turn (default true).
-        #[serde(default = "d_true")]
+        #[serde(default = "crate::defaults::yes")]
         clockwise: bool,
         /// Polar angle of the start point around the centre, from north
         /// toward east, rad (default 0: the northernmost point).
@@ -100,7 +96,7 @@ pub enum PathSpec {
         #[serde(default)]
         corner_radius_m: f64,
         /// First turn to starboard (default true).
-        #[serde(default = "d_true")]
+        #[serde(default = "crate::defaults::yes")]
         starboard_first: bool,
     },
 }

@@ -48,52 +48,27 @@ use super::potential::PotentialShape;
 use super::wrap_angle_rad;
 use crate::error::{check, FieldError};
 
-fn d_r_out() -> f64 {
-    3.0
-}
-fn d_h() -> f64 {
-    1.0
-}
-fn d_theta_h() -> f64 {
-    0.35
-}
-fn d_k_ring() -> f64 {
-    0.05
-}
-fn d_k_depth() -> f64 {
-    0.2
-}
-fn d_k_heading() -> f64 {
-    1.0
-}
-
 /// One desired region and the gains of its potential.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct RegionParams {
     /// Inner ring radius R_in ≥ 0, m (0: a disc; default 0).
-    #[serde(default)]
     pub r_inner_m: f64,
     /// Outer ring radius R_out > R_in, m (default 3).
-    #[serde(default = "d_r_out")]
     pub r_outer_m: f64,
     /// Half-height h of the depth band, m (default 1).
-    #[serde(default = "d_h")]
     pub half_height_m: f64,
     /// Heading tolerance θ_h, rad (default 0.35 ≈ 20°).
-    #[serde(default = "d_theta_h")]
     pub heading_tol_rad: f64,
-    /// Gain of the ring terms f_1, f_2 (default 0.05).
-    #[serde(default = "d_k_ring")]
+    /// Gain of the ring terms f_1, f_2, 1/(m²·s) for the quadratic shape
+    /// (module docs; default 0.05).
     pub k_ring: f64,
-    /// Gain of the depth term f_3 (default 0.2).
-    #[serde(default = "d_k_depth")]
+    /// Gain of the depth term f_3, 1/(m²·s) for the quadratic shape
+    /// (default 0.2).
     pub k_depth: f64,
-    /// Gain of the heading term f_4 (default 1; 0 disables it).
-    #[serde(default = "d_k_heading")]
+    /// Gain of the heading term f_4, 1/(rad²·s) (default 1; 0 disables it).
     pub k_heading: f64,
     /// Shape of the distance terms (default magnitude-reduced, f₀ = 25 m²).
-    #[serde(default)]
     pub shape: PotentialShape,
 }
 
@@ -101,12 +76,12 @@ impl Default for RegionParams {
     fn default() -> Self {
         RegionParams {
             r_inner_m: 0.0,
-            r_outer_m: d_r_out(),
-            half_height_m: d_h(),
-            heading_tol_rad: d_theta_h(),
-            k_ring: d_k_ring(),
-            k_depth: d_k_depth(),
-            k_heading: d_k_heading(),
+            r_outer_m: 3.0,
+            half_height_m: 1.0,
+            heading_tol_rad: 0.35,
+            k_ring: 0.05,
+            k_depth: 0.2,
+            k_heading: 1.0,
             shape: PotentialShape::default(),
         }
     }

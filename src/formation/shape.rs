@@ -73,25 +73,19 @@ pub enum Anchor {
     Centroid,
 }
 
-fn d_spacing() -> f64 {
-    10.0
-}
-
 /// Shape geometry.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ShapeParams {
     /// Spacing d between neighbouring slots, m (default 10).
-    #[serde(default = "d_spacing")]
     pub spacing_m: f64,
     /// Reference point of the shape (default the leader).
-    #[serde(default)]
     pub anchor: Anchor,
 }
 
 impl Default for ShapeParams {
     fn default() -> Self {
-        ShapeParams { spacing_m: d_spacing(), anchor: Anchor::Leader }
+        ShapeParams { spacing_m: 10.0, anchor: Anchor::Leader }
     }
 }
 
@@ -183,32 +177,22 @@ pub fn lateral_clearance_m(p_m: Vector3<f64>, psi_rad: f64, walls: &[Obstacle]) 
     (ray(-stbd), ray(stbd))
 }
 
-fn d_to_tri() -> f64 {
-    40.0
-}
-fn d_to_line() -> f64 {
-    30.0
-}
-
 /// The width thresholds of the switching rule.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ShapeSwitchParams {
     /// Become a triangle when the width is at least this, m (default 40).
-    #[serde(default = "d_to_tri")]
     pub to_triangle_width_m: f64,
     /// Become a line when the width is at most this, m (default 30).
-    #[serde(default = "d_to_line")]
     pub to_line_width_m: f64,
     /// Least time in one shape before widening to a triangle, s (default
     /// 0). Narrowing to a line never waits.
-    #[serde(default)]
     pub min_dwell_s: f64,
 }
 
 impl Default for ShapeSwitchParams {
     fn default() -> Self {
-        ShapeSwitchParams { to_triangle_width_m: d_to_tri(), to_line_width_m: d_to_line(), min_dwell_s: 0.0 }
+        ShapeSwitchParams { to_triangle_width_m: 40.0, to_line_width_m: 30.0, min_dwell_s: 0.0 }
     }
 }
 

@@ -159,37 +159,28 @@ pub struct LinkObservation {
     pub previous_first_try: Option<bool>,
 }
 
-fn d_margin_edges() -> Vec<f64> {
-    vec![3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0, 24.0]
-}
-fn d_distance_edges() -> Vec<f64> {
-    vec![0.25, 0.5, 0.75]
-}
-fn d_true() -> bool {
-    true
-}
-
 /// Maps a [`LinkObservation`] to a state index (module docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct StateQuantiser {
     /// Ascending bin edges of the reply margin, dB (default every 3 dB
     /// from 3 to 24: the modem's levels are 6 dB apart).
-    #[serde(default = "d_margin_edges")]
     pub margin_edges_db: Vec<f64>,
     /// Ascending bin edges of the estimated distance, fraction of the
     /// modem's range (default quarters).
-    #[serde(default = "d_distance_edges")]
     pub distance_edges: Vec<f64>,
     /// Tell apart links whose previous packet needed a retry (default
     /// true).
-    #[serde(default = "d_true")]
     pub ack_history: bool,
 }
 
 impl Default for StateQuantiser {
     fn default() -> Self {
-        StateQuantiser { margin_edges_db: d_margin_edges(), distance_edges: d_distance_edges(), ack_history: true }
+        StateQuantiser {
+            margin_edges_db: vec![3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0, 24.0],
+            distance_edges: vec![0.25, 0.5, 0.75],
+            ack_history: true,
+        }
     }
 }
 
@@ -250,85 +241,50 @@ impl StateQuantiser {
     }
 }
 
-fn d_alpha() -> f64 {
-    0.02
-}
-fn d_gamma() -> f64 {
-    0.5
-}
-fn d_eps_start() -> f64 {
-    0.3
-}
-fn d_eps_end() -> f64 {
-    0.01
-}
-fn d_eps_decay() -> f64 {
-    8.0
-}
-fn d_kappa() -> f64 {
-    0.5
-}
-fn d_pi() -> f64 {
-    1.0
-}
-fn d_margin_age() -> f64 {
-    600.0
-}
-
 /// Parameters of the power learner (defaults from DESIGN.md §8, but γ:
 /// see the module docs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct QLearnParams {
     /// Floor α ∈ (0, 1] of the learning rate `max(α, 1/n)` (default 0.02;
     /// module docs).
-    #[serde(default = "d_alpha")]
     pub alpha: f64,
     /// Discount γ ∈ [0, 1) of a retry (default 0.5; module docs).
-    #[serde(default = "d_gamma")]
     pub gamma: f64,
     /// Exploration probability ε in a state not visited yet (default 0.3).
-    #[serde(default = "d_eps_start")]
     pub epsilon_start: f64,
     /// Final exploration probability (default 0.01).
-    #[serde(default = "d_eps_end")]
     pub epsilon_end: f64,
     /// Decay constant K of ε, in decisions taken in a state (default 8).
-    #[serde(default = "d_eps_decay")]
     pub epsilon_decay_decisions: f64,
     /// κ: weight of the attempt's energy (relative to maximum power)
     /// against an ACK, in (0, 1) (default 0.5).
-    #[serde(default = "d_kappa")]
     pub energy_weight: f64,
     /// π: reward scale (default 1).
-    #[serde(default = "d_pi")]
     pub reward_scale: f64,
     /// Initial value of every w(s, a). `None` (default): π, the largest
     /// reward (module docs).
-    #[serde(default)]
     pub initial_q: Option<f64>,
     /// A reply margin older than this is forgotten (the link may have
     /// changed), s (default 600).
-    #[serde(default = "d_margin_age")]
     pub margin_max_age_s: f64,
 
-    /// State quantisation.
-    #[serde(default)]
+    /// State quantisation (default as [`StateQuantiser`] states).
     pub state: StateQuantiser,
 }
 
 impl Default for QLearnParams {
     fn default() -> Self {
         QLearnParams {
-            alpha: d_alpha(),
-            gamma: d_gamma(),
-            epsilon_start: d_eps_start(),
-            epsilon_end: d_eps_end(),
-            epsilon_decay_decisions: d_eps_decay(),
-            energy_weight: d_kappa(),
-            reward_scale: d_pi(),
+            alpha: 0.02,
+            gamma: 0.5,
+            epsilon_start: 0.3,
+            epsilon_end: 0.01,
+            epsilon_decay_decisions: 8.0,
+            energy_weight: 0.5,
+            reward_scale: 1.0,
             initial_q: None,
-            margin_max_age_s: d_margin_age(),
+            margin_max_age_s: 600.0,
             state: StateQuantiser::default(),
         }
     }

@@ -159,7 +159,7 @@ pub struct FeatureAxis {
     pub feature: Feature,
     /// Saturation value in the feature's unit: `z = clamp(x / max, 0, 1)`.
     pub max: f64,
-    /// Number of grid centres along this axis (≥ 1; 1 puts one centre at
+    /// Number of grid centres along this axis (≥ 1, default 5; 1 puts one centre at
     /// z = 0.5). Ignored with [`CentreLayout::Given`].
     #[serde(default = "default_centres")]
     pub centres: usize,
@@ -192,22 +192,6 @@ pub enum ErrorSignal {
     Raw,
 }
 
-fn default_features() -> Vec<FeatureAxis> {
-    vec![
-        FeatureAxis { feature: Feature::Age, max: Feature::Age.default_max(), centres: 9, width: None },
-        FeatureAxis { feature: Feature::LossRate, max: 1.0, centres: 2, width: Some(1.0) },
-    ]
-}
-fn default_true() -> bool {
-    true
-}
-fn default_gain() -> f64 {
-    0.1
-}
-fn default_leakage() -> f64 {
-    0.01
-}
-
 /// Parameters of the localization-error network.
 ///
 /// The default selects the age of the estimate (9 centres over 0–30 s)
@@ -219,42 +203,42 @@ fn default_leakage() -> f64 {
 /// within noise of age alone: given the age, how an estimate got old says
 /// nothing more about its error.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct RbfParams {
-    /// Selected inputs, each feature at most once, 1 to [`MAX_FEATURES`].
-    #[serde(default = "default_features")]
+    /// Selected inputs, each feature at most once, 1 to [`MAX_FEATURES`]
+    /// (default: age and loss rate, as above).
     pub features: Vec<FeatureAxis>,
     /// Centre layout (default: grid).
-    #[serde(default)]
     pub centres: CentreLayout,
     /// Gaussian width γ (eq. 14) in normalised units; `None` takes the
     /// smallest grid spacing `1/(n−1)` over the axes with n ≥ 2 (0.5 if
     /// none), which makes neighbouring units overlap at `e^{−1}`.
-    #[serde(default)]
     pub width: Option<f64>,
-    /// Add the constant unit σ₀ = 1 (the offset δw of eq. 13).
-    #[serde(default = "default_true")]
+    /// Add the constant unit σ₀ = 1 (the offset δw of eq. 13; default
+    /// true).
     pub bias: bool,
-    /// Adaptation gain Γ, 1/s (per-report step size when called with dt = 1).
-    #[serde(default = "default_gain")]
+    /// Adaptation gain Γ, 1/s (default 0.1; per-report step size when
+    /// called with dt = 1).
     pub gain: f64,
-    /// σ-modification leakage τ ≥ 0, dimensionless (same unit as σσᵀ).
-    #[serde(default = "default_leakage")]
+    /// σ-modification leakage τ ≥ 0, dimensionless (same unit as σσᵀ;
+    /// default 0.01).
     pub leakage: f64,
-    /// Which error drives the update.
-    #[serde(default)]
+    /// Which error drives the update (default the residual).
     pub signal: ErrorSignal,
 }
 
 impl Default for RbfParams {
     fn default() -> Self {
         RbfParams {
-            features: default_features(),
+            features: vec![
+                FeatureAxis { feature: Feature::Age, max: Feature::Age.default_max(), centres: 9, width: None },
+                FeatureAxis { feature: Feature::LossRate, max: 1.0, centres: 2, width: Some(1.0) },
+            ],
             centres: CentreLayout::Grid,
             width: None,
             bias: true,
-            gain: default_gain(),
-            leakage: default_leakage(),
+            gain: 0.1,
+            leakage: 0.01,
             signal: ErrorSignal::Residual,
         }
     }

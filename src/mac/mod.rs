@@ -219,14 +219,14 @@ pub trait Mac {
 pub struct MacConfig {
     /// Protocol.
     pub kind: MacKind,
-    /// ALOHA: wait for an ACK and retransmit on timeout.
+    /// ALOHA: wait for an ACK and retransmit on timeout (default false).
     #[serde(default)]
     pub ack: bool,
-    /// Retransmissions before a packet is dropped.
+    /// Retransmissions before a packet is dropped (default 4).
     #[serde(default = "default_retries")]
     pub retry_limit: u32,
     /// ALOHA backoff: retransmission delay uniform in
-    /// `[0, backoff_max_s · 2^attempt]`, s.
+    /// `[0, backoff_max_s · 2^attempt]`, s (default 2).
     #[serde(default = "default_backoff")]
     pub backoff_max_s: f64,
     /// Handshake protocols (RTS/CTS, contending, linear): the contention
@@ -234,11 +234,11 @@ pub struct MacConfig {
     /// head of the queue is `min(cw_min_slots · 2^k, cw_max_slots)`; a
     /// backoff is a uniform whole number of slots in `[0, window − 1]`
     /// (see [`contention_window`]). `k = 0` is the window drawn from when a
-    /// deferral held a waiting packet back.
+    /// deferral held a waiting packet back (default 2).
     #[serde(default = "default_cw_min")]
     pub cw_min_slots: u32,
     /// Upper bound of the doubling contention window, slots (at least
-    /// `cw_min_slots`).
+    /// `cw_min_slots`; default 64).
     #[serde(default = "default_cw_max")]
     pub cw_max_slots: u32,
     /// Handshake protocols: the window, in backoff slots, from which a
@@ -247,15 +247,15 @@ pub struct MacConfig {
     /// retry window when that is wider. Every node that deferred on one
     /// reservation wakes at its end, so this window is what keeps them
     /// apart: with `W` slots two of them start together with probability
-    /// `1/W`.
+    /// `1/W` (default 4).
     #[serde(default = "default_defer_cw")]
     pub defer_cw_slots: u32,
-    /// Transmit queue capacity, packets.
+    /// Transmit queue capacity, packets (default 64).
     #[serde(default = "default_queue")]
     pub queue_limit: usize,
     /// Linear protocol: failed attempts a packet makes through one relay
     /// candidate before it tries the next one; when every candidate has
-    /// failed, the packet's remaining attempts go direct.
+    /// failed, the packet's remaining attempts go direct (default 2).
     #[serde(default = "default_relay_attempts")]
     pub relay_attempts: u32,
 }
@@ -264,6 +264,8 @@ pub struct MacConfig {
 /// packet's frames).
 pub const MAX_RETRIES: u32 = 1000;
 
+// `MacConfig` has a required field (`kind`) and so no `Default`: each of
+// its defaults is the one function its field names.
 fn default_retries() -> u32 {
     4
 }

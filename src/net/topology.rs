@@ -31,32 +31,19 @@ pub enum TopologyMode {
     ForceContending,
 }
 
-fn default_linear_range() -> f64 {
-    1500.0
-}
-fn default_cone() -> f64 {
-    30.0
-}
-fn default_max_hop() -> f64 {
-    3000.0
-}
-
 /// Topology parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct TopologyConfig {
-    /// Selection mode.
-    #[serde(default)]
+    /// Selection mode (default `auto`).
     pub mode: TopologyMode,
-    /// Destinations farther than this are relayed when possible, m.
-    #[serde(default = "default_linear_range")]
+    /// Destinations farther than this are relayed when possible, m
+    /// (default 1500).
     pub linear_range_m: f64,
-    /// Half-angle of the cone a relay must lie in, degrees.
-    #[serde(default = "default_cone")]
+    /// Half-angle of the cone a relay must lie in, degrees (default 30).
     pub cone_half_angle_deg: f64,
     /// A relay must be within this distance of both ends, m (usually the
-    /// modem's range).
-    #[serde(default = "default_max_hop")]
+    /// modem's range; default 3000).
     pub max_hop_m: f64,
 }
 
@@ -64,9 +51,9 @@ impl Default for TopologyConfig {
     fn default() -> Self {
         TopologyConfig {
             mode: TopologyMode::Auto,
-            linear_range_m: default_linear_range(),
-            cone_half_angle_deg: default_cone(),
-            max_hop_m: default_max_hop(),
+            linear_range_m: 1500.0,
+            cone_half_angle_deg: 30.0,
+            max_hop_m: 3000.0,
         }
     }
 }

@@ -5,10 +5,6 @@ use serde::{Deserialize, Serialize};
 use crate::acoustic::{ber, db, from_db, packet_error, source_level_db, ChannelModel, Modulation};
 use crate::error::{check, FieldError};
 
-fn zero() -> f64 {
-    0.0
-}
-
 /// An acoustic modem.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -28,8 +24,8 @@ pub struct ModemParams {
     pub power_levels_w: Vec<f64>,
     /// Electro-acoustic efficiency η (0–1).
     pub efficiency: f64,
-    /// Directivity index DI, dB.
-    #[serde(default = "zero")]
+    /// Directivity index DI, dB (default 0).
+    #[serde(default)]
     pub directivity_db: f64,
     /// Power drawn while receiving, W.
     pub rx_power_w: f64,
@@ -40,8 +36,8 @@ pub struct ModemParams {
     /// Maximum range, m: receivers farther away are not considered, and
     /// Pmax = range / c sets the protocols' guard times.
     pub max_range_m: f64,
-    /// Turnaround from the end of a reception to a reply, s.
-    #[serde(default = "zero")]
+    /// Turnaround from the end of a reception to a reply, s (default 0).
+    #[serde(default)]
     pub turnaround_s: f64,
 }
 

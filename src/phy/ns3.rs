@@ -77,47 +77,32 @@ use crate::error::{check, FieldError};
 use crate::kernel::SimTime;
 use crate::mac::{Frame, FrameKind};
 
-fn default_tx_power_db() -> f64 {
-    190.0
-}
-fn default_rx_threshold_db() -> f64 {
-    10.0
-}
-fn default_per_threshold_db() -> f64 {
-    8.0
-}
-fn default_header_bits() -> u32 {
-    24
-}
-
 /// Parameters of the `ns3_uan` preset; the defaults are ns-3.44's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Ns3Uan {
     /// Source level of every frame, dB re 1 µPa at 1 m (UanPhyGen
-    /// `TxPower`); replaces the modem's power levels in the link budget.
-    #[serde(default = "default_tx_power_db")]
+    /// `TxPower`, default 190); replaces the modem's power levels in the
+    /// link budget.
     pub tx_power_db: f64,
     /// SINR at the first bit above which a frame is acquired, dB
-    /// (UanPhyGen `RxThreshold`).
-    #[serde(default = "default_rx_threshold_db")]
+    /// (UanPhyGen `RxThreshold`, default 10).
     pub rx_threshold_db: f64,
     /// Minimum SINR over a held frame at or above which it is received, dB
-    /// (UanPhyPerGenDefault `Threshold`).
-    #[serde(default = "default_per_threshold_db")]
+    /// (UanPhyPerGenDefault `Threshold`, default 8).
     pub per_threshold_db: f64,
-    /// Header before a DATA frame's payload, bits (UanHeaderCommon: 3 bytes).
-    #[serde(default = "default_header_bits")]
+    /// Header before a DATA frame's payload, bits (default 24:
+    /// UanHeaderCommon's 3 bytes).
     pub header_bits: u32,
 }
 
 impl Default for Ns3Uan {
     fn default() -> Self {
         Ns3Uan {
-            tx_power_db: default_tx_power_db(),
-            rx_threshold_db: default_rx_threshold_db(),
-            per_threshold_db: default_per_threshold_db(),
-            header_bits: default_header_bits(),
+            tx_power_db: 190.0,
+            rx_threshold_db: 10.0,
+            per_threshold_db: 8.0,
+            header_bits: 24,
         }
     }
 }

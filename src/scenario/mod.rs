@@ -51,3 +51,62 @@ pub fn is_sweep_file(path: &Path) -> Result<bool, Error> {
         Err(_) => false,
     })
 }
+
+/// Every parameter struct a scenario can leave out reads from `()` as its
+/// `Default` (one definition of each default: `impl Default` with a
+/// container-level `#[serde(default)]`), and still rejects an unknown field
+/// by name.
+#[cfg(test)]
+mod defaults_tests {
+    use super::Source;
+
+    fn read<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, crate::Error> {
+        Source::from_text("t.ron", text)?.deserialize()
+    }
+
+    macro_rules! empty_is_default {
+        ($($t:ty),* $(,)?) => {$(
+            assert_eq!(read::<$t>("()").unwrap(), <$t>::default(), "{}", stringify!($t));
+            let e = read::<$t>("(no_such_field: 1)").unwrap_err();
+            assert_eq!(e.exit_code(), 2);
+            assert!(e.to_string().contains("no_such_field"), "{}: {e}", stringify!($t));
+        )*};
+    }
+
+    #[test]
+    fn an_empty_struct_reads_as_its_default_and_unknown_fields_are_refused() {
+        use crate::acoustic::ChannelModel;
+        use crate::formation::controller::ControllerRbfParams;
+        use crate::formation::{
+            CollisionLayers, ControllerParams, GuidanceParams, RegionParams, ShapeParams, ShapeSwitchParams,
+        };
+        use crate::learning::{QLearnParams, RbfParams, StateQuantiser};
+        use crate::net::topology::TopologyConfig;
+        use crate::phy::Ns3Uan;
+        empty_is_default!(
+            super::ShapeSpec,
+            super::ReportSpec,
+            super::FilterSpec,
+            super::LocalizationSpec,
+            super::CompareSpec,
+            super::PhysicsConfig,
+            super::OutputConfig,
+            super::PowerControlSpec,
+            super::CurrentSpec,
+            super::PhyConfig,
+            Ns3Uan,
+            TopologyConfig,
+            ChannelModel,
+            StateQuantiser,
+            QLearnParams,
+            RbfParams,
+            ControllerRbfParams,
+            ControllerParams,
+            RegionParams,
+            CollisionLayers,
+            GuidanceParams,
+            ShapeParams,
+            ShapeSwitchParams,
+        );
+    }
+}

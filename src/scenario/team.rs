@@ -17,9 +17,8 @@ use crate::formation::{
 };
 use crate::learning::rbf::RbfParams;
 
-fn d_true() -> bool {
-    true
-}
+// `TeamSpec` has required fields (`path`, `leader_speed_mps`) and so no
+// `Default`: each of its defaults is the one function its field names.
 fn d_along() -> SlotFrame {
     SlotFrame::AlongPath
 }
@@ -79,7 +78,8 @@ pub struct TeamSpec {
     #[serde(default)]
     pub guidance: GuidanceParams,
     /// Gain of the multibody "virtual spring" that holds each vehicle at
-    /// its slot's offset from the *estimated* neighbours, 1/s (0: off).
+    /// its slot's offset from the *estimated* neighbours, 1/s (default
+    /// 0.05; 0: off).
     #[serde(default = "d_coupling")]
     pub coupling_gain_1ps: f64,
     /// Which neighbours the springs tie a member to (default: followers to
@@ -97,7 +97,7 @@ pub struct TeamSpec {
     /// The network topology follows the shape (line → relayed through the
     /// vehicle in between, triangle → direct); otherwise the scenario's
     /// `topology` rule decides (default true).
-    #[serde(default = "d_true")]
+    #[serde(default = "crate::defaults::yes")]
     pub topology_follows_shape: bool,
     /// What the guidance knows of the current.
     #[serde(default)]
@@ -110,89 +110,63 @@ pub struct TeamSpec {
     /// sideslip `β = atan2(v_r, u_r)` the DVL measures (default true).
     /// Without it a vehicle on a curve sits outside its slot by the
     /// distance at which the potentials cancel its crab angle.
-    #[serde(default = "d_true")]
+    #[serde(default = "crate::defaults::yes")]
     pub sideslip_compensation: bool,
-    /// Period of the formation controller, s (a multiple of the tick).
+    /// Period of the formation controller, s (a multiple of the tick;
+    /// default 0.1).
     #[serde(default = "d_control_period")]
     pub control_period_s: f64,
     /// Scale the controller's gains and parameters from the reference model
     /// they are written for to each vehicle's own inertia (default true).
-    #[serde(default = "d_true")]
+    #[serde(default = "crate::defaults::yes")]
     pub scale_controller_to_model: bool,
     /// Region errors, time in region and shape errors count from this time
     /// on, s (the stated convergence time; default 60).
     #[serde(default = "d_convergence")]
     pub convergence_s: f64,
-    /// Stride of the formation metrics, s (a multiple of the tick).
+    /// Stride of the formation metrics, s (a multiple of the tick; default
+    /// 0.5).
     #[serde(default = "d_metrics")]
     pub metrics_every_s: f64,
 }
 
-fn d_spacing() -> f64 {
-    15.0
-}
-fn d_lookahead() -> f64 {
-    30.0
-}
-fn d_transition() -> f64 {
-    30.0
-}
-fn d_width_step() -> f64 {
-    5.0
-}
-fn d_check() -> f64 {
-    1.0
-}
-
 /// The formation shape.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ShapeSpec {
     /// Shape at the start (default `Line`).
-    #[serde(default = "d_line")]
     pub initial: ShapeKind,
     /// Spacing between neighbouring slots, m (default 15).
-    #[serde(default = "d_spacing")]
     pub spacing_m: f64,
     /// Which point of the shape rides on the virtual leader (default the
     /// leader's slot).
-    #[serde(default)]
     pub anchor: Anchor,
     /// Line ↔ triangle switching from the channel width; `None` keeps the
     /// initial shape.
-    #[serde(default)]
     pub switching: Option<ShapeSwitchParams>,
     /// The width is the narrowest across the path from the rearmost slot to
     /// this far ahead of the virtual leader, m (default 30).
-    #[serde(default = "d_lookahead")]
     pub width_lookahead_m: f64,
     /// Step between width samples along the path, m (default 5).
-    #[serde(default = "d_width_step")]
     pub width_step_m: f64,
     /// How often the width is checked, s (default 1).
-    #[serde(default = "d_check")]
     pub check_every_s: f64,
     /// Slot offsets move linearly from the old shape to the new one over
     /// this time, s (default 30; 0 jumps).
-    #[serde(default = "d_transition")]
     pub transition_s: f64,
-}
-
-fn d_line() -> ShapeKind {
-    ShapeKind::Line
 }
 
 impl Default for ShapeSpec {
     fn default() -> Self {
         ShapeSpec {
             initial: ShapeKind::Line,
-            spacing_m: d_spacing(),
+            spacing_m: 15.0,
             anchor: Anchor::Leader,
             switching: None,
-            width_lookahead_m: d_lookahead(),
-            width_step_m: d_width_step(),
-            check_every_s: d_check(),
-            transition_s: d_transition(),
+            width_lookahead_m: 30.0,
+            width_step_m: 5.0,
+            check_every_s: 1.0,
+            transition_s: 30.0,
         }
     }
 }
@@ -221,41 +195,30 @@ pub enum ReportPattern {
     AllPairs,
 }
 
-fn d_period() -> f64 {
-    10.0
-}
-fn d_payload() -> u32 {
-    256
-}
-
 /// Navigation reports (position, velocity, time) sent through the network.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ReportSpec {
     /// Period, s (default 10). Member k's first report goes out at
     /// `k · period / members`, so the members take turns.
-    #[serde(default = "d_period")]
     pub period_s: f64,
     /// Payload of a report, bits (default 256: 3 × f32 position, 3 × f32
     /// velocity, a 64-bit time).
-    #[serde(default = "d_payload")]
     pub payload_bits: u32,
-    /// Who reports to whom.
-    #[serde(default)]
+    /// Who reports to whom (default leader ↔ followers).
     pub pattern: ReportPattern,
     /// Each report goes out a uniform random delay in `[0, jitter_s)` after
     /// its nominal time, from the member's own stream (default 0): the
     /// members' report clocks are not phase-locked, so exchanges can
     /// overlap and frames collide.
-    #[serde(default)]
     pub jitter_s: f64,
 }
 
 impl Default for ReportSpec {
     fn default() -> Self {
         ReportSpec {
-            period_s: d_period(),
-            payload_bits: d_payload(),
+            period_s: 10.0,
+            payload_bits: 256,
             pattern: ReportPattern::LeaderFollowers,
             jitter_s: 0.0,
         }
@@ -287,54 +250,33 @@ impl Default for CurrentEstimate {
     }
 }
 
-fn d_h_omega() -> f64 {
-    0.5
-}
-fn d_h_rate() -> f64 {
-    0.06
-}
-fn d_p_omega() -> f64 {
-    1.0
-}
-fn d_p_rate() -> f64 {
-    0.2
-}
-fn d_u_omega() -> f64 {
-    0.5
-}
-
 /// Critically damped second-order reference filters (guidance →
 /// controller): they give the controller smooth references and their rates.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct FilterSpec {
     /// Heading filter natural frequency, rad/s (default 0.5).
-    #[serde(default = "d_h_omega")]
     pub heading_omega_rad_s: f64,
     /// Heading reference rate limit, rad/s (default 0.06: below what a
     /// REMUS 100 turns at full rudder near 1.5 m/s, ≈ 0.077 rad/s, so the
     /// reference never outruns the vehicle into a saturated limit cycle).
-    #[serde(default = "d_h_rate")]
     pub heading_max_rate_rad_s: f64,
     /// Pitch filter natural frequency, rad/s (default 1).
-    #[serde(default = "d_p_omega")]
     pub pitch_omega_rad_s: f64,
     /// Pitch reference rate limit, rad/s (default 0.2).
-    #[serde(default = "d_p_rate")]
     pub pitch_max_rate_rad_s: f64,
     /// Surge filter natural frequency, rad/s (default 0.5).
-    #[serde(default = "d_u_omega")]
     pub surge_omega_rad_s: f64,
 }
 
 impl Default for FilterSpec {
     fn default() -> Self {
         FilterSpec {
-            heading_omega_rad_s: d_h_omega(),
-            heading_max_rate_rad_s: d_h_rate(),
-            pitch_omega_rad_s: d_p_omega(),
-            pitch_max_rate_rad_s: d_p_rate(),
-            surge_omega_rad_s: d_u_omega(),
+            heading_omega_rad_s: 0.5,
+            heading_max_rate_rad_s: 0.06,
+            pitch_omega_rad_s: 1.0,
+            pitch_max_rate_rad_s: 0.2,
+            surge_omega_rad_s: 0.5,
         }
     }
 }
@@ -351,30 +293,15 @@ pub enum ReportVelocity {
     Ground,
 }
 
-fn d_stale() -> f64 {
-    60.0
-}
-fn d_window() -> f64 {
-    60.0
-}
-fn d_loss_window() -> f64 {
-    120.0
-}
-fn d_sample() -> f64 {
-    0.5
-}
-
 /// Cooperative localization (DESIGN.md §7).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct LocalizationSpec {
     /// Add the RBF network's predicted error to every dead-reckoned
     /// estimate the controller uses (default true). The network learns
     /// either way.
-    #[serde(default = "d_true")]
     pub rbf_compensation: bool,
     /// The localization-error network (features, centres, Γ, τ).
-    #[serde(default)]
     pub rbf: RbfParams,
     /// Add a second network of the same shape whose output is expressed in
     /// the receiver's own heading frame (forward, starboard, down): the
@@ -383,38 +310,30 @@ pub struct LocalizationSpec {
     /// network learns what is fixed on the map (the current's drift); the
     /// heading-frame one what turns with the formation (a neighbour on the
     /// same curve drifts off its tangent toward the inside of the turn).
-    #[serde(default)]
     pub heading_frame_term: bool,
     /// The velocity the vehicles report (default through the water).
-    #[serde(default)]
     pub report_velocity: ReportVelocity,
     /// Navigation noise of a vehicle's own position fix, standard deviation
     /// per axis, m (default 0): every tick's published position (what its
     /// frames carry until the next tick) adds independent Gaussian noise
     /// drawn from the vehicle's own `Noise` stream. The vehicle's control
     /// still uses its true state.
-    #[serde(default)]
     pub report_noise_m: f64,
     /// A neighbour not heard from for this long drops out of the control
     /// loop and the metrics, s (default 60).
-    #[serde(default = "d_stale")]
     pub stale_after_s: f64,
     /// Time constant of the throughput feature, s (default 60).
-    #[serde(default = "d_window")]
     pub rate_window_s: f64,
     /// Time constant of the loss-rate feature's event counts, s (default
     /// 120: the last several report periods; see `net::neighbors`).
-    #[serde(default = "d_loss_window")]
     pub loss_window_s: f64,
     /// A neighbour's report is due this long after the latest time the
     /// plan lets it leave (its slot plus `team.reports.jitter_s`); one that
     /// has not arrived by then counts as a loss in the loss rate, s
     /// (`None`, default: one report period).
-    #[serde(default)]
     pub report_grace_s: Option<f64>,
     /// Stride of the localization-error samples, s (a multiple of the tick;
     /// default 0.5).
-    #[serde(default = "d_sample")]
     pub sample_s: f64,
 }
 
@@ -426,11 +345,11 @@ impl Default for LocalizationSpec {
             heading_frame_term: false,
             report_velocity: ReportVelocity::Water,
             report_noise_m: 0.0,
-            stale_after_s: d_stale(),
-            rate_window_s: d_window(),
-            loss_window_s: d_loss_window(),
+            stale_after_s: 60.0,
+            rate_window_s: 60.0,
+            loss_window_s: 120.0,
             report_grace_s: None,
-            sample_s: d_sample(),
+            sample_s: 0.5,
         }
     }
 }
@@ -497,36 +416,27 @@ impl Fault {
     }
 }
 
-fn d_label() -> String {
-    "without RBF compensation".to_string()
-}
-fn d_primary() -> String {
-    "with RBF compensation".to_string()
-}
-fn d_sets() -> Vec<String> {
-    vec!["localization.rbf_compensation=false".to_string()]
-}
-
 /// A second run on the same seed with overrides, for a with/without
 /// comparison written by the same `mauv run`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct CompareSpec {
     /// Label of the second run in plots and the summary.
-    #[serde(default = "d_label")]
     pub label: String,
     /// Label of this run in the comparison plots.
-    #[serde(default = "d_primary")]
     pub primary_label: String,
     /// `--set` overrides that make the second run (default: RBF
     /// compensation off).
-    #[serde(default = "d_sets")]
     pub set: Vec<String>,
 }
 
 impl Default for CompareSpec {
     fn default() -> Self {
-        CompareSpec { label: d_label(), primary_label: d_primary(), set: d_sets() }
+        CompareSpec {
+            label: "without RBF compensation".to_string(),
+            primary_label: "with RBF compensation".to_string(),
+            set: vec!["localization.rbf_compensation=false".to_string()],
+        }
     }
 }
 

@@ -110,17 +110,14 @@ pub enum PowerControlKind {
 
 /// Transmit-power control.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PowerControlSpec {
-    /// Policy.
-    #[serde(default)]
+    /// Policy (default `fixed_max`).
     pub kind: PowerControlKind,
     /// The level of `fixed_level`, an index into the modem's ascending
     /// `power_levels_w` (default 0, the lowest).
-    #[serde(default)]
     pub level: usize,
     /// Learner parameters (used by `q_learning`).
-    #[serde(default)]
     pub learner: QLearnParams,
 }
 
@@ -178,44 +175,32 @@ pub struct ScriptStep {
     pub stern_deg: f64,
 }
 
-fn default_dt() -> f64 {
-    0.02
-}
-fn default_sample() -> f64 {
-    1.0
-}
-
 /// Physics of the vehicles.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PhysicsConfig {
-    /// Tick, s: every vehicle is integrated on the grid k·dt.
-    #[serde(default = "default_dt")]
+    /// Tick, s: every vehicle is integrated on the grid k·dt (default 0.02).
     pub dt_s: f64,
     /// `rk4` (default) or `euler` (semi-implicit, as Fossen's simulator).
-    #[serde(default)]
     pub integrator: Integrator,
-    /// Stride of `timeseries.csv`, s (a multiple of the tick).
-    #[serde(default = "default_sample")]
+    /// Stride of `timeseries.csv`, s (a multiple of the tick; default 1).
     pub sample_s: f64,
 }
 
 impl Default for PhysicsConfig {
     fn default() -> Self {
-        PhysicsConfig { dt_s: default_dt(), integrator: Integrator::Rk4, sample_s: default_sample() }
+        PhysicsConfig { dt_s: 0.02, integrator: Integrator::Rk4, sample_s: 1.0 }
     }
 }
 
 /// A constant horizontal current.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct CurrentSpec {
-    /// Speed, m/s.
-    #[serde(default)]
+    /// Speed, m/s (default 0: still water).
     pub speed_mps: f64,
     /// Direction the water flows toward, degrees clockwise from north
-    /// (270: west-going).
-    #[serde(default)]
+    /// (270: west-going; default 0).
     pub toward_deg: f64,
 }
 
@@ -259,16 +244,13 @@ pub enum PhyKind {
 
 /// Reception options.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct PhyConfig {
     /// `mauv` (default) or `ns3_uan`.
-    #[serde(default)]
     pub kind: PhyKind,
     /// `sinr` (default) or `destroy_overlaps` (`mauv` only).
-    #[serde(default)]
     pub collision: CollisionModel,
     /// Parameters of `ns3_uan` (ns-3's defaults unless set).
-    #[serde(default)]
     pub ns3_uan: Ns3Uan,
 }
 
@@ -408,10 +390,6 @@ pub enum LoadAirtime {
     Payload,
 }
 
-fn default_true() -> bool {
-    true
-}
-
 /// Network-only runs with a trace and at most this many nodes write
 /// `view.html` unless `output.view` says otherwise (runs with vehicles
 /// always do).
@@ -419,22 +397,18 @@ pub const VIEW_AUTO_MAX_NODES: usize = 300;
 
 /// Output options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct OutputConfig {
-    /// Write `trace.tr` (the digest is computed either way).
-    #[serde(default = "default_true")]
+    /// Write `trace.tr` (default true; the digest is computed either way).
     pub trace: bool,
     /// Width of the time bins of the network time series and plots, s
     /// (default: duration / 100).
-    #[serde(default)]
     pub bin_s: Option<f64>,
-    /// Write SVG plots.
-    #[serde(default = "default_true")]
+    /// Write SVG plots (default true).
     pub plots: bool,
     /// Write `view.html`, the playback page (default: for runs with
     /// vehicles, and for network-only runs with a trace and at most
     /// [`VIEW_AUTO_MAX_NODES`] nodes).
-    #[serde(default)]
     pub view: Option<bool>,
 }
 
