@@ -45,9 +45,15 @@
 //! this network is distinct from the localization network of §7, whose
 //! output corrects neighbour estimates, not forces.
 //!
-//! Parameter defaults are rough REMUS-100-sized nominal values; the caller
-//! should set `lambda_init` from the vehicle model (mass plus added mass,
-//! inertia plus added inertia, damping, restoring moment).
+//! # Parameters
+//!
+//! The defaults are the REMUS-100-sized gains and nominal values of
+//! `models/formation_controller_remus100.ron` (units in its comments),
+//! compiled in and read like a vehicle model; every field of that file is
+//! required, so the file alone states each default. The caller should set
+//! `lambda_init` from the vehicle model (mass plus added mass, inertia plus
+//! added inertia, damping, restoring moment), as the team does when
+//! `team.scale_controller_to_model` is on.
 
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
@@ -65,64 +71,25 @@ pub struct ChannelParams {
     pub k_s: f64,
     /// K_p ≥ 0: position-error gain (N per m/s for surge, N·m/rad otherwise).
     pub k_p: f64,
-    /// Nominal parameters λ_init (the starting estimate).
+    /// Nominal parameters λ_init (the starting estimate), in the units of
+    /// the channel's plant parameters (surge: kg, N·s/m, N·s²/m²; yaw:
+    /// kg·m², N·m·s, N·m·s²; pitch: those of yaw and N·m).
     pub lambda_init: Vec<f64>,
-    /// Lower bounds of λ̂.
+    /// Lower bounds of λ̂ (units of `lambda_init`).
     pub lambda_min: Vec<f64>,
-    /// Upper bounds of λ̂.
+    /// Upper bounds of λ̂ (units of `lambda_init`).
     pub lambda_max: Vec<f64>,
     /// Diagonal of the adaptation gain L (≥ 0; 0 freezes a parameter).
     pub adapt_gain: Vec<f64>,
     /// Leakage σ_λ ≥ 0 toward λ_init, 1/s (default 0).
     #[serde(default)]
     pub leakage: f64,
-    /// Saturation |τ| ≤ tau_max (N or N·m), if any.
+    /// Saturation |τ| ≤ tau_max (N or N·m), if any (default none).
     #[serde(default)]
     pub tau_max: Option<f64>,
 }
 
 impl ChannelParams {
-    /// Surge defaults: λ = [m − X_u̇ (kg), linear drag (N·s/m), quadratic
-    /// drag (N·s²/m²)].
-    pub fn surge_default() -> Self {
-        ChannelParams {
-            k_s: 40.0,
-            k_p: 10.0,
-            lambda_init: vec![31.9, 1.0, 3.9],
-            lambda_min: vec![5.0, 0.0, 0.0],
-            lambda_max: vec![200.0, 100.0, 100.0],
-            adapt_gain: vec![2.0, 2.0, 2.0],
-            leakage: 0.0,
-            tau_max: None,
-        }
-    }
-
-    /// Yaw defaults: λ = [I_z − N_ṙ (kg·m²), linear damping (N·m·s),
-    /// quadratic damping (N·m·s²)].
-    pub fn yaw_default() -> Self {
-        ChannelParams {
-            k_s: 20.0,
-            k_p: 10.0,
-            lambda_init: vec![7.4, 5.0, 2.0],
-            lambda_min: vec![0.5, 0.0, 0.0],
-            lambda_max: vec![100.0, 200.0, 200.0],
-            adapt_gain: vec![1.0, 1.0, 1.0],
-            leakage: 0.0,
-            tau_max: None,
-        }
-    }
-
-    /// Pitch defaults: the yaw ones plus the restoring moment W·BG_z (N·m).
-    pub fn pitch_default() -> Self {
-        ChannelParams {
-            lambda_init: vec![7.4, 5.0, 2.0, 6.1],
-            lambda_min: vec![0.5, 0.0, 0.0, 0.0],
-            lambda_max: vec![100.0, 200.0, 200.0, 100.0],
-            adapt_gain: vec![1.0, 1.0, 1.0, 1.0],
-            ..ChannelParams::yaw_default()
-        }
-    }
-
     /// Gains positive, vectors of length `n`, `λ_min ≤ λ_init ≤ λ_max`.
     pub fn validate(&self, n: usize) -> Result<(), FieldError> {
         check::positive("k_s", self.k_s)?;
@@ -282,62 +249,32 @@ pub enum RbfInput {
     SlidingVariables,
 }
 
-fn d_lo() -> [f64; 3] {
-    [0.0, -0.5, -0.5]
-}
-fn d_hi() -> [f64; 3] {
-    [2.5, 0.5, 0.5]
-}
-fn d_centres() -> usize {
-    5
-}
-fn d_rbf_gain() -> [f64; 3] {
-    [20.0, 5.0, 5.0]
-}
-fn d_rbf_leak() -> f64 {
-    0.01
-}
-
 /// The controller's RBF network.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ControllerRbfParams {
     /// Input (default velocities).
-    #[serde(default)]
     pub input: RbfInput,
     /// Lower end of each input's range, mapped to 0 (default 0 m/s,
     /// −0.5 rad/s, −0.5 rad/s).
-    #[serde(default = "d_lo")]
     pub input_lo: [f64; 3],
     /// Upper end, mapped to 1 (default 2.5 m/s, 0.5, 0.5 rad/s).
-    #[serde(default = "d_hi")]
     pub input_hi: [f64; 3],
     /// Grid centres per input (default 5: 125 units plus a constant unit).
-    #[serde(default = "d_centres")]
     pub centres_per_axis: usize,
     /// Gaussian width, normalised (default: grid spacing).
-    #[serde(default)]
     pub width: Option<f64>,
     /// Γ per output (surge, pitch, yaw), default (20, 5, 5): output unit
     /// per (input-of-η unit · s).
-    #[serde(default = "d_rbf_gain")]
     pub gain: [f64; 3],
     /// σ-modification leakage τ (default 0.01).
-    #[serde(default = "d_rbf_leak")]
     pub leakage: f64,
 }
 
 impl Default for ControllerRbfParams {
+    /// The network of the shipped controller (`ControllerParams::default`).
     fn default() -> Self {
-        ControllerRbfParams {
-            input: RbfInput::Velocities,
-            input_lo: d_lo(),
-            input_hi: d_hi(),
-            centres_per_axis: d_centres(),
-            width: None,
-            gain: d_rbf_gain(),
-            leakage: d_rbf_leak(),
-        }
+        ControllerParams::default().rbf_network
     }
 }
 
@@ -366,53 +303,68 @@ impl ControllerRbfParams {
     }
 }
 
-fn d_lambda() -> f64 {
-    0.5
-}
-
-/// Parameters of the formation controller.
+/// Parameters of the formation controller. The defaults are those of
+/// `models/formation_controller_remus100.ron` (module docs), quoted below.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct ControllerParams {
-    /// Surge channel (3 parameters).
-    #[serde(default = "ChannelParams::surge_default")]
+    /// Surge channel (3 parameters; default K_s = 40 N·s/m, K_p = 10 N·s/m,
+    /// λ_init = (31.9 kg, 1 N·s/m, 3.9 N·s²/m²)).
     pub surge: ChannelParams,
-    /// Pitch channel (4 parameters).
-    #[serde(default = "ChannelParams::pitch_default")]
+    /// Pitch channel (4 parameters; default K_s = 20 N·m·s/rad, K_p = 10
+    /// N·m/rad, λ_init = (7.4 kg·m², 5 N·m·s, 2 N·m·s², 6.1 N·m)).
     pub pitch: ChannelParams,
-    /// Yaw channel (3 parameters).
-    #[serde(default = "ChannelParams::yaw_default")]
+    /// Yaw channel (3 parameters; default K_s = 20 N·m·s/rad, K_p = 10
+    /// N·m/rad, λ_init = (7.4 kg·m², 5 N·m·s, 2 N·m·s²)).
     pub yaw: ChannelParams,
     /// Slope Λ_ψ of the yaw sliding surface, 1/s (default 0.5).
-    #[serde(default = "d_lambda")]
     pub yaw_lambda_1ps: f64,
     /// Slope Λ_θ of the pitch sliding surface, 1/s (default 0.5).
-    #[serde(default = "d_lambda")]
     pub pitch_lambda_1ps: f64,
     /// Use the RBF term Ŵᵀσ (default true).
-    #[serde(default = "d_true")]
     pub rbf: bool,
-    /// The RBF network.
-    #[serde(default)]
+    /// The RBF network (defaults as [`ControllerRbfParams`] states them).
     pub rbf_network: ControllerRbfParams,
 }
 
-fn d_true() -> bool {
-    true
-}
+/// The shipped controller's parameters, sized for the REMUS 100.
+const REMUS100_FILE: &str = include_str!("../../models/formation_controller_remus100.ron");
 
 impl Default for ControllerParams {
+    /// `models/formation_controller_remus100.ron`, read strictly (below).
     fn default() -> Self {
-        ControllerParams {
-            surge: ChannelParams::surge_default(),
-            pitch: ChannelParams::pitch_default(),
-            yaw: ChannelParams::yaw_default(),
-            yaw_lambda_1ps: d_lambda(),
-            pitch_lambda_1ps: d_lambda(),
-            rbf: true,
-            rbf_network: ControllerRbfParams::default(),
-        }
+        let mut de = ron::Deserializer::from_str(REMUS100_FILE).expect("the shipped controller file is RON");
+        ShippedControllerParams::deserialize(&mut de).expect("the shipped controller file states every field")
     }
+}
+
+/// [`ControllerParams`] as the models file states it: every field required.
+/// Reading it this way never calls `ControllerParams::default` (which
+/// reads the file); the compiler keeps the two field lists equal.
+#[derive(Deserialize)]
+#[serde(remote = "ControllerParams", deny_unknown_fields)]
+struct ShippedControllerParams {
+    surge: ChannelParams,
+    pitch: ChannelParams,
+    yaw: ChannelParams,
+    yaw_lambda_1ps: f64,
+    pitch_lambda_1ps: f64,
+    rbf: bool,
+    #[serde(with = "ShippedRbfParams")]
+    rbf_network: ControllerRbfParams,
+}
+
+/// [`ControllerRbfParams`] with every field required (as above).
+#[derive(Deserialize)]
+#[serde(remote = "ControllerRbfParams", deny_unknown_fields)]
+struct ShippedRbfParams {
+    input: RbfInput,
+    input_lo: [f64; 3],
+    input_hi: [f64; 3],
+    centres_per_axis: usize,
+    width: Option<f64>,
+    gain: [f64; 3],
+    leakage: f64,
 }
 
 impl ControllerParams {
@@ -740,7 +692,7 @@ mod tests {
         let params = ChannelParams {
             lambda_init: vec![4.0, 2.0, 0.0],
             adapt_gain: vec![50.0, 50.0, 50.0],
-            ..ChannelParams::yaw_default()
+            ..ControllerParams::default().yaw
         };
         let mut ch = AdaptiveChannel::<3>::new(&params).unwrap();
         let (early, late) = run_attitude(&mut ch, &plant, 0.5, 1.0, 800.0);
@@ -759,7 +711,7 @@ mod tests {
         let params = ChannelParams {
             lambda_init: vec![5.0, 3.0, 0.0, 2.0],
             adapt_gain: vec![50.0, 50.0, 50.0, 50.0],
-            ..ChannelParams::pitch_default()
+            ..ControllerParams::default().pitch
         };
         let mut ch = AdaptiveChannel::<4>::new(&params).unwrap();
         let (early, late) = run_attitude(&mut ch, &plant, 0.5, -0.3, 800.0);
@@ -913,7 +865,7 @@ mod tests {
     #[test]
     fn saturation_limits_the_output() {
         let ch =
-            AdaptiveChannel::<3>::new(&ChannelParams { tau_max: Some(5.0), ..ChannelParams::surge_default() }).unwrap();
+            AdaptiveChannel::<3>::new(&ChannelParams { tau_max: Some(5.0), ..ControllerParams::default().surge }).unwrap();
         let y = SVector::<f64, 3>::zeros();
         assert_eq!(ch.control(10.0, 0.0, &y, 0.0), -5.0);
         assert_eq!(ch.control(-10.0, 0.0, &y, 0.0), 5.0);

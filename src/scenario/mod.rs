@@ -109,4 +109,15 @@ mod defaults_tests {
             ShapeSwitchParams,
         );
     }
+
+    /// The shipped controller file, included in a scenario as a vehicle
+    /// model is, reads as the controller a scenario without `controller`
+    /// gets.
+    #[test]
+    fn the_controller_models_file_is_the_default_controller() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/formation_controller_remus100.ron");
+        let read: crate::formation::ControllerParams = Source::load(&path).unwrap().deserialize().unwrap();
+        assert_eq!(read, crate::formation::ControllerParams::default());
+        read.validate().unwrap();
+    }
 }
