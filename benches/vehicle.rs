@@ -14,7 +14,7 @@ use nalgebra::Vector6;
 
 fn remus() -> VehicleModel {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/remus100.ron");
-    mauv::sim::maneuver::load_vehicle(&path).unwrap().1
+    mauv::scenario::load_vehicle(&path).unwrap().1
 }
 
 /// A vehicle in a turn, with every force term active.

@@ -133,7 +133,7 @@ enum Command {
             long,
             value_name = "SPEED@DIR_DEG",
             allow_hyphen_values = true,
-            value_parser = mauv::sim::maneuver::parse_current
+            value_parser = parse_current
         )]
         current: Option<mauv::vehicle::Current>,
         /// Simulated time [s].
@@ -287,9 +287,7 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
             every,
             out,
         } => {
-            let opts = mauv::sim::maneuver::ManeuverOptions {
-                model,
-                sets: set,
+            let spec = mauv::vehicle::maneuver::ManeuverSpec {
                 rpm,
                 rudder_deg,
                 stern_deg,
@@ -298,12 +296,54 @@ fn run(cmd: Command) -> Result<(), mauv::Error> {
                 duration_s: duration,
                 dt_s: dt,
                 integrator,
-                every_s: every,
-                out,
             };
-            mauv::sim::maneuver::run(&opts).map(|report| println!("{report}"))
+            let opts = mauv::sim::maneuver::ManeuverOptions { model, sets: set, spec, every_s: every, out };
+            mauv::sim::maneuver::run_naming(&opts, maneuver_flag_error).map(|report| println!("{report}"))
         }
     }
+}
+
+/// The `mauv maneuver` flag of a field of `ManeuverOptions` (and of its
+/// `spec`).
+fn maneuver_flag(field: &str) -> &str {
+    match field {
+        "rpm" => "--rpm",
+        "rudder_deg" => "--rudder-deg",
+        "stern_deg" => "--stern-deg",
+        "zigzag_deg" => "--zigzag",
+        "current" => "--current",
+        "duration_s" => "--duration",
+        "dt_s" => "--dt",
+        "every_s" => "--every",
+        "out" => "--out",
+        other => other,
+    }
+}
+
+/// A bad `mauv maneuver` option in the words of the command line: the
+/// flag, what was expected, and the flag it was checked against.
+fn maneuver_flag_error(e: &mauv::FieldError) -> String {
+    let against = e.related_path().map(|r| format!(" (with {})", maneuver_flag(r))).unwrap_or_default();
+    format!("{}: {}{against}", maneuver_flag(&e.path), e.message)
+}
+
+/// Parse `SPEED@DIR_DEG` (m/s, degrees the current flows toward,
+/// clockwise from north), e.g. `0.1@270` for 0.1 m/s west-going.
+fn parse_current(s: &str) -> Result<mauv::vehicle::Current, String> {
+    let (speed, dir) = s
+        .split_once('@')
+        .ok_or_else(|| format!("`{s}`: expected SPEED@DIR_DEG, e.g. 0.1@270 (m/s toward 270 deg, west)"))?;
+    let speed: f64 =
+        speed.trim().parse().map_err(|_| format!("`{s}`: current speed `{speed}` is not a number (m/s)"))?;
+    let dir: f64 =
+        dir.trim().parse().map_err(|_| format!("`{s}`: current direction `{dir}` is not a number (degrees)"))?;
+    if !(speed.is_finite() && speed >= 0.0) {
+        return Err(format!("`{s}`: current speed must be finite and >= 0 m/s"));
+    }
+    if !dir.is_finite() {
+        return Err(format!("`{s}`: current direction must be finite"));
+    }
+    Ok(mauv::vehicle::Current::from_deg(speed, dir))
 }
 
 /// A sweep in which runs failed during the run exits 1, saying how many.
@@ -355,5 +395,33 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::from(e.exit_code() as u8)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn current_argument() {
+        let c = parse_current("0.1@270").unwrap();
+        assert_eq!(c.speed_mps, 0.1);
+        assert!((c.toward_rad - 1.5 * core::f64::consts::PI).abs() < 1e-15);
+        assert!(parse_current("0.1").is_err());
+        assert!(parse_current("fast@270").is_err());
+        assert!(parse_current("0.1@west").is_err());
+        assert!(parse_current("-0.1@270").is_err());
+        assert!(parse_current("nan@0").is_err());
+    }
+
+    #[test]
+    fn a_bad_maneuver_option_is_named_by_its_flag() {
+        let e = mauv::FieldError::new("duration_s", "expected a whole number of steps of 0.02 s, got 1.01")
+            .related("dt_s");
+        assert_eq!(
+            maneuver_flag_error(&e),
+            "--duration: expected a whole number of steps of 0.02 s, got 1.01 (with --dt)"
+        );
+        assert_eq!(maneuver_flag_error(&mauv::FieldError::new("rpm", "x")), "--rpm: x");
     }
 }

@@ -305,7 +305,7 @@ fn maneuver_out_follows_the_rules_of_run_out() {
     let model = common::root().join("models/remus100.ron");
     let go = |out: &Path| {
         let mut o = ManeuverOptions::new(&model, 1200.0, out);
-        o.duration_s = 2.0;
+        o.spec.duration_s = 2.0;
         run(&o)
     };
     // An existing directory: exit 2, and no DIR.partial.

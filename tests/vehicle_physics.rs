@@ -12,7 +12,7 @@ use nalgebra::{Rotation3, Vector3, Vector6};
 
 fn params(file: &str) -> VehicleParams {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models").join(file);
-    mauv::sim::maneuver::load_vehicle(&path).unwrap().0
+    mauv::scenario::load_vehicle(&path).unwrap().0
 }
 
 fn remus_with(edit: impl Fn(&mut VehicleParams)) -> VehicleModel {

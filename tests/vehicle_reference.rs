@@ -97,13 +97,13 @@ fn maneuver(
     let out = out_dir().join(format!("{tag}-{integrator}-{dt_s}-{}.csv", sets.len()));
     let mut o = ManeuverOptions::new(model(), 1525.0, &out);
     o.sets = sets.iter().map(|s| s.to_string()).collect();
-    o.duration_s = duration_s;
-    o.integrator = integrator;
-    o.dt_s = dt_s;
+    o.spec.duration_s = duration_s;
+    o.spec.integrator = integrator;
+    o.spec.dt_s = dt_s;
     match kind {
-        Kind::Turn(d) => o.rudder_deg = d,
-        Kind::Zigzag(d) => o.zigzag_deg = Some(d),
-        Kind::Stern(d) => o.stern_deg = d,
+        Kind::Turn(d) => o.spec.rudder_deg = d,
+        Kind::Zigzag(d) => o.spec.zigzag_deg = Some(d),
+        Kind::Stern(d) => o.spec.stern_deg = d,
         Kind::Straight => {}
     }
     let report = run(&o).unwrap_or_else(|e| panic!("{tag}: {e}"));

@@ -19,6 +19,7 @@ pub use validate::{Warning, Work};
 
 use std::path::Path;
 
+use crate::vehicle::{VehicleModel, VehicleParams};
 use crate::Error;
 
 /// Load `path`, apply `--set` overrides and an optional seed, deserialize
@@ -35,6 +36,24 @@ pub fn load(path: &Path, sets: &[String], seed: Option<u64>) -> Result<(Scenario
     scn.validate().map_err(|e| src.field_error(&e))?;
     load_replay(&mut scn, &src)?;
     Ok((scn, src))
+}
+
+/// Load and validate a vehicle model file (`models/*.ron`); errors are
+/// located at `file:line:col` with the field path (exit code 2).
+pub fn load_vehicle(path: &Path) -> Result<(VehicleParams, VehicleModel), Error> {
+    load_vehicle_with(path, &[])
+}
+
+/// [`load_vehicle`] with `path=value` overrides (as `mauv run --set`);
+/// an error in an override names the `--set` argument.
+pub fn load_vehicle_with(path: &Path, sets: &[String]) -> Result<(VehicleParams, VehicleModel), Error> {
+    let mut src = Source::load(path)?;
+    for expr in sets {
+        src.apply_set(expr)?;
+    }
+    let params: VehicleParams = src.deserialize()?;
+    let model = VehicleModel::new(&params).map_err(|e| src.field_error(&e))?;
+    Ok((params, model))
 }
 
 /// The warnings of a validated scenario, each located in its text

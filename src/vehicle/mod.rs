@@ -21,7 +21,8 @@
 //! (derived quantities), [`forces`] (one function per physical effect),
 //! [`dynamics`] (state, inputs, right-hand side), [`integrate`] (RK4,
 //! semi-implicit Euler, state checks), [`allocate`](mod@allocate) (inverse actuator
-//! maps for controllers).
+//! maps for controllers), [`maneuver`] (turning circle, zigzag and straight
+//! runs, and what they measure).
 //!
 //! Determinism: every transcendental function is `libm`'s; no hashing, no
 //! clocks, no threads.
@@ -30,6 +31,7 @@ pub mod allocate;
 pub mod dynamics;
 pub mod forces;
 pub mod integrate;
+pub mod maneuver;
 pub mod model;
 pub mod params;
 

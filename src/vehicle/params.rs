@@ -7,7 +7,7 @@
 //! [`VehicleModel::new`](super::VehicleModel::new), never typed in.
 //!
 //! Loading a file (with `file:line:col` errors) is the caller's business
-//! (`sim::maneuver::load_vehicle`, the scenario loader): this module knows
+//! (`scenario::load_vehicle`, the scenario loader): this module knows
 //! nothing of files, only of the values and what makes them meaningful.
 
 use serde::{Deserialize, Serialize};
