@@ -416,8 +416,8 @@ mod tests {
 
     #[test]
     fn a_bad_maneuver_option_is_named_by_its_flag() {
-        let e = mauv::FieldError::new("duration_s", "expected a whole number of steps of 0.02 s, got 1.01")
-            .related("dt_s");
+        let e =
+            mauv::FieldError::new("duration_s", "expected a whole number of steps of 0.02 s, got 1.01").related("dt_s");
         assert_eq!(
             maneuver_flag_error(&e),
             "--duration: expected a whole number of steps of 0.02 s, got 1.01 (with --dt)"

@@ -52,11 +52,7 @@ pub struct CollisionLayers {
 
 impl Default for CollisionLayers {
     fn default() -> Self {
-        CollisionLayers {
-            radii_m: vec![8.0, 5.0, 3.0],
-            gains: vec![0.01, 0.05, 0.5],
-            shape: PotentialShape::default(),
-        }
+        CollisionLayers { radii_m: vec![8.0, 5.0, 3.0], gains: vec![0.01, 0.05, 0.5], shape: PotentialShape::default() }
     }
 }
 

@@ -864,8 +864,8 @@ mod tests {
 
     #[test]
     fn saturation_limits_the_output() {
-        let ch =
-            AdaptiveChannel::<3>::new(&ChannelParams { tau_max: Some(5.0), ..ControllerParams::default().surge }).unwrap();
+        let ch = AdaptiveChannel::<3>::new(&ChannelParams { tau_max: Some(5.0), ..ControllerParams::default().surge })
+            .unwrap();
         let y = SVector::<f64, 3>::zeros();
         assert_eq!(ch.control(10.0, 0.0, &y, 0.0), -5.0);
         assert_eq!(ch.control(-10.0, 0.0, &y, 0.0), 5.0);

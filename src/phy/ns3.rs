@@ -98,12 +98,7 @@ pub struct Ns3Uan {
 
 impl Default for Ns3Uan {
     fn default() -> Self {
-        Ns3Uan {
-            tx_power_db: 190.0,
-            rx_threshold_db: 10.0,
-            per_threshold_db: 8.0,
-            header_bits: 24,
-        }
+        Ns3Uan { tx_power_db: 190.0, rx_threshold_db: 10.0, per_threshold_db: 8.0, header_bits: 24 }
     }
 }
 

@@ -216,12 +216,7 @@ pub struct ReportSpec {
 
 impl Default for ReportSpec {
     fn default() -> Self {
-        ReportSpec {
-            period_s: 10.0,
-            payload_bits: 256,
-            pattern: ReportPattern::LeaderFollowers,
-            jitter_s: 0.0,
-        }
+        ReportSpec { period_s: 10.0, payload_bits: 256, pattern: ReportPattern::LeaderFollowers, jitter_s: 0.0 }
     }
 }
 
