@@ -1,4 +1,4 @@
-//! Kernel throughput (DESIGN.md §13, issue 2): schedule + pop of 10⁶
+//! Kernel throughput (DESIGN.md §13): schedule + pop of 10⁶
 //! events with about 10⁴ pending, through the one-shot heap and through the
 //! keyed timer queue, and with 10 % of the timers cancelled before firing.
 

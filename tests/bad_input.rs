@@ -1,5 +1,5 @@
 //! Bad input: one clear message naming the file and line:column or the
-//! field path, exit code 2, and no output directory (issue 2).
+//! field path, exit code 2, and no output directory (DESIGN.md §12, §14).
 
 mod common;
 

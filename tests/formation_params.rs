@@ -42,7 +42,8 @@ fn typical_settings_parse_and_validate() {
     assert_eq!(g.max_correction_mps, Some(0.8));
     assert_eq!(g.max_heading_offset_rad, None);
 
-    // The override path issue 5 names: controller.rbf = false.
+    // The override path of the with/without-RBF comparison (DESIGN.md §10):
+    // controller.rbf = false.
     let k: ControllerParams = parse("(rbf: false, yaw_lambda_1ps: 0.3)").unwrap();
     assert!(!k.rbf);
     k.validate().unwrap();

@@ -1,4 +1,4 @@
-//! Hostile input (issue 13): one test per class of the issue, each with the
+//! Hostile input (DESIGN.md §14): one test per class of hostile input, each with the
 //! hostile input, the exit code (the library's `Error::exit_code`, which
 //! the binary returns), where the message points, and which files are left
 //! (none, unless the class is about what is left). Most call the library;

@@ -77,9 +77,9 @@ fn run(loss: f64, seed: u64) -> (f64, f64) {
 fn compensation_cuts_the_dead_reckoning_error() {
     for (loss, seed) in [(0.3, 1), (0.6, 2)] {
         let (raw, comp) = run(loss, seed);
-        // DESIGN.md asks for a measurable cut and issue 5 for at least 20 %;
-        // with the drift this systematic the learner removes most of it,
-        // down to the report noise.
+        // DESIGN.md §7 asks for a measurable cut; with the drift this
+        // systematic the learner removes most of it, down to the report
+        // noise, so the bar here is 40 %.
         assert!(comp < 0.6 * raw, "loss {loss}: raw {raw} m, compensated {comp} m");
     }
 }

@@ -107,7 +107,7 @@ fn contending_cts_and_bts_stay_back_to_back_at_a_closing_source() {
         assert_eq!(e_cts, s_bts, "v = ({v_s}, {v_d})");
         // With the interval taken from the first bit alone the CTS would
         // have ended at s_cts + T: over the BTS's start whenever the two
-        // close (the loss the issue found).
+        // close (the loss solving each end on its own avoids).
         let closing = v_s - v_d; // > 0: closing
         if closing > 0.0 {
             assert!(s_cts + air_cts > s_bts, "the first-bit model overlaps by {} ns", s_cts + air_cts - s_bts);

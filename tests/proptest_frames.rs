@@ -1,4 +1,4 @@
-//! Property tests of the frame wire format (issue 6, robustness): every
+//! Property tests of the frame wire format (DESIGN.md §5, §15): every
 //! frame survives encode → decode; arbitrary bytes never panic the
 //! decoder; any single corrupted byte is caught.
 

@@ -1,4 +1,4 @@
-//! The saturated single link against the closed forms (issue 3, item 8).
+//! The saturated single link against the closed forms (DESIGN.md §5).
 //!
 //! With T_X the airtime of frame X (its bits from the wire format at the
 //! bit rate), τ = d / c and CML = Pmax = range / c (zero turnaround):

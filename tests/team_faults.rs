@@ -1,4 +1,4 @@
-//! Faults (issue 5 item 8): a vehicle whose modem dies, and a vehicle that
+//! Faults (`faults` of a scenario; DESIGN.md §10, §14): a vehicle whose modem dies, and a vehicle that
 //! is lost. The others keep formation with what they still hear, the
 //! silent vehicle's estimates age and then drop out, and nothing panics.
 

@@ -1,5 +1,4 @@
-//! The paper's three experiments as shipped (DESIGN.md §11, issue 5 items
-//! 3–7): the targets (no collision, vehicles in their regions after
+//! The paper's three experiments as shipped (DESIGN.md §11): the targets (no collision, vehicles in their regions after
 //! convergence, RBF compensation cutting the localization error without
 //! worsening the formation), the shape switching and the topology that
 //! follows it, bit-reproducible runs.

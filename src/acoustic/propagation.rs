@@ -248,7 +248,7 @@ mod tests {
         for v in [0.5, 1.0, 1.5, 2.5, 5.0, 10.0] {
             for sign in [1.0, -1.0] {
                 let v = sign * v; // +: closing, −: opening
-                                  // Sender only: T (1 − v/c), the formula, exactly.
+                                  // Sender only: T (1 − v/c), DESIGN.md §3's time scaling, exactly.
                 let (a, b) = collinear(v, 0.0, 1200.0, t_air);
                 let got = t_air + b - a;
                 let want = t_air * (1.0 - v / c);
