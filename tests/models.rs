@@ -1,9 +1,11 @@
-//! Every shipped model file parses and validates, and the modem presets
-//! give the link margins their comments promise.
+//! Every shipped model file (modem, vehicle, formation controller) parses
+//! and validates, and the modem presets give the link margins their
+//! comments promise.
 
 mod common;
 
 use mauv::acoustic::ChannelModel;
+use mauv::formation::ControllerParams;
 use mauv::phy::{LinkBudget, ModemParams};
 use mauv::scenario::Source;
 use mauv::vehicle::{VehicleModel, VehicleParams};
@@ -25,6 +27,9 @@ fn every_model_file_is_valid() {
         if text.contains("bit_rate_bps") {
             let m: ModemParams = src.deserialize().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             m.validate().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        } else if text.contains("lambda_init") {
+            let c: ControllerParams = src.deserialize().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            c.validate().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         } else {
             let v: VehicleParams = src.deserialize().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             VehicleModel::new(&v).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
