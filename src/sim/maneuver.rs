@@ -41,7 +41,7 @@ use crate::output::plot::{write_svg, Chart, Series, Style, SVG_MARKER};
 use crate::output::{atomic_write, create_temp, temp_path};
 use crate::scenario::load_vehicle_with;
 use crate::vehicle::maneuver::{positive_nanos, Steps};
-pub use crate::vehicle::maneuver::{ManeuverSpec, TurningCircle, Zigzag, MAX_FIN_COMMAND_DEG};
+pub use crate::vehicle::maneuver::{ManeuverSpec, TurningCircle, Zigzag};
 use crate::vehicle::{Integrator, VehicleModel, VehicleState};
 use crate::Error;
 

@@ -154,7 +154,7 @@ impl ManeuverSpec {
     }
 
     /// Does the run measure a turning circle (a constant nonzero rudder)?
-    pub fn is_turn(&self) -> bool {
+    fn is_turn(&self) -> bool {
         self.zigzag_deg.is_none() && self.rudder_deg != 0.0
     }
 }
