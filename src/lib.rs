@@ -26,6 +26,7 @@
 #![forbid(unsafe_code)]
 
 pub mod acoustic;
+mod defaults;
 pub mod error;
 pub mod formation;
 pub mod kernel;

@@ -19,6 +19,7 @@ pub use validate::{Warning, Work};
 
 use std::path::Path;
 
+use crate::vehicle::{VehicleModel, VehicleParams};
 use crate::Error;
 
 /// Load `path`, apply `--set` overrides and an optional seed, deserialize
@@ -37,6 +38,24 @@ pub fn load(path: &Path, sets: &[String], seed: Option<u64>) -> Result<(Scenario
     Ok((scn, src))
 }
 
+/// Load and validate a vehicle model file (`models/*.ron`); errors are
+/// located at `file:line:col` with the field path (exit code 2).
+pub fn load_vehicle(path: &Path) -> Result<(VehicleParams, VehicleModel), Error> {
+    load_vehicle_with(path, &[])
+}
+
+/// [`load_vehicle`] with `path=value` overrides (as `mauv run --set`);
+/// an error in an override names the `--set` argument.
+pub fn load_vehicle_with(path: &Path, sets: &[String]) -> Result<(VehicleParams, VehicleModel), Error> {
+    let mut src = Source::load(path)?;
+    for expr in sets {
+        src.apply_set(expr)?;
+    }
+    let params: VehicleParams = src.deserialize()?;
+    let model = VehicleModel::new(&params).map_err(|e| src.field_error(&e))?;
+    Ok((params, model))
+}
+
 /// The warnings of a validated scenario, each located in its text
 /// (`file:line:col: field `path`: what`).
 pub fn located_warnings(scn: &Scenario, src: &Source) -> Vec<String> {
@@ -50,4 +69,74 @@ pub fn is_sweep_file(path: &Path) -> Result<bool, Error> {
         Ok(root) => matches!(root.kind, rontree::Kind::Struct { name: Some(ref n), .. } if n == "Sweep"),
         Err(_) => false,
     })
+}
+
+/// Every parameter struct a scenario can leave out reads from `()` as its
+/// `Default` (one definition of each default: `impl Default` with a
+/// container-level `#[serde(default)]`), and still rejects an unknown field
+/// by name.
+#[cfg(test)]
+mod defaults_tests {
+    use super::Source;
+
+    fn read<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, crate::Error> {
+        Source::from_text("t.ron", text)?.deserialize()
+    }
+
+    macro_rules! empty_is_default {
+        ($($t:ty),* $(,)?) => {$(
+            assert_eq!(read::<$t>("()").unwrap(), <$t>::default(), "{}", stringify!($t));
+            let e = read::<$t>("(no_such_field: 1)").unwrap_err();
+            assert_eq!(e.exit_code(), 2);
+            assert!(e.to_string().contains("no_such_field"), "{}: {e}", stringify!($t));
+        )*};
+    }
+
+    #[test]
+    fn an_empty_struct_reads_as_its_default_and_unknown_fields_are_refused() {
+        use crate::acoustic::ChannelModel;
+        use crate::formation::controller::ControllerRbfParams;
+        use crate::formation::{
+            CollisionLayers, ControllerParams, GuidanceParams, RegionParams, ShapeParams, ShapeSwitchParams,
+        };
+        use crate::learning::{QLearnParams, RbfParams, StateQuantiser};
+        use crate::net::topology::TopologyConfig;
+        use crate::phy::Ns3Uan;
+        empty_is_default!(
+            super::ShapeSpec,
+            super::ReportSpec,
+            super::FilterSpec,
+            super::LocalizationSpec,
+            super::CompareSpec,
+            super::PhysicsConfig,
+            super::OutputConfig,
+            super::PowerControlSpec,
+            super::CurrentSpec,
+            super::PhyConfig,
+            Ns3Uan,
+            TopologyConfig,
+            ChannelModel,
+            StateQuantiser,
+            QLearnParams,
+            RbfParams,
+            ControllerRbfParams,
+            ControllerParams,
+            RegionParams,
+            CollisionLayers,
+            GuidanceParams,
+            ShapeParams,
+            ShapeSwitchParams,
+        );
+    }
+
+    /// The shipped controller file, included in a scenario as a vehicle
+    /// model is, reads as the controller a scenario without `controller`
+    /// gets.
+    #[test]
+    fn the_controller_models_file_is_the_default_controller() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/formation_controller_remus100.ron");
+        let read: crate::formation::ControllerParams = Source::load(&path).unwrap().deserialize().unwrap();
+        assert_eq!(read, crate::formation::ControllerParams::default());
+        read.validate().unwrap();
+    }
 }

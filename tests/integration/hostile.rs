@@ -1,4 +1,4 @@
-//! Hostile input (issue 13): one test per class of the issue, each with the
+//! Hostile input (DESIGN.md §14): one test per class of hostile input, each with the
 //! hostile input, the exit code (the library's `Error::exit_code`, which
 //! the binary returns), where the message points, and which files are left
 //! (none, unless the class is about what is left). Most call the library;
@@ -305,7 +305,7 @@ fn maneuver_out_follows_the_rules_of_run_out() {
     let model = common::root().join("models/remus100.ron");
     let go = |out: &Path| {
         let mut o = ManeuverOptions::new(&model, 1200.0, out);
-        o.duration_s = 2.0;
+        o.spec.duration_s = 2.0;
         run(&o)
     };
     // An existing directory: exit 2, and no DIR.partial.

@@ -1,4 +1,4 @@
-//! Property tests of the frame wire format (issue 6, robustness): every
+//! Property tests of the frame wire format (DESIGN.md §5, §15): every
 //! frame survives encode → decode; arbitrary bytes never panic the
 //! decoder; any single corrupted byte is caught.
 
@@ -58,7 +58,7 @@ prop_compose! {
 }
 
 /// Cases per property: the CI default, or `MAUV_FUZZ_CASES` for a longer
-/// campaign (e.g. `MAUV_FUZZ_CASES=200000 cargo test --release --test ...`).
+/// campaign (e.g. `MAUV_FUZZ_CASES=200000 cargo test --release --test integration proptest_`).
 fn cases(default: u32) -> u32 {
     std::env::var("MAUV_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }

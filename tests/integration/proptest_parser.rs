@@ -1,5 +1,5 @@
-//! Property tests of the scenario parser and `--set` overrides (issue 6,
-//! robustness): arbitrary text, mutated scenario files and arbitrary
+//! Property tests of the scenario parser and `--set` overrides (DESIGN.md
+//! §14, robustness): arbitrary text, mutated scenario files and arbitrary
 //! overrides give an error or a scenario — never a panic — and every error
 //! says where it is.
 
@@ -100,7 +100,7 @@ fn the_unmutated_base_is_valid() {
 }
 
 /// Cases per property: the CI default, or `MAUV_FUZZ_CASES` for a longer
-/// campaign (e.g. `MAUV_FUZZ_CASES=200000 cargo test --release --test ...`).
+/// campaign (e.g. `MAUV_FUZZ_CASES=200000 cargo test --release --test integration proptest_`).
 fn cases(default: u32) -> u32 {
     std::env::var("MAUV_FUZZ_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
 }
@@ -155,7 +155,7 @@ proptest! {
 
 // ---------------------------------------------------------------------
 // Any scenario validation accepts either completes or fails cleanly
-// (issue 13): generated from the schema — every scalar field a scenario
+// (DESIGN.md §14): generated from the schema — every scalar field a scenario
 // serializes (defaults included) is a place a value can go — it runs to
 // the end or stops with a run error (exit 1) and a message; it never
 // panics, aborts or hangs.
