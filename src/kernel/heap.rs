@@ -1,5 +1,5 @@
-//! A 4-ary min-heap of `(u128 key, value)` pairs, the event queue's
-//! one-shot store.
+//! A 4-ary min-heap of `(u128 key, value)` pairs: the radix heap's store
+//! for keys below its base (`super::radix`).
 //!
 //! Against `std::collections::BinaryHeap` it halves the depth (log₄ n
 //! levels), keeps the keys apart from the values so that the four keys a
@@ -23,12 +23,6 @@ impl<E: Copy> QuadHeap<E> {
         QuadHeap { keys: Vec::new(), vals: Vec::new() }
     }
 
-    /// Room for `n` more entries.
-    pub(crate) fn reserve(&mut self, n: usize) {
-        self.keys.reserve(n);
-        self.vals.reserve(n);
-    }
-
     /// Number of entries.
     #[inline]
     pub(crate) fn len(&self) -> usize {
@@ -45,6 +39,12 @@ impl<E: Copy> QuadHeap<E> {
     #[inline]
     pub(crate) fn peek_key(&self) -> Option<u128> {
         self.keys.first().copied()
+    }
+
+    /// The smallest key and its value.
+    #[inline]
+    pub(crate) fn peek(&self) -> Option<(u128, E)> {
+        Some((*self.keys.first()?, self.vals[0]))
     }
 
     /// Insert `val` under `key`.

@@ -5,12 +5,13 @@ mod digest;
 mod hash;
 mod heap;
 mod queue;
+mod radix;
 mod rng;
 mod time;
 
 pub use digest::TraceDigest;
 pub use hash::{FastBuild, FastHasher};
-pub use queue::{EventQueue, Popped};
+pub use queue::{EventQueue, Popped, TimerKey};
 pub use rng::{stream_id, stream_rng, Purpose, StreamRng};
 pub use time::{SimDuration, SimTime};
 

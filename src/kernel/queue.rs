@@ -4,30 +4,65 @@
 //! when an event is scheduled, so simultaneous events run in the order they
 //! were scheduled (FIFO). There is no other tie-breaker.
 //!
-//! One-shot events (arrivals, ticks) live in 4-ary heaps: a hot one, and
-//! a sparse one for events that are many but rarely the earliest (one per
-//! traffic source, scheduled far ahead), so that they do not deepen the
-//! heap every arrival goes through. Which heap an event sits in never
-//! changes when it runs: both share the sequence counter. Timers that are
-//! re-armed and cancelled all the time (one per node and timer kind) live in
-//! the `priority-queue` crate's keyed queue: re-arming is
-//! `change_priority`, cancelling is `remove`. `pop` takes whichever head is
-//! earlier; both share one sequence counter, so ties across the two
-//! structures are FIFO as well.
+//! One-shot events (arrivals, ticks) live in radix heaps (`super::radix`):
+//! a hot one, and a sparse one for events that are many but rarely the
+//! earliest (one per traffic source, scheduled far ahead). Which heap an
+//! event sits in never changes when it runs: both share the sequence
+//! counter. Timers that are re-armed and cancelled all the time (one per
+//! node and timer kind) live in [`Timers`]: a radix heap of armings plus,
+//! per timer slot, the key of its live arming. Re-arming files a new
+//! arming and leaves the old one stale; cancelling only marks the slot;
+//! stale armings are dropped when they reach the head (or in a compaction
+//! once they outnumber the live ones). `pop` takes whichever head is
+//! earlier; all share one sequence counter, so ties across the structures
+//! are FIFO as well.
+//!
+//! # Why not a binary heap and the `priority-queue` crate
+//!
+//! Measured with `cargo bench --bench kernel` (10⁶ operations at 10⁴
+//! pending, 2-core shared VM; ranges over alternating runs of old and new
+//! binaries, see README "Performance"):
+//!
+//! | store | schedule+pop | timers re-armed as they fire | 10 % cancelled |
+//! | --- | --- | --- | --- |
+//! | 4-ary heap / `priority-queue` (SipHash) | 10.4–11.5 M/s | 3.0–4.5 M/s | 2.7–4.1 M/s |
+//! | radix heap / radix heap with stale armings | see README | see README | see README |
+//!
+//! The `priority-queue` crate was measured with a fast fixed hasher and
+//! with `change_priority` in place of remove + push; neither comes near
+//! 10 M/s (the numbers are in the README), because every sift step
+//! reaches the priority through two indirections (heap slot → map index →
+//! entry) and every pop also repairs the hash map. Timers need only what
+//! a dense slot index gives ([`TimerKey`]), so the crate is no longer used.
 
-use std::cmp::Reverse;
-use std::collections::hash_map::DefaultHasher;
-use std::hash::{BuildHasherDefault, Hash};
-
-use priority_queue::PriorityQueue;
-
-use super::heap::QuadHeap;
+use super::radix::RadixHeap;
 use super::SimTime;
 
-/// Fixed-key hasher: the keyed queue only looks keys up, it is never
-/// iterated for results, and a fixed hasher keeps even its internal layout
-/// identical from run to run.
-type FixedHasher = BuildHasherDefault<DefaultHasher>;
+/// A timer's identity: a dense slot index (node × timer kind, say). The
+/// queue keeps one word per slot up to the largest in use, so slots should
+/// be small and dense.
+pub trait TimerKey: Copy {
+    /// The slot.
+    fn slot(self) -> usize;
+    /// The key of `slot` (the inverse of [`TimerKey::slot`]).
+    fn from_slot(slot: usize) -> Self;
+}
+
+macro_rules! timer_key_for {
+    ($($t:ty),*) => {$(
+        impl TimerKey for $t {
+            #[inline]
+            fn slot(self) -> usize {
+                usize::try_from(self).expect("timer key fits a slot index")
+            }
+            #[inline]
+            fn from_slot(slot: usize) -> Self {
+                slot as $t
+            }
+        }
+    )*};
+}
+timer_key_for!(u8, u16, u32, u64, usize);
 
 /// `(time, seq)` packed into one `u128` (time in the high half), so that
 /// ordering is a single wide comparison: measured about 1.5x faster than
@@ -42,6 +77,104 @@ fn unpack_time(key: u128) -> SimTime {
     SimTime((key >> 64) as u64)
 }
 
+/// A slot with no live arming. No arming has this key: its sequence
+/// number would be the 2^64-th.
+const DISARMED: u128 = u128::MAX;
+
+/// Keyed timers: armings in a radix heap, the live one per slot in `armed`.
+///
+/// Invariant after every public operation: the heap's head, if any, is a
+/// live arming (stale ones ahead of it have been popped and dropped), so
+/// the head needs no check when peeked.
+struct Timers<K> {
+    heap: RadixHeap<u32>,
+    /// Per slot, the key of its live arming or [`DISARMED`].
+    armed: Vec<u128>,
+    live: usize,
+    _key: std::marker::PhantomData<K>,
+}
+
+impl<K: TimerKey> Timers<K> {
+    fn new() -> Self {
+        Timers { heap: RadixHeap::new(), armed: Vec::new(), live: 0, _key: std::marker::PhantomData }
+    }
+
+    #[inline]
+    fn peek_key(&self) -> Option<u128> {
+        self.heap.peek_key()
+    }
+
+    /// Arm `key` under heap key `k`.
+    #[inline]
+    fn set(&mut self, key: K, k: u128) {
+        let slot = key.slot();
+        if slot >= self.armed.len() {
+            self.armed.resize(slot + 1, DISARMED);
+        }
+        let old = std::mem::replace(&mut self.armed[slot], k);
+        self.heap.push(k, u32::try_from(slot).expect("timer slot fits u32"));
+        if old == DISARMED {
+            self.live += 1;
+        } else {
+            self.retired(old);
+        }
+    }
+
+    /// Disarm `key`; whether it was armed.
+    #[inline]
+    fn cancel(&mut self, key: K) -> bool {
+        let Some(a) = self.armed.get_mut(key.slot()) else { return false };
+        let old = std::mem::replace(a, DISARMED);
+        if old == DISARMED {
+            return false;
+        }
+        self.live -= 1;
+        self.retired(old);
+        true
+    }
+
+    #[inline]
+    fn deadline(&self, key: K) -> Option<SimTime> {
+        self.armed.get(key.slot()).filter(|&&k| k != DISARMED).map(|&k| unpack_time(k))
+    }
+
+    /// Arming `old` went stale: restore the head invariant and compact
+    /// when stale armings outnumber the live ones.
+    #[inline]
+    fn retired(&mut self, old: u128) {
+        if self.heap.peek_key() == Some(old) {
+            self.drop_stale_head();
+        } else if self.heap.len() > 2 * self.live + 64 {
+            let armed = &self.armed;
+            self.heap.retain(|k, &slot| armed[slot as usize] == k);
+        }
+    }
+
+    /// Pop stale armings off the head. Popping them moves the heap's base
+    /// past keys that may still be scheduled (a stale arming can lie in
+    /// the future); the heap files such keys below its base apart.
+    #[inline]
+    fn drop_stale_head(&mut self) {
+        while let Some((k, slot)) = self.heap.peek() {
+            if self.armed[slot as usize] == k {
+                return;
+            }
+            self.heap.pop();
+        }
+    }
+
+    /// Pop the earliest live arming (the head).
+    #[inline]
+    fn pop(&mut self) -> Option<K> {
+        let (k, slot) = self.heap.pop()?;
+        debug_assert_eq!(self.armed[slot as usize], k, "the head is live");
+        self.armed[slot as usize] = DISARMED;
+        self.live -= 1;
+        self.drop_stale_head();
+        Some(K::from_slot(slot as usize))
+    }
+}
+
 /// What [`EventQueue::pop`] returns.
 #[derive(Debug, PartialEq, Eq)]
 pub enum Popped<E, K> {
@@ -52,39 +185,40 @@ pub enum Popped<E, K> {
 }
 
 /// Event queue of one-shot events `E` and keyed timers `K`.
-pub struct EventQueue<E, K: Hash + Eq> {
-    heap: QuadHeap<E>,
-    sparse: QuadHeap<E>,
-    timers: PriorityQueue<K, Reverse<u128>, FixedHasher>,
+pub struct EventQueue<E, K> {
+    heap: RadixHeap<E>,
+    sparse: RadixHeap<E>,
+    timers: Timers<K>,
     seq: u64,
     now: SimTime,
     popped: u64,
 }
 
-impl<E: Copy, K: Hash + Eq> Default for EventQueue<E, K> {
+impl<E: Copy, K: TimerKey> Default for EventQueue<E, K> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
+impl<E: Copy, K: TimerKey> EventQueue<E, K> {
     /// An empty queue at time zero.
     pub fn new() -> Self {
         EventQueue {
-            heap: QuadHeap::new(),
-            sparse: QuadHeap::new(),
-            timers: PriorityQueue::with_default_hasher(),
+            heap: RadixHeap::new(),
+            sparse: RadixHeap::new(),
+            timers: Timers::new(),
             seq: 0,
             now: SimTime::ZERO,
             popped: 0,
         }
     }
 
-    /// An empty queue with room for `events` one-shot events.
+    /// An empty queue expecting about `events` pending one-shot events
+    /// (the radix heap's buckets grow as they fill, so this is a hint
+    /// only, kept for the callers that size their queue).
     pub fn with_capacity(events: usize) -> Self {
-        let mut q = Self::new();
-        q.heap.reserve(events);
-        q
+        let _ = events;
+        Self::new()
     }
 
     /// The time of the last popped item.
@@ -99,7 +233,7 @@ impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
 
     /// Pending one-shot events plus armed timers.
     pub fn len(&self) -> usize {
-        self.heap.len() + self.sparse.len() + self.timers.len()
+        self.heap.len() + self.sparse.len() + self.timers.live
     }
 
     /// True when nothing is pending.
@@ -115,6 +249,7 @@ impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
 
     /// Schedule a one-shot event at `time`. Panics if `time` is in the
     /// past: causality violations are bugs, never silently reordered.
+    #[inline]
     pub fn schedule(&mut self, time: SimTime, event: E) {
         assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
         let seq = self.next_seq();
@@ -170,17 +305,17 @@ impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
     pub fn set_timer(&mut self, key: K, time: SimTime) {
         assert!(time >= self.now, "timer set in the past: {time:?} < {:?}", self.now);
         let seq = self.next_seq();
-        self.timers.push(key, Reverse(pack(time, seq)));
+        self.timers.set(key, pack(time, seq));
     }
 
     /// Disarm timer `key`; returns whether it was armed.
     pub fn cancel_timer(&mut self, key: &K) -> bool {
-        self.timers.remove(key).is_some()
+        self.timers.cancel(*key)
     }
 
     /// When timer `key` fires, if armed.
     pub fn timer_deadline(&self, key: &K) -> Option<SimTime> {
-        self.timers.get_priority(key).map(|Reverse(k)| unpack_time(*k))
+        self.timers.deadline(*key)
     }
 
     /// Key of the earliest pending item and where it is. An empty
@@ -190,7 +325,7 @@ impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
     fn head(&self) -> Option<(u128, Lane)> {
         let h = self.heap.peek_key().unwrap_or(u128::MAX);
         let s = self.sparse.peek_key().unwrap_or(u128::MAX);
-        let t = self.timers.peek().map_or(u128::MAX, |(_, Reverse(k))| *k);
+        let t = self.timers.peek_key().unwrap_or(u128::MAX);
         let (k, lane) = if h <= s && h <= t {
             (h, Lane::Hot)
         } else if s <= t {
@@ -207,8 +342,9 @@ impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
     }
 
     /// Remove and return the earliest item, advancing `now`.
+    #[inline]
     pub fn pop(&mut self) -> Option<(SimTime, Popped<E, K>)> {
-        if self.timers.is_empty() && self.sparse.is_empty() {
+        if self.timers.heap.is_empty() && self.sparse.is_empty() {
             // The hot heap alone (and the benches' case).
             let (key, event) = self.heap.pop()?;
             let time = unpack_time(key);
@@ -223,7 +359,7 @@ impl<E: Copy, K: Hash + Eq> EventQueue<E, K> {
         let item = match lane {
             Lane::Hot => Popped::Event(self.heap.pop().expect("peeked").1),
             Lane::Sparse => Popped::Event(self.sparse.pop().expect("peeked").1),
-            Lane::Timer => Popped::Timer(self.timers.pop().expect("peeked").0),
+            Lane::Timer => Popped::Timer(self.timers.pop().expect("peeked")),
         };
         Some((time, item))
     }
