@@ -1,11 +1,21 @@
-//! Kernel throughput (DESIGN.md §13, issue 2): schedule + pop of 10⁶
-//! events with about 10⁴ pending, through the one-shot heap and through the
-//! keyed timer queue, and with 10 % of the timers cancelled before firing.
+//! Kernel throughput (DESIGN.md §2 and §13): schedule + pop of 10⁶ events
+//! with about 10⁴ pending, through the one-shot lane and through the keyed
+//! timers, and with 10 % of the timers cancelled before firing.
+//!
+//! The `priority_queue_crate` group measures the store the timers used
+//! before (the `priority-queue` crate) on the same workload, with the
+//! standard SipHash hasher, with the kernel's fixed `FastBuild` hasher,
+//! and with firing and re-arming as `change_priority` instead of
+//! pop + push: the evidence for replacing it (see `src/kernel/queue.rs`).
 
+use std::cmp::Reverse;
+use std::collections::hash_map::DefaultHasher;
+use std::hash::{BuildHasher, BuildHasherDefault};
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use mauv::kernel::{EventQueue, Popped, SimTime};
+use mauv::kernel::{EventQueue, FastBuild, Popped, SimTime};
+use priority_queue::PriorityQueue;
 use rand::{RngExt, SeedableRng};
 
 const PENDING: usize = 10_000;
@@ -57,6 +67,65 @@ fn timers_steady_state(d: &[u64], cancel_every: u64) -> u64 {
     sum
 }
 
+/// `timers_steady_state` on the `priority-queue` crate directly, as the
+/// queue used it (priority `Reverse((time << 64) | seq)`, fire = pop,
+/// re-arm = push).
+fn crate_pop_push<H: BuildHasher + Default>(d: &[u64], cancel_every: u64) -> u64 {
+    let mut q: PriorityQueue<u64, Reverse<u128>, H> = PriorityQueue::with_default_hasher();
+    let mut seq = 0u128;
+    let mut key = |t: u64| {
+        seq += 1;
+        Reverse(((t as u128) << 64) | seq)
+    };
+    for (i, &x) in d.iter().take(PENDING).enumerate() {
+        q.push(i as u64, key(x));
+    }
+    let mut sum = 0u64;
+    for k in 0..OPS {
+        let (id, Reverse(p)) = q.pop().unwrap();
+        let t = (p >> 64) as u64;
+        sum = sum.wrapping_add(id);
+        q.push(id, key(t + d[(k as usize) % d.len()]));
+        if cancel_every > 0 && k % cancel_every == 0 {
+            let other = (id + 1) % PENDING as u64;
+            if q.remove(&other).is_some() {
+                q.push(other, key(t + d[(k as usize * 7) % d.len()]));
+            }
+        }
+    }
+    sum
+}
+
+/// The same, never removing a key: firing and cancelling move it to the
+/// bottom (`change_priority` to the lowest priority), re-arming moves it
+/// back up (`change_priority` again), so the hash map is never written.
+fn crate_change_priority(d: &[u64], cancel_every: u64) -> u64 {
+    const OFF: Reverse<u128> = Reverse(u128::MAX);
+    let mut q: PriorityQueue<u64, Reverse<u128>, FastBuild> = PriorityQueue::with_default_hasher();
+    let mut seq = 0u128;
+    let mut key = |t: u64| {
+        seq += 1;
+        Reverse(((t as u128) << 64) | seq)
+    };
+    for (i, &x) in d.iter().take(PENDING).enumerate() {
+        q.push(i as u64, key(x));
+    }
+    let mut sum = 0u64;
+    for k in 0..OPS {
+        let (&id, &Reverse(p)) = q.peek().unwrap();
+        let t = (p >> 64) as u64;
+        sum = sum.wrapping_add(id);
+        q.change_priority(&id, key(t + d[(k as usize) % d.len()]));
+        if cancel_every > 0 && k % cancel_every == 0 {
+            let other = (id + 1) % PENDING as u64;
+            if q.change_priority(&other, OFF).is_some_and(|p| p != OFF) {
+                q.change_priority(&other, key(t + d[(k as usize * 7) % d.len()]));
+            }
+        }
+    }
+    sum
+}
+
 fn kernel(c: &mut Criterion) {
     let d = delays(1 << 16);
     let mut g = c.benchmark_group("kernel");
@@ -68,5 +137,23 @@ fn kernel(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernel);
+fn priority_queue_crate(c: &mut Criterion) {
+    type Sip = BuildHasherDefault<DefaultHasher>;
+    let d = delays(1 << 16);
+    let mut g = c.benchmark_group("priority_queue_crate");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(OPS));
+    g.bench_function("siphash_pop_push", |b| b.iter(|| black_box(crate_pop_push::<Sip>(&d, 0))));
+    g.bench_function("fasthash_pop_push", |b| b.iter(|| black_box(crate_pop_push::<FastBuild>(&d, 0))));
+    g.bench_function("fasthash_change_priority", |b| b.iter(|| black_box(crate_change_priority(&d, 0))));
+    g.bench_function("fasthash_pop_push_10pct_cancelled", |b| {
+        b.iter(|| black_box(crate_pop_push::<FastBuild>(&d, 10)))
+    });
+    g.bench_function("fasthash_change_priority_10pct_cancelled", |b| {
+        b.iter(|| black_box(crate_change_priority(&d, 10)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, kernel, priority_queue_crate);
 criterion_main!(benches);

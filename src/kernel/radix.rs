@@ -32,47 +32,81 @@
 
 use super::heap::QuadHeap;
 
-/// Buckets: bucket 0 for `base` itself, 1..=128 by the highest differing bit.
-const BUCKETS: usize = 129;
+/// Bits per digit of the time: a level has 2^DIGIT buckets.
+const DIGIT: u32 = 8;
+/// Buckets per level.
+const WIDTH: usize = 1 << DIGIT;
+/// Levels: digits of a 64-bit time.
+const LEVELS: usize = 64 / DIGIT as usize;
+/// Buckets (a power of two, so that a masked index needs no bounds check).
+const BUCKETS: usize = LEVELS * WIDTH;
+/// Occupancy words, one bit per bucket (at most 64, one summary word).
+const WORDS: usize = BUCKETS / 64;
+/// An empty bucket's minimum.
+const NONE: u128 = u128::MAX;
+/// A drained bucket keeps its allocation up to this many entries; a
+/// larger one goes to the spares (up to [`SPARES`] of them), from which a
+/// bucket that outgrows this size takes one. So the memory held stays
+/// near what is pending: in a steady state the large buckets are few at
+/// any one time, but over a run every bucket of a level is large once.
+const KEEP: usize = 64;
+/// Spare allocations kept.
+const SPARES: usize = 8;
 
-/// Bucket of `key` relative to `base` (`key ≥ base`).
-#[inline]
-fn bucket_of(key: u128, base: u128) -> usize {
-    128 - (key ^ base).leading_zeros() as usize
+#[inline(always)]
+fn time_of(key: u128) -> u64 {
+    (key >> 64) as u64
 }
 
-/// Radix min-heap on unique `u128` keys.
+/// Bucket of a time `t > base`: the level is the highest digit where they
+/// differ, the bucket within it `t`'s digit there.
+#[inline(always)]
+fn bucket_of(t: u64, base: u64) -> usize {
+    debug_assert!(t > base);
+    let level = (63 - (t ^ base).leading_zeros()) / DIGIT;
+    (level as usize * WIDTH + ((t >> (level * DIGIT)) as usize & (WIDTH - 1))) & (BUCKETS - 1)
+}
+
+/// Radix min-heap on unique `u128` keys whose high half is a time.
 #[derive(Debug)]
 pub(crate) struct RadixHeap<E> {
-    buckets: Vec<Vec<(u128, E)>>,
-    /// Bit `b` of word `b / 64` is set when bucket `b` is non-empty.
-    occupied: [u64; 3],
-    /// The last key popped from the buckets; every bucketed key is ≥ it.
-    base: u128,
-    /// Bucket and index of the smallest bucketed key (when `bucketed > 0`).
-    head: (usize, usize),
-    /// Keys below `base`.
-    early: QuadHeap<E>,
+    buckets: Box<[Vec<(u128, E)>; BUCKETS]>,
+    /// Per bucket, its smallest key ([`NONE`] when empty) and where it is.
+    min: Box<[(u128, u32); BUCKETS]>,
+    /// Bit `b % 64` of word `b / 64` set when bucket `b` is non-empty.
+    occupied: [u64; WORDS],
+    /// Bit `w` set when word `w` of `occupied` is non-zero.
+    summary: u64,
+    /// Time of the last key taken from the buckets: every bucketed key is
+    /// later, every key at or before it is in `low`.
+    base: u64,
+    /// Keys whose time is at or before `base`, below every bucketed key.
+    low: QuadHeap<E>,
     bucketed: usize,
+    /// Allocations of drained large buckets (see [`KEEP`]).
+    spare: Vec<Vec<(u128, E)>>,
 }
 
 impl<E: Copy> RadixHeap<E> {
-    /// An empty heap; its first `base` is key 0.
+    /// An empty heap at time 0.
     pub(crate) fn new() -> Self {
+        let buckets: Box<[Vec<(u128, E)>]> = (0..BUCKETS).map(|_| Vec::new()).collect();
         RadixHeap {
-            buckets: (0..BUCKETS).map(|_| Vec::new()).collect(),
-            occupied: [0; 3],
+            buckets: buckets.try_into().unwrap_or_else(|_| unreachable!("BUCKETS buckets")),
+            min: Box::new([(NONE, 0); BUCKETS]),
+            occupied: [0; WORDS],
+            summary: 0,
             base: 0,
-            head: (0, 0),
-            early: QuadHeap::new(),
+            low: QuadHeap::new(),
             bucketed: 0,
+            spare: Vec::new(),
         }
     }
 
     /// Number of entries.
     #[inline]
     pub(crate) fn len(&self) -> usize {
-        self.bucketed + self.early.len()
+        self.bucketed + self.low.len()
     }
 
     /// True when empty.
@@ -81,44 +115,22 @@ impl<E: Copy> RadixHeap<E> {
         self.len() == 0
     }
 
-    #[inline]
-    fn mark(&mut self, b: usize) {
-        self.occupied[b >> 6] |= 1 << (b & 63);
-    }
-
-    #[inline]
-    fn unmark(&mut self, b: usize) {
-        self.occupied[b >> 6] &= !(1 << (b & 63));
-    }
-
-    /// The lowest non-empty bucket.
-    #[inline]
-    fn lowest(&self) -> Option<usize> {
-        let [a, b, c] = self.occupied;
-        if a != 0 {
-            Some(a.trailing_zeros() as usize)
-        } else if b != 0 {
-            Some(64 + b.trailing_zeros() as usize)
-        } else if c != 0 {
-            Some(128 + c.trailing_zeros() as usize)
-        } else {
-            None
-        }
-    }
-
-    #[inline]
-    fn head_key(&self) -> u128 {
-        let (b, i) = self.head;
-        self.buckets[b][i].0
+    /// The lowest non-empty bucket (some bucket is non-empty): its keys
+    /// are below all others.
+    #[inline(always)]
+    fn lowest(&self) -> usize {
+        debug_assert!(self.summary != 0);
+        let w = self.summary.trailing_zeros() as usize & (WORDS - 1);
+        (w * 64 + self.occupied[w].trailing_zeros() as usize) & (BUCKETS - 1)
     }
 
     /// The smallest key.
     #[inline]
     pub(crate) fn peek_key(&self) -> Option<u128> {
-        if let Some(k) = self.early.peek_key() {
+        if let Some(k) = self.low.peek_key() {
             Some(k)
         } else if self.bucketed > 0 {
-            Some(self.head_key())
+            Some(self.min[self.lowest()].0)
         } else {
             None
         }
@@ -127,117 +139,134 @@ impl<E: Copy> RadixHeap<E> {
     /// The smallest key and its value.
     #[inline]
     pub(crate) fn peek(&self) -> Option<(u128, E)> {
-        if let Some(e) = self.early.peek() {
+        if let Some(e) = self.low.peek() {
             Some(e)
         } else if self.bucketed > 0 {
-            let (b, i) = self.head;
-            Some(self.buckets[b][i])
+            let b = self.lowest();
+            Some(self.buckets[b][self.min[b].1 as usize])
         } else {
             None
         }
     }
 
-    /// Insert `val` under `key` (unique among the keys present).
-    #[inline]
-    pub(crate) fn push(&mut self, key: u128, val: E) {
-        if key < self.base {
-            self.early.push(key, val);
-            return;
-        }
-        let b = bucket_of(key, self.base);
+    /// File `(key, val)` in bucket `b`.
+    #[inline(always)]
+    fn file(&mut self, b: usize, key: u128, val: E) {
+        let b = b & (BUCKETS - 1);
         let bucket = &mut self.buckets[b];
-        let i = bucket.len();
-        bucket.push((key, val));
-        self.mark(b);
-        if self.bucketed == 0 || key < self.head_key() {
-            self.head = (b, i);
+        if bucket.len() == bucket.capacity() && bucket.len() >= KEEP {
+            self.grow(b);
         }
-        self.bucketed += 1;
+        let bucket = &mut self.buckets[b];
+        let i = bucket.len() as u32;
+        bucket.push((key, val));
+        let m = &mut self.min[b];
+        if i == 0 {
+            *m = (key, 0);
+            self.occupied[b / 64] |= 1 << (b % 64);
+            self.summary |= 1 << (b / 64);
+        } else if key < m.0 {
+            *m = (key, i);
+        }
+    }
+
+    /// Insert `val` under `key` (unique among the keys present).
+    #[inline(always)]
+    pub(crate) fn push(&mut self, key: u128, val: E) {
+        let t = time_of(key);
+        if t <= self.base {
+            self.low.push(key, val);
+        } else {
+            self.file(bucket_of(t, self.base), key, val);
+            self.bucketed += 1;
+        }
     }
 
     /// Remove the entry with the smallest key.
     #[inline]
     pub(crate) fn pop(&mut self) -> Option<(u128, E)> {
-        if !self.early.is_empty() {
-            return self.early.pop();
+        if !self.low.is_empty() {
+            return self.low.pop();
         }
         if self.bucketed == 0 {
             return None;
         }
-        let (b, i) = self.head;
-        self.bucketed -= 1;
-        let top = if self.buckets[b].len() == 1 {
-            // A lone key: nothing to refile.
-            self.unmark(b);
-            let top = self.buckets[b].pop().expect("head bucket is non-empty");
-            self.base = top.0;
-            if self.bucketed > 0 {
-                self.find_head();
-            }
-            return Some(top);
-        } else {
-            self.buckets[b][i]
-        };
-        self.base = top.0;
-        // Refile the rest of bucket b relative to the new base: each key
-        // lands in a lower bucket (all of which are empty, b was the
-        // lowest), and the smallest of them is the next head.
-        self.unmark(b);
+        let b = self.lowest();
+        let (key, i) = std::mem::replace(&mut self.min[b], (NONE, 0));
+        self.occupied[b / 64] &= !(1 << (b % 64));
+        if self.occupied[b / 64] == 0 {
+            self.summary &= !(1 << (b / 64));
+        }
+        let base = time_of(key);
+        self.base = base;
         let mut from = std::mem::take(&mut self.buckets[b]);
-        let mut best = u128::MAX;
-        for (j, &(k, v)) in from.iter().enumerate() {
-            if j == i {
-                continue;
+        let top = from.swap_remove(i as usize);
+        self.bucketed -= 1 + from.len();
+        // Refile the rest relative to the new base: the same time goes to
+        // `low`, a later one shares one more digit with the base and lands
+        // on a lower level.
+        for &(k, v) in &from {
+            let t = time_of(k);
+            if t == base {
+                self.low.push(k, v);
+            } else {
+                self.file(bucket_of(t, base), k, v);
+                self.bucketed += 1;
             }
-            let nb = bucket_of(k, self.base);
-            let to = &mut self.buckets[nb];
-            if k < best {
-                best = k;
-                self.head = (nb, to.len());
-            }
-            to.push((k, v));
-            self.occupied[nb >> 6] |= 1 << (nb & 63);
         }
         from.clear();
-        self.buckets[b] = from;
+        if from.capacity() <= KEEP {
+            self.buckets[b] = from;
+        } else if self.spare.len() < SPARES {
+            self.spare.push(from);
+        }
         Some(top)
     }
 
-    /// Locate the smallest key: one pass over the lowest non-empty bucket.
-    fn find_head(&mut self) {
-        let b = self.lowest().expect("a non-empty heap has a non-empty bucket");
-        let bucket = &self.buckets[b];
-        let mut i = 0;
-        for (j, e) in bucket.iter().enumerate().skip(1) {
-            if e.0 < bucket[i].0 {
-                i = j;
-            }
+    /// Bucket `b` is full and large: move it into a larger spare, if any.
+    #[cold]
+    fn grow(&mut self, b: usize) {
+        let bucket = &mut self.buckets[b];
+        if let Some(i) = (0..self.spare.len()).find(|&i| self.spare[i].capacity() > bucket.len()) {
+            let mut s = self.spare.swap_remove(i);
+            s.extend_from_slice(bucket);
+            *bucket = s;
         }
-        self.head = (b, i);
     }
 
     /// Keep only the entries for which `keep` holds (compaction of stale
     /// entries). The order of the rest is unchanged.
     pub(crate) fn retain(&mut self, mut keep: impl FnMut(u128, &E) -> bool) {
-        let mut early = Vec::with_capacity(self.early.len());
-        while let Some(e) = self.early.pop() {
+        let mut low = Vec::with_capacity(self.low.len());
+        while let Some(e) = self.low.pop() {
             if keep(e.0, &e.1) {
-                early.push(e);
+                low.push(e);
             }
         }
-        for (k, v) in early {
-            self.early.push(k, v);
+        for (k, v) in low {
+            self.low.push(k, v);
         }
         self.bucketed = 0;
+        self.occupied = [0; WORDS];
+        self.summary = 0;
         for b in 0..BUCKETS {
-            self.buckets[b].retain(|e| keep(e.0, &e.1));
-            if self.buckets[b].is_empty() {
-                self.unmark(b);
+            let bucket = &mut self.buckets[b];
+            if bucket.is_empty() {
+                continue;
             }
-            self.bucketed += self.buckets[b].len();
-        }
-        if self.bucketed > 0 {
-            self.find_head();
+            bucket.retain(|e| keep(e.0, &e.1));
+            let mut m = (NONE, 0);
+            for (i, e) in bucket.iter().enumerate() {
+                if e.0 < m.0 {
+                    m = (e.0, i as u32);
+                }
+            }
+            self.min[b] = m;
+            if !bucket.is_empty() {
+                self.bucketed += bucket.len();
+                self.occupied[b / 64] |= 1 << (b % 64);
+                self.summary |= 1 << (b / 64);
+            }
         }
     }
 }
