@@ -99,11 +99,6 @@ impl<K: TimerKey> Timers<K> {
         Timers { heap: RadixHeap::new(), armed: Vec::new(), live: 0, _key: std::marker::PhantomData }
     }
 
-    #[inline]
-    fn peek_key(&self) -> Option<u128> {
-        self.heap.peek_key()
-    }
-
     /// Arm `key` under heap key `k`.
     #[inline]
     fn set(&mut self, key: K, k: u128) {
@@ -323,9 +318,9 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
     /// number would be the 2^64-th).
     #[inline]
     fn head(&self) -> Option<(u128, Lane)> {
-        let h = self.heap.peek_key().unwrap_or(u128::MAX);
-        let s = self.sparse.peek_key().unwrap_or(u128::MAX);
-        let t = self.timers.peek_key().unwrap_or(u128::MAX);
+        let h = self.heap.head_or_max();
+        let s = self.sparse.head_or_max();
+        let t = self.timers.heap.head_or_max();
         let (k, lane) = if h <= s && h <= t {
             (h, Lane::Hot)
         } else if s <= t {

@@ -83,6 +83,10 @@ pub(crate) struct RadixHeap<E> {
     /// Keys whose time is at or before `base`, below every bucketed key.
     low: QuadHeap<E>,
     bucketed: usize,
+    /// The smallest key ([`NONE`] when empty).
+    head: u128,
+    /// The lowest non-empty bucket, when `head` is bucketed.
+    head_bucket: usize,
     /// Allocations of drained large buckets (see [`KEEP`]).
     spare: Vec<Vec<(u128, E)>>,
 }
@@ -99,6 +103,8 @@ impl<E: Copy> RadixHeap<E> {
             base: 0,
             low: QuadHeap::new(),
             bucketed: 0,
+            head: NONE,
+            head_bucket: 0,
             spare: Vec::new(),
         }
     }
@@ -127,13 +133,27 @@ impl<E: Copy> RadixHeap<E> {
     /// The smallest key.
     #[inline]
     pub(crate) fn peek_key(&self) -> Option<u128> {
-        if let Some(k) = self.low.peek_key() {
-            Some(k)
+        (self.head != NONE).then_some(self.head)
+    }
+
+    /// The smallest key, `u128::MAX` when empty (no key is: its sequence
+    /// number would be the 2^64-th).
+    #[inline(always)]
+    pub(crate) fn head_or_max(&self) -> u128 {
+        self.head
+    }
+
+    /// Find the smallest key after a pop.
+    #[inline(always)]
+    fn find_head(&mut self) {
+        self.head = if let Some(k) = self.low.peek_key() {
+            k
         } else if self.bucketed > 0 {
-            Some(self.min[self.lowest()].0)
+            self.head_bucket = self.lowest();
+            self.min[self.head_bucket].0
         } else {
-            None
-        }
+            NONE
+        };
     }
 
     /// The smallest key and its value.
@@ -176,9 +196,17 @@ impl<E: Copy> RadixHeap<E> {
         let t = time_of(key);
         if t <= self.base {
             self.low.push(key, val);
+            if key < self.head {
+                self.head = key;
+            }
         } else {
-            self.file(bucket_of(t, self.base), key, val);
+            let b = bucket_of(t, self.base);
+            self.file(b, key, val);
             self.bucketed += 1;
+            if key < self.head {
+                self.head = key;
+                self.head_bucket = b;
+            }
         }
     }
 
@@ -186,12 +214,15 @@ impl<E: Copy> RadixHeap<E> {
     #[inline]
     pub(crate) fn pop(&mut self) -> Option<(u128, E)> {
         if !self.low.is_empty() {
-            return self.low.pop();
+            let top = self.low.pop();
+            self.find_head();
+            return top;
         }
         if self.bucketed == 0 {
             return None;
         }
-        let b = self.lowest();
+        let b = self.head_bucket & (BUCKETS - 1);
+        debug_assert_eq!(b, self.lowest());
         let (key, i) = std::mem::replace(&mut self.min[b], (NONE, 0));
         self.occupied[b / 64] &= !(1 << (b % 64));
         if self.occupied[b / 64] == 0 {
@@ -220,6 +251,7 @@ impl<E: Copy> RadixHeap<E> {
         } else if self.spare.len() < SPARES {
             self.spare.push(from);
         }
+        self.find_head();
         Some(top)
     }
 
@@ -268,6 +300,7 @@ impl<E: Copy> RadixHeap<E> {
                 self.summary |= 1 << (b / 64);
             }
         }
+        self.find_head();
     }
 }
 
