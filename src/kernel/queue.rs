@@ -4,18 +4,21 @@
 //! when an event is scheduled, so simultaneous events run in the order they
 //! were scheduled (FIFO). There is no other tie-breaker.
 //!
-//! One-shot events (arrivals, ticks) live in radix heaps (`super::radix`):
-//! a hot one, and a sparse one for events that are many but rarely the
-//! earliest (one per traffic source, scheduled far ahead). Which heap an
-//! event sits in never changes when it runs: both share the sequence
-//! counter. Timers that are re-armed and cancelled all the time (one per
-//! node and timer kind) live in [`Timers`]: a radix heap of armings plus,
-//! per timer slot, the key of its live arming. Re-arming files a new
-//! arming and leaves the old one stale; cancelling only marks the slot;
-//! stale armings are dropped when they reach the head (or in a compaction
-//! once they outnumber the live ones). `pop` takes whichever head is
-//! earlier; all share one sequence counter, so ties across the structures
-//! are FIFO as well.
+//! One-shot events (arrivals, ticks, traffic sources) live in one radix
+//! heap (`super::radix`, whose module doc states its invariant). Timers
+//! that are re-armed and cancelled all the time (one per node and timer
+//! kind) live in [`Timers`]: a second radix heap of armings plus, per timer
+//! slot, the key of its live arming. Re-arming files a new arming and
+//! leaves the old one stale; cancelling only marks the slot; stale armings
+//! are dropped when they reach the head (or in a compaction once they
+//! outnumber the live ones). `pop` takes whichever head is earlier; both
+//! share one sequence counter, so ties across the two are FIFO as well.
+//!
+//! A third heap for traffic sources (events that are many but rarely the
+//! earliest) was dropped: in a radix heap a far-future key sits untouched
+//! in a high bucket, so the extra lane only cost a comparison per pop
+//! (`valgrind --tool=callgrind`: `ns3_star_aloha` 2800 M → 2735 M
+//! instructions, `scale_static` at 1000 nodes 835 M → 817 M, digests equal).
 //!
 //! # Why not a binary heap and the `priority-queue` crate
 //!
@@ -182,7 +185,6 @@ pub enum Popped<E, K> {
 /// Event queue of one-shot events `E` and keyed timers `K`.
 pub struct EventQueue<E, K> {
     heap: RadixHeap<E>,
-    sparse: RadixHeap<E>,
     timers: Timers<K>,
     seq: u64,
     now: SimTime,
@@ -198,14 +200,7 @@ impl<E: Copy, K: TimerKey> Default for EventQueue<E, K> {
 impl<E: Copy, K: TimerKey> EventQueue<E, K> {
     /// An empty queue at time zero.
     pub fn new() -> Self {
-        EventQueue {
-            heap: RadixHeap::new(),
-            sparse: RadixHeap::new(),
-            timers: Timers::new(),
-            seq: 0,
-            now: SimTime::ZERO,
-            popped: 0,
-        }
+        EventQueue { heap: RadixHeap::new(), timers: Timers::new(), seq: 0, now: SimTime::ZERO, popped: 0 }
     }
 
     /// An empty queue expecting about `events` pending one-shot events
@@ -228,7 +223,7 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
 
     /// Pending one-shot events plus armed timers.
     pub fn len(&self) -> usize {
-        self.heap.len() + self.sparse.len() + self.timers.live
+        self.heap.len() + self.timers.live
     }
 
     /// True when nothing is pending.
@@ -249,15 +244,6 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
         assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
         let seq = self.next_seq();
         self.heap.push(pack(time, seq), event);
-    }
-
-    /// Schedule a one-shot event at `time` on the sparse heap: for events
-    /// of which many are pending but few are ever the earliest (a traffic
-    /// source's next packet). Ordering is exactly as [`EventQueue::schedule`].
-    pub fn schedule_sparse(&mut self, time: SimTime, event: E) {
-        assert!(time >= self.now, "event scheduled in the past: {time:?} < {:?}", self.now);
-        let seq = self.next_seq();
-        self.sparse.push(pack(time, seq), event);
     }
 
     /// Reserve `n` consecutive sequence numbers and return the first: a
@@ -319,15 +305,8 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
     #[inline]
     fn head(&self) -> Option<(u128, Lane)> {
         let h = self.heap.head_or_max();
-        let s = self.sparse.head_or_max();
         let t = self.timers.heap.head_or_max();
-        let (k, lane) = if h <= s && h <= t {
-            (h, Lane::Hot)
-        } else if s <= t {
-            (s, Lane::Sparse)
-        } else {
-            (t, Lane::Timer)
-        };
+        let (k, lane) = if h <= t { (h, Lane::Event) } else { (t, Lane::Timer) };
         (k != u128::MAX).then_some((k, lane))
     }
 
@@ -339,8 +318,8 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
     /// Remove and return the earliest item, advancing `now`.
     #[inline]
     pub fn pop(&mut self) -> Option<(SimTime, Popped<E, K>)> {
-        if self.timers.heap.is_empty() && self.sparse.is_empty() {
-            // The hot heap alone (and the benches' case).
+        if self.timers.heap.is_empty() {
+            // No timers: the event heap alone.
             let (key, event) = self.heap.pop()?;
             let time = unpack_time(key);
             self.popped += 1;
@@ -352,8 +331,7 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
         self.popped += 1;
         self.now = time;
         let item = match lane {
-            Lane::Hot => Popped::Event(self.heap.pop().expect("peeked").1),
-            Lane::Sparse => Popped::Event(self.sparse.pop().expect("peeked").1),
+            Lane::Event => Popped::Event(self.heap.pop().expect("peeked").1),
             Lane::Timer => Popped::Timer(self.timers.pop().expect("peeked")),
         };
         Some((time, item))
@@ -363,8 +341,7 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
 /// Which structure holds the head.
 #[derive(Clone, Copy)]
 enum Lane {
-    Hot,
-    Sparse,
+    Event,
     Timer,
 }
 
@@ -438,28 +415,6 @@ mod tests {
         let mut q: EventQueue<u32, u8> = EventQueue::new();
         let a = q.reserve_seqs(1);
         q.schedule_reserved(SimTime(1), a + 1, 0);
-    }
-
-    #[test]
-    fn sparse_events_order_with_the_others_by_time_then_scheduling() {
-        let mut q: EventQueue<u32, u8> = EventQueue::new();
-        q.schedule_sparse(SimTime(7), 1);
-        q.schedule(SimTime(7), 2);
-        q.set_timer(9, SimTime(7));
-        q.schedule_sparse(SimTime(7), 3);
-        q.schedule_sparse(SimTime(2), 4);
-        q.schedule(SimTime(8), 5);
-        assert_eq!(q.len(), 6);
-        let order: Vec<_> = std::iter::from_fn(|| q.pop()).collect();
-        let want = [
-            (SimTime(2), Popped::Event(4)),
-            (SimTime(7), Popped::Event(1)),
-            (SimTime(7), Popped::Event(2)),
-            (SimTime(7), Popped::Timer(9)),
-            (SimTime(7), Popped::Event(3)),
-            (SimTime(8), Popped::Event(5)),
-        ];
-        assert_eq!(order, want);
     }
 
     #[test]
@@ -568,6 +523,203 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// Exact `(time, seq)` order against an independent model: every
+    /// pending item in a `BTreeMap` keyed by `(time, seq)`, the live arming
+    /// of each timer beside it. Times are drawn to hit what a radix heap
+    /// can get wrong: ties at the current time, small steps, the edges of
+    /// every 8-bit digit (one below, at, one above the next multiple of
+    /// 256^j), far jumps and the end of time (`u64::MAX` ns).
+    mod model {
+        use super::super::*;
+        use proptest::prelude::*;
+        use std::collections::BTreeMap;
+
+        const KEYS: u8 = 6;
+
+        #[derive(Clone, Debug)]
+        enum When {
+            Now,
+            Soon(u64),
+            /// Next multiple of 256^level above now, plus -1, 0 or +1.
+            Digit(u32, i8),
+            Far(u64),
+            End,
+        }
+
+        #[derive(Clone, Debug)]
+        enum Op {
+            Schedule(When),
+            SetTimer(u8, When),
+            Cancel(u8),
+            Pop,
+            Reserve(u64),
+            /// Schedule the `n % reserved`-th reserved sequence number.
+            ScheduleReserved(usize, When),
+            /// `advance_if_earliest` with a reserved sequence number.
+            Advance(usize, When),
+        }
+
+        fn when() -> impl Strategy<Value = When> {
+            prop_oneof![
+                2 => Just(When::Now),
+                3 => (0..2000u64).prop_map(When::Soon),
+                3 => (1..8u32, -1..=1i8).prop_map(|(l, o)| When::Digit(l, o)),
+                1 => any::<u64>().prop_map(When::Far),
+                1 => Just(When::End),
+            ]
+        }
+
+        fn op() -> impl Strategy<Value = Op> {
+            prop_oneof![
+                4 => when().prop_map(Op::Schedule),
+                4 => (0..KEYS, when()).prop_map(|(k, w)| Op::SetTimer(k, w)),
+                1 => (0..KEYS).prop_map(Op::Cancel),
+                5 => Just(Op::Pop),
+                1 => (1..4u64).prop_map(Op::Reserve),
+                1 => (any::<usize>(), when()).prop_map(|(i, w)| Op::ScheduleReserved(i, w)),
+                1 => (any::<usize>(), when()).prop_map(|(i, w)| Op::Advance(i, w)),
+            ]
+        }
+
+        fn resolve(now: u64, w: &When) -> u64 {
+            match *w {
+                When::Now => now,
+                When::Soon(d) => now.saturating_add(d),
+                When::Digit(level, off) => {
+                    let m = 1u64 << (8 * level);
+                    let next = (now / m + 1).checked_mul(m).unwrap_or(u64::MAX);
+                    next.saturating_add_signed(off as i64).max(now)
+                }
+                When::Far(x) => now + x.checked_rem(u64::MAX - now).unwrap_or(0),
+                When::End => u64::MAX,
+            }
+        }
+
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        enum Item {
+            Event(u64),
+            Timer(u8),
+        }
+
+        struct Model {
+            pending: BTreeMap<(u64, u64), Item>,
+            armed: [Option<(u64, u64)>; KEYS as usize],
+            seq: u64,
+            now: u64,
+            reserved: Vec<u64>,
+        }
+
+        impl Model {
+            fn pop(&mut self) -> Option<(SimTime, Popped<u64, u8>)> {
+                let ((t, _), item) = self.pending.pop_first()?;
+                self.now = t;
+                Some((
+                    SimTime(t),
+                    match item {
+                        Item::Event(e) => Popped::Event(e),
+                        Item::Timer(k) => {
+                            self.armed[k as usize] = None;
+                            Popped::Timer(k)
+                        }
+                    },
+                ))
+            }
+
+            fn disarm(&mut self, k: u8) -> bool {
+                let old = self.armed[k as usize].take();
+                if let Some(at) = old {
+                    self.pending.remove(&at);
+                }
+                old.is_some()
+            }
+        }
+
+        fn run(ops: &[Op]) -> Result<(), TestCaseError> {
+            let mut q: EventQueue<u64, u8> = EventQueue::new();
+            let mut m =
+                Model { pending: BTreeMap::new(), armed: [None; KEYS as usize], seq: 0, now: 0, reserved: Vec::new() };
+            for (id, op) in ops.iter().enumerate() {
+                let id = id as u64;
+                match op {
+                    Op::Schedule(w) => {
+                        let t = resolve(m.now, w);
+                        q.schedule(SimTime(t), id);
+                        m.pending.insert((t, m.seq), Item::Event(id));
+                        m.seq += 1;
+                    }
+                    Op::SetTimer(k, w) => {
+                        let t = resolve(m.now, w);
+                        q.set_timer(*k, SimTime(t));
+                        m.disarm(*k);
+                        m.armed[*k as usize] = Some((t, m.seq));
+                        m.pending.insert((t, m.seq), Item::Timer(*k));
+                        m.seq += 1;
+                    }
+                    Op::Cancel(k) => prop_assert_eq!(q.cancel_timer(k), m.disarm(*k)),
+                    Op::Pop => prop_assert_eq!(q.pop(), m.pop()),
+                    Op::Reserve(n) => {
+                        let first = q.reserve_seqs(*n);
+                        prop_assert_eq!(first, m.seq);
+                        m.reserved.extend(first..first + n);
+                        m.seq += n;
+                    }
+                    Op::ScheduleReserved(i, w) if !m.reserved.is_empty() => {
+                        let seq = m.reserved.swap_remove(i % m.reserved.len());
+                        let t = resolve(m.now, w);
+                        q.schedule_reserved(SimTime(t), seq, id);
+                        m.pending.insert((t, seq), Item::Event(id));
+                    }
+                    Op::Advance(i, w) if !m.reserved.is_empty() => {
+                        let j = i % m.reserved.len();
+                        let (t, seq) = (resolve(m.now, w), m.reserved[j]);
+                        let earliest = m.pending.first_key_value().is_none_or(|(&k, _)| (t, seq) < k);
+                        prop_assert_eq!(q.advance_if_earliest(SimTime(t), seq), earliest);
+                        if earliest {
+                            m.reserved.swap_remove(j);
+                            m.now = t;
+                        }
+                    }
+                    Op::ScheduleReserved(..) | Op::Advance(..) => {}
+                }
+                prop_assert_eq!(q.now(), SimTime(m.now));
+                prop_assert_eq!(q.len(), m.pending.len());
+                prop_assert_eq!(q.peek_time(), m.pending.first_key_value().map(|(&(t, _), _)| SimTime(t)));
+                for k in 0..KEYS {
+                    prop_assert_eq!(q.timer_deadline(&k), m.armed[k as usize].map(|(t, _)| SimTime(t)));
+                }
+            }
+            while let Some(want) = m.pop() {
+                prop_assert_eq!(q.pop(), Some(want));
+            }
+            prop_assert_eq!(q.pop(), None);
+            Ok(())
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(300))]
+
+            #[test]
+            fn pops_in_the_models_order(ops in prop::collection::vec(op(), 1..400)) {
+                run(&ops)?;
+            }
+        }
+
+        /// Many re-armings with few pops pile up stale armings until the
+        /// timers compact them; the order must survive the compaction.
+        #[test]
+        fn order_survives_compaction_of_stale_armings() {
+            let mut ops = Vec::new();
+            for i in 0..2000u64 {
+                ops.push(Op::SetTimer((i % KEYS as u64) as u8, When::Soon((i * 7919) % 300)));
+                if i % 50 == 0 {
+                    ops.push(Op::Pop);
+                    ops.push(Op::Schedule(When::Digit(1 + (i % 3) as u32, 0)));
+                }
+            }
+            run(&ops).unwrap();
         }
     }
 }

@@ -2,33 +2,43 @@
 //! one-shot events and for timers (DESIGN.md §2 fixes the order; this file
 //! only makes it fast).
 //!
-//! A discrete-event simulation is monotone: nothing is scheduled before
-//! the item that ran last. A radix heap exploits that. It keeps `base`,
-//! the key popped last, and files every key `k ≥ base` in bucket
-//! `128 − leading_zeros(k ^ base)`: bucket 0 holds `base` itself, bucket
-//! `b ≥ 1` the keys whose highest bit that differs from `base` is bit
-//! `b − 1`. Every key of bucket `b` is smaller than every key of a higher
-//! bucket, so the smallest key is in the lowest non-empty bucket. A pop
-//! takes it, makes it the new `base` and refiles the rest of its bucket,
-//! each of which lands in a strictly lower bucket (they now share one more
-//! leading bit with `base`). A key is therefore moved at most 128 times
-//! over its life and in practice two or three times; a push is one
-//! XOR, one leading-zero count and one `Vec::push`.
+//! Keys are `(time << 64) | sequence`, so comparing keys is comparing
+//! `(time, sequence)`, ties included; keys are unique (the sequence number
+//! is). The heap files keys by their time only and relies on the
+//! simulation being monotone: nothing is scheduled before the item that
+//! ran last.
 //!
-//! Keys are `(time << 64) | sequence`, so the order is exactly the kernel's
-//! `(time, sequence)` order, ties included: two keys are never equal (the
-//! sequence number is unique), and a wide comparison is all it takes.
+//! # Invariant
 //!
-//! Keys below `base` are allowed (an event with a sequence number reserved
-//! earlier and scheduled late at the current time, or a timer set before a
-//! cancelled one that was discarded ahead of it): they go to a small 4-ary
-//! heap, `early`, all of whose keys are below every bucketed key, and which
-//! is therefore emptied first. In a simulation it is almost always empty.
+//! `base` is the time of the key last taken out of the buckets (0 at
+//! first). The 64-bit time is read as eight 8-bit digits, and
 //!
-//! The smallest key is kept located (`head`): pushes only append to a
-//! bucket, so the location stays valid until the next pop, which finds the
-//! next one while it refiles (or, if nothing was refiled, by one pass over
-//! the next non-empty bucket).
+//! - every key with time `t > base` is in bucket `(level, digit)`, where
+//!   `level` is the highest digit in which `t` differs from `base` and
+//!   `digit` is `t`'s digit there (greater than `base`'s). Keys of one
+//!   bucket thus agree with `base` above `level`, so every key of a lower
+//!   bucket (in `level * 256 + digit` order) is earlier than every key of
+//!   a higher one. Within a bucket keys are unordered; the bucket's
+//!   smallest key and its position are kept in `min`;
+//! - every key with time `t ≤ base` is in `low`, a 4-ary heap, below every
+//!   bucketed key. Ties at `base` land there, and so do keys below `base`
+//!   (a timer set at `now` after stale armings later than `now` were
+//!   popped past it, or an event with a sequence number reserved earlier);
+//! - `head` is the smallest key of all (`u128::MAX` when empty) and, when
+//!   it is bucketed, `head_bucket` its bucket.
+//!
+//! A push is one XOR, one leading-zero count and one `Vec::push`. A pop
+//! drains `low` first; when `low` is empty it takes the smallest key of
+//! the lowest non-empty bucket (found with two `trailing_zeros` over an
+//! occupancy bitmap), makes its time the new `base` and refiles the rest of
+//! that bucket: each now also agrees with `base` on `level`'s digit, so it
+//! lands on a lower level, or in `low` if its time equals `base`. `base`
+//! moves only while `low` is empty, so the invariant holds after every
+//! operation. A key is refiled at most eight times (once per level) over
+//! its life, and in a simulation's queue typically once or twice.
+//!
+//! Eight-bit digits rather than the classic one-bit radix heap trade 2048
+//! buckets (an occupancy word each 64) for at most 8 refiles instead of 64.
 
 use super::heap::QuadHeap;
 
@@ -435,7 +445,7 @@ mod tests {
             h.pop();
             reference.remove(&k);
         }
-        h.push(key(0, 1000), 1000); // below base: early
+        h.push(key(0, 1000), 1000); // below base: into `low`
         reference.insert(key(0, 1000), 1000);
         h.retain(|_, v| v % 3 != 0);
         reference.retain(|_, v| *v % 3 != 0);

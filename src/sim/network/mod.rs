@@ -314,7 +314,7 @@ impl Network {
                 Arrivals::Saturated => setup.traffic_start,
                 Arrivals::Replay { rows, .. } => rows[0].0,
             };
-            net.queue.schedule_sparse(first, Event::Traffic { source: i as u32 });
+            net.queue.schedule(first, Event::Traffic { source: i as u32 });
         }
         net
     }

@@ -16,7 +16,7 @@ impl Network {
             let following = rows.get(*next).map(|r| r.0);
             let node = self.sources[source as usize].node;
             if let Some(t) = following.filter(|&t| t <= self.end) {
-                self.queue.schedule_sparse(t, Event::Traffic { source });
+                self.queue.schedule(t, Event::Traffic { source });
             }
             self.generate_packet(now, node, dst, bits, None);
             return;
@@ -54,7 +54,7 @@ impl Network {
         };
         if let Some(t) = next {
             if t <= self.end {
-                self.queue.schedule_sparse(t, Event::Traffic { source });
+                self.queue.schedule(t, Event::Traffic { source });
             }
         }
         self.in_range = in_range;
@@ -166,7 +166,7 @@ impl Network {
         }
         if let Some(src) = self.saturated_of_node[n as usize] {
             if now < self.end {
-                self.queue.schedule_sparse(now, Event::Traffic { source: src });
+                self.queue.schedule(now, Event::Traffic { source: src });
             }
         }
     }
