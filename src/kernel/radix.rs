@@ -77,10 +77,31 @@ fn bucket_of(t: u64, base: u64) -> usize {
     (level as usize * WIDTH + ((t >> (level * DIGIT)) as usize & (WIDTH - 1))) & (BUCKETS - 1)
 }
 
+/// A bucketed entry: the key as two words, so that an entry is aligned
+/// to 8 bytes, not 16 (24 bytes instead of 32 for a 4- or 8-byte value).
+#[derive(Clone, Copy, Debug)]
+struct Entry<E> {
+    time: u64,
+    seq: u64,
+    val: E,
+}
+
+impl<E> Entry<E> {
+    #[inline(always)]
+    fn new(key: u128, val: E) -> Self {
+        Entry { time: time_of(key), seq: key as u64, val }
+    }
+
+    #[inline(always)]
+    fn key(&self) -> u128 {
+        ((self.time as u128) << 64) | self.seq as u128
+    }
+}
+
 /// Radix min-heap on unique `u128` keys whose high half is a time.
 #[derive(Debug)]
 pub(crate) struct RadixHeap<E> {
-    buckets: Box<[Vec<(u128, E)>; BUCKETS]>,
+    buckets: Box<[Vec<Entry<E>>; BUCKETS]>,
     /// Per bucket, its smallest key ([`NONE`] when empty) and where it is.
     min: Box<[(u128, u32); BUCKETS]>,
     /// Bit `b % 64` of word `b / 64` set when bucket `b` is non-empty.
@@ -98,13 +119,13 @@ pub(crate) struct RadixHeap<E> {
     /// The lowest non-empty bucket, when `head` is bucketed.
     head_bucket: usize,
     /// Allocations of drained large buckets (see [`KEEP`]).
-    spare: Vec<Vec<(u128, E)>>,
+    spare: Vec<Vec<Entry<E>>>,
 }
 
 impl<E: Copy> RadixHeap<E> {
     /// An empty heap at time 0.
     pub(crate) fn new() -> Self {
-        let buckets: Box<[Vec<(u128, E)>]> = (0..BUCKETS).map(|_| Vec::new()).collect();
+        let buckets: Box<[Vec<Entry<E>>]> = (0..BUCKETS).map(|_| Vec::new()).collect();
         RadixHeap {
             buckets: buckets.try_into().unwrap_or_else(|_| unreachable!("BUCKETS buckets")),
             min: Box::new([(NONE, 0); BUCKETS]),
@@ -173,7 +194,8 @@ impl<E: Copy> RadixHeap<E> {
             Some(e)
         } else if self.bucketed > 0 {
             let b = self.lowest();
-            Some(self.buckets[b][self.min[b].1 as usize])
+            let e = self.buckets[b][self.min[b].1 as usize];
+            Some((e.key(), e.val))
         } else {
             None
         }
@@ -189,7 +211,7 @@ impl<E: Copy> RadixHeap<E> {
         }
         let bucket = &mut self.buckets[b];
         let i = bucket.len() as u32;
-        bucket.push((key, val));
+        bucket.push(Entry::new(key, val));
         let m = &mut self.min[b];
         if i == 0 {
             *m = (key, 0);
@@ -242,16 +264,16 @@ impl<E: Copy> RadixHeap<E> {
         self.base = base;
         let mut from = std::mem::take(&mut self.buckets[b]);
         let top = from.swap_remove(i as usize);
+        let top = (top.key(), top.val);
         self.bucketed -= 1 + from.len();
         // Refile the rest relative to the new base: the same time goes to
         // `low`, a later one shares one more digit with the base and lands
         // on a lower level.
-        for &(k, v) in &from {
-            let t = time_of(k);
-            if t == base {
-                self.low.push(k, v);
+        for e in &from {
+            if e.time == base {
+                self.low.push(e.key(), e.val);
             } else {
-                self.file(bucket_of(t, base), k, v);
+                self.file(bucket_of(e.time, base), e.key(), e.val);
                 self.bucketed += 1;
             }
         }
@@ -296,11 +318,11 @@ impl<E: Copy> RadixHeap<E> {
             if bucket.is_empty() {
                 continue;
             }
-            bucket.retain(|e| keep(e.0, &e.1));
+            bucket.retain(|e| keep(e.key(), &e.val));
             let mut m = (NONE, 0);
             for (i, e) in bucket.iter().enumerate() {
-                if e.0 < m.0 {
-                    m = (e.0, i as u32);
+                if e.key() < m.0 {
+                    m = (e.key(), i as u32);
                 }
             }
             self.min[b] = m;
