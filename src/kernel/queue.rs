@@ -22,21 +22,30 @@
 //!
 //! # Why not a binary heap and the `priority-queue` crate
 //!
-//! Measured with `cargo bench --bench kernel` (10⁶ operations at 10⁴
-//! pending, 2-core shared VM; ranges over alternating runs of old and new
-//! binaries, see README "Performance"):
+//! Measured with `cargo bench --bench kernel -- --measurement-time 3`
+//! (10⁶ operations at 10⁴ pending, 2-core VM shared with other builds;
+//! each column is one run, so ratios within a column hold, absolute
+//! figures scale with the load; the load-2 run predates the 24-byte
+//! entries of `super::radix`):
 //!
-//! | store | schedule+pop | timers re-armed as they fire | 10 % cancelled |
+//! | store | quiet | load 2 | load 9 |
 //! | --- | --- | --- | --- |
-//! | 4-ary heap / `priority-queue` (SipHash) | 10.4–11.5 M/s | 3.0–4.5 M/s | 2.7–4.1 M/s |
-//! | radix heap / radix heap with stale armings | see README | see README | see README |
+//! | 4-ary heap, schedule+pop | 10.4–11.5 M/s | | |
+//! | radix heap, schedule+pop | | 15.1 M/s | 9.4 M/s |
+//! | `priority-queue` (SipHash), timers re-armed as they fire | 3.0–4.5 M/s | 2.5 M/s | 1.8 M/s |
+//! | same, fixed hasher, `change_priority` | | 2.8 M/s | 2.3 M/s |
+//! | radix heap with stale armings, same | | 10.7 M/s | 7.6 M/s |
+//! | `priority-queue`, best variant, 10 % cancelled | | 3.6 M/s | 2.5 M/s |
+//! | radix heap with stale armings, same | | 8.0 M/s | 5.9 M/s |
 //!
 //! The `priority-queue` crate was measured with a fast fixed hasher and
-//! with `change_priority` in place of remove + push; neither comes near
-//! 10 M/s (the numbers are in the README), because every sift step
+//! with `change_priority` in place of remove + push; the best of them is
+//! 11–27 % above SipHash pop + push in the same run, where 10 M/s would
+//! take 2.6× the crate's quiet 3.9 M/s, because every sift step
 //! reaches the priority through two indirections (heap slot → map index →
 //! entry) and every pop also repairs the hash map. Timers need only what
-//! a dense slot index gives ([`TimerKey`]), so the crate is no longer used.
+//! a dense slot index gives ([`TimerKey`]), so the crate is used only by
+//! the bench that compares it.
 
 use super::radix::RadixHeap;
 use super::SimTime;
