@@ -637,7 +637,6 @@ impl Handshake {
             TimerKind::SendAt => self.core.on_send_timer(ctx, out),
             TimerKind::Backoff => self.core.on_backoff_timer(),
             TimerKind::DeferEnd => self.core.on_defer_timer(),
-            TimerKind::SendAt2 => {}
             TimerKind::CtsTimeout | TimerKind::AckTimeout | TimerKind::DataTimeout | TimerKind::RelayTimeout => {
                 if let Some(Part { phase: Phase::Wait { step, timer }, .. }) = self.part {
                     if timer == kind {

@@ -60,29 +60,23 @@ pub enum TimerKind {
     DeferEnd = 5,
     /// A relay waiting for the downstream CTS or ACK.
     RelayTimeout = 6,
-    /// A second scheduled send (e.g. BTS right after CTS).
-    SendAt2 = 7,
 }
 
 impl TimerKind {
-    /// The kind with discriminant `k` (timer keys carry it); unknown
-    /// values map to the last kind.
-    pub fn from_index(k: u8) -> TimerKind {
-        match k {
-            0 => TimerKind::Backoff,
-            1 => TimerKind::CtsTimeout,
-            2 => TimerKind::AckTimeout,
-            3 => TimerKind::DataTimeout,
-            4 => TimerKind::SendAt,
-            5 => TimerKind::DeferEnd,
-            6 => TimerKind::RelayTimeout,
-            _ => TimerKind::SendAt2,
-        }
-    }
-}
+    /// Every kind, in discriminant order: `ALL[k as usize] == k`.
+    pub const ALL: [TimerKind; 7] = [
+        TimerKind::Backoff,
+        TimerKind::CtsTimeout,
+        TimerKind::AckTimeout,
+        TimerKind::DataTimeout,
+        TimerKind::SendAt,
+        TimerKind::DeferEnd,
+        TimerKind::RelayTimeout,
+    ];
 
-/// Number of timer kinds (timer keys are `node * TIMER_KINDS + kind`).
-pub const TIMER_KINDS: u64 = 8;
+    /// Number of kinds.
+    pub const COUNT: usize = TimerKind::ALL.len();
+}
 
 /// Why a packet was given up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -370,9 +364,9 @@ mod timer_tests {
     use super::*;
 
     #[test]
-    fn timer_kinds_round_trip_through_their_index() {
-        for k in 0..TIMER_KINDS as u8 {
-            assert_eq!(TimerKind::from_index(k) as u8, k);
+    fn every_kind_is_listed_at_its_discriminant() {
+        for (k, kind) in TimerKind::ALL.iter().enumerate() {
+            assert_eq!(*kind as usize, k);
         }
     }
 }

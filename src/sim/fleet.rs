@@ -25,8 +25,9 @@
 
 use nalgebra::Vector3;
 
-use super::network::{Event, Kinematics, Network, OBSERVATION_CODE};
-use super::team::{Team, REPORT_DUE_CODE};
+use super::event::Event;
+use super::network::{Kinematics, Network};
+use super::team::Team;
 use rand::RngExt;
 
 use crate::kernel::{stream_rng, NodeId, Purpose, SimDuration, SimTime, StreamRng};
@@ -42,9 +43,9 @@ fn normal(rng: &mut StreamRng) -> f64 {
     libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2)
 }
 
-/// External event code of vehicle `v`'s tick.
-pub fn tick_code(v: usize) -> u32 {
-    v as u32
+/// The event of vehicle `v`'s tick.
+fn tick_event(v: usize) -> Event {
+    Event::Tick { vehicle: v as u32 }
 }
 
 enum Control {
@@ -145,7 +146,7 @@ impl Fleet {
         let dt = SimDuration::from_secs_f64(scn.physics.dt_s);
         let sample_every = (libm::round(scn.physics.sample_s / scn.physics.dt_s) as u64).max(1);
         for v in 0..vehicles.len() {
-            net.queue.schedule(SimTime::ZERO, Event::External(tick_code(v)));
+            net.queue.schedule(SimTime::ZERO, tick_event(v));
         }
         Ok(Fleet {
             vehicles,
@@ -196,6 +197,11 @@ impl Fleet {
         self.team.as_ref()
     }
 
+    /// The team, if the scenario has one.
+    pub fn team_mut(&mut self) -> Option<&mut Team> {
+        self.team.as_mut()
+    }
+
     /// Take the team out at the end of the run.
     pub fn take_team(&mut self) -> Option<Team> {
         self.team.take()
@@ -208,22 +214,14 @@ impl Fleet {
         }
     }
 
-    /// An `Event::External` of code `code` at `now`: a vehicle's tick, an
-    /// observation of the network, or a report deadline of the team.
-    pub fn external(&mut self, net: &mut Network, now: SimTime, code: u32) {
-        if code == OBSERVATION_CODE {
-            let Some(o) = net.take_observation() else { return };
-            if let Some(team) = self.team.as_mut() {
-                let states: Vec<Option<(&VehicleState, SimTime)>> =
-                    self.vehicles.iter().map(|v| (!v.gone).then_some((&v.state, v.state_t))).collect();
-                team.observe(o, now, &states);
-            }
-        } else if code >= REPORT_DUE_CODE {
-            if let Some(team) = self.team.as_mut() {
-                team.report_due(net, now, (code - REPORT_DUE_CODE) as usize);
-            }
-        } else {
-            self.tick(net, now, code as usize);
+    /// The network's next observation is due at `now` (`Event::Observation`):
+    /// it goes to the team with the vehicles' last tick states.
+    pub fn observation(&mut self, net: &mut Network, now: SimTime) {
+        let Some(o) = net.take_observation() else { return };
+        if let Some(team) = self.team.as_mut() {
+            let states: Vec<Option<(&VehicleState, SimTime)>> =
+                self.vehicles.iter().map(|v| (!v.gone).then_some((&v.state, v.state_t))).collect();
+            team.observe(o, now, &states);
         }
     }
 
@@ -291,7 +289,7 @@ impl Fleet {
         veh.state = next;
         veh.state_t = t_next;
         if t_next <= self.end {
-            net.queue.schedule(t_next, Event::External(tick_code(v)));
+            net.queue.schedule(t_next, tick_event(v));
         }
     }
 

@@ -2,6 +2,7 @@
 //! event queue (DESIGN.md §1, §2).
 
 pub mod build;
+pub mod event;
 pub mod fleet;
 pub mod maneuver;
 pub mod network;

@@ -8,11 +8,12 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use super::build::{network_setup, node_positions, static_positions};
+use super::event::Event;
 use super::fleet::Fleet;
 use super::network::Network;
 use super::record::Recorder;
 use crate::formation::Obstacle;
-use crate::kernel::SimTime;
+use crate::kernel::{Popped, SimTime};
 use crate::output::dir::{DirKind, OutDir, Reuse};
 use crate::output::formation::{self as team_out, TeamResults};
 use crate::output::netseries::{self, NetBin};
@@ -105,7 +106,7 @@ fn simulate_with(
             p.set_position(t.as_nanos() / 1_000_000);
         }
     };
-    let reached = net.run_until(end, |net, t, code| fleet.external(net, t, code), &mut tick);
+    let reached = run_events(&mut net, &mut fleet, end, &mut tick);
     let fleet_error = fleet.take_error();
     let failed = fleet_error.as_ref().map(|e| e.to_string()).or_else(|| net.error().map(|e| e.to_string()));
     let t_end = if failed.is_some() { reached } else { end };
@@ -152,6 +153,53 @@ fn simulate_with(
         return Err((Error::io("writing trace.tr", e), Box::new(out)));
     }
     Ok(out)
+}
+
+/// How often, in items popped, the run loop reports progress and checks
+/// the run's event limit.
+const CHECK_EVERY_EVENTS: u64 = 4096;
+
+/// Pop every event and timer up to `end` (inclusive), or until the network
+/// stops on an error, and hand each to its part of the world: the
+/// network's own events and its MAC timers to the network, vehicle ticks
+/// and observations to the fleet (which holds the vehicle states an
+/// observation needs), report deadlines to the team. `progress` sees the
+/// clock every [`CHECK_EVERY_EVENTS`] items. Returns the time of the last
+/// item popped.
+fn run_events(net: &mut Network, fleet: &mut Fleet, end: SimTime, progress: &mut dyn FnMut(SimTime)) -> SimTime {
+    let mut now = SimTime::ZERO;
+    let mut next_check = CHECK_EVERY_EVENTS;
+    while let Some(t) = net.queue.peek_time() {
+        if t > end || net.error().is_some() {
+            break;
+        }
+        let (t, item) = net.queue.pop().expect("peeked");
+        now = t;
+        // A train of arrivals can take several items at once off the
+        // queue (`Network::handle_event`): check on crossing a multiple.
+        let popped = net.queue.popped();
+        if popped >= next_check {
+            next_check = (popped / CHECK_EVERY_EVENTS + 1) * CHECK_EVERY_EVENTS;
+            progress(t);
+            if popped >= crate::limits::MAX_RUN_EVENTS {
+                net.stop(format!(
+                    "stopped after {popped} events, the most one run may process (limits::MAX_RUN_EVENTS)"
+                ));
+            }
+        }
+        match item {
+            Popped::Event(Event::Net(e)) => net.handle_event(t, e, end),
+            Popped::Timer(key) => net.handle_timer(t, key),
+            Popped::Event(Event::Tick { vehicle }) => fleet.tick(net, t, vehicle as usize),
+            Popped::Event(Event::Observation) => fleet.observation(net, t),
+            Popped::Event(Event::ReportDue { expectation }) => {
+                if let Some(team) = fleet.team_mut() {
+                    team.report_due(net, t, expectation as usize);
+                }
+            }
+        }
+    }
+    now
 }
 
 /// Options of `mauv run`.

@@ -35,22 +35,19 @@ mod types;
 pub use ledger::{Fate, Ledger, Totals};
 pub use power::PowerCtl;
 pub use stats::template_frame_bits;
-pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, Observation, TrafficSource};
-
-/// The `Event::External` code of an observation: the next one of
-/// [`Network::take_observation`] is due (codes below it are the owner's).
-pub const OBSERVATION_CODE: u32 = u32::MAX;
+pub use types::{Arrivals, DestRule, Heard, Kinematics, NetEvent, NetworkSetup, NodeTimer, Observation, TrafficSource};
 
 use rand::RngExt;
 
 use crate::acoustic::ChannelModel;
-use crate::kernel::{EventQueue, NodeId, Popped, SimDuration, SimTime, StreamRng};
-use crate::mac::{Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacKind, MacTiming, TimerKind, TIMER_KINDS};
+use crate::kernel::{EventQueue, NodeId, SimDuration, SimTime, StreamRng};
+use crate::mac::{Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacKind, MacTiming};
 use crate::net::grid::SpatialGrid;
 use crate::net::topology::TopologyConfig;
 use crate::output::netseries::NetBin as Bin;
 use crate::phy::{CollisionModel, LinkBudget, ModemParams, Ns3Uan, RxState};
 
+use super::event::Event;
 use super::record::Recorder;
 use stats::Stats;
 
@@ -155,8 +152,9 @@ struct TxSlot {
 
 /// The network and its event queue.
 pub struct Network {
-    /// The queue (shared with the owner for external events).
-    pub queue: EventQueue<Event, u64>,
+    /// The queue of the whole run: the network's events and timers, and
+    /// the world's events (see `sim::event`).
+    pub queue: EventQueue<Event, NodeTimer>,
     nodes: Vec<NetNode>,
     /// Per node: position and modem state (see [`Placement`]).
     place: Vec<Placement>,
@@ -317,7 +315,7 @@ impl Network {
                 Arrivals::Saturated => setup.traffic_start,
                 Arrivals::Replay { rows, .. } => rows[0].0,
             };
-            net.queue.schedule_sparse(first, Event::Traffic { source: i as u32 });
+            net.queue.schedule_sparse(first, NetEvent::Traffic { source: i as u32 }.into());
         }
         net
     }
@@ -354,7 +352,7 @@ impl Network {
     /// Observe `nodes` from now on: every frame each decodes, every frame
     /// it detects and loses, and the end of each of its own unicast
     /// packets become [`Observation`]s, each announced by an
-    /// `Event::External(OBSERVATION_CODE)` scheduled at its instant; the
+    /// `Event::Observation` scheduled at its instant; the
     /// owner takes it with [`Network::take_observation`] when the event
     /// pops.
     pub fn observe_nodes(&mut self, nodes: &[NodeId]) {
@@ -377,7 +375,7 @@ impl Network {
     /// Queue an observation at `now` (see [`Network::observe_nodes`]).
     fn push_observation(&mut self, now: SimTime, o: Observation) {
         self.observations.push_back(o);
-        self.queue.schedule(now, Event::External(OBSERVATION_CODE));
+        self.queue.schedule(now, Event::Observation);
     }
 
     /// The observation whose event has just popped.
@@ -412,6 +410,13 @@ impl Network {
         self.error.as_deref()
     }
 
+    /// Stop the run for `why` (a limit of the run loop): the first reason
+    /// given, this or an internal one, is [`Network::error`], and no
+    /// further arrival of a train runs.
+    pub fn stop(&mut self, why: String) {
+        self.fail(why);
+    }
+
     fn fail(&mut self, msg: String) {
         if self.error.is_none() {
             self.error = Some(msg);
@@ -439,24 +444,23 @@ impl Network {
         &self.bins
     }
 
-    /// Handle one network event at `now`.
-    pub fn handle_event(&mut self, now: SimTime, ev: Event) {
+    /// Handle network event `ev`, popped at `now`. An arrival end runs
+    /// its train's next ones too, while each is the earliest item on the
+    /// queue and not later than `end` (see `Network::run_train`).
+    pub fn handle_event(&mut self, now: SimTime, ev: NetEvent, end: SimTime) {
         match ev {
-            Event::ArrivalEnd { rx, tx } => self.run_train(now, rx, tx, now, &mut |_| {}),
-            Event::TxEnd { node, tx } => {
+            NetEvent::ArrivalEnd { rx, tx } => self.run_train(now, rx, tx, end),
+            NetEvent::TxEnd { node, tx } => {
                 self.release(tx);
                 self.mac_input(now, node, MacInput::TxDone);
             }
-            Event::Traffic { source } => self.traffic(now, source),
-            Event::External(_) => {}
+            NetEvent::Traffic { source } => self.traffic(now, source),
         }
     }
 
-    /// Handle a fired timer key.
-    pub fn handle_timer(&mut self, now: SimTime, key: u64) {
-        let node = (key / TIMER_KINDS) as NodeId;
-        let kind = TimerKind::from_index((key % TIMER_KINDS) as u8);
-        self.mac_input(now, node, MacInput::Timer(kind));
+    /// Handle a fired timer.
+    pub fn handle_timer(&mut self, now: SimTime, key: NodeTimer) {
+        self.mac_input(now, key.node, MacInput::Timer(key.kind));
     }
 
     /// Feed `input` to node `n`'s MAC and carry out its actions.
@@ -483,10 +487,10 @@ impl Network {
                     self.fail(format!("node {n} set timer {kind:?} in the past at t = {now} s"));
                     return;
                 }
-                self.queue.set_timer(n as u64 * TIMER_KINDS + kind as u64, at);
+                self.queue.set_timer(NodeTimer { node: n, kind }, at);
             }
             MacAction::CancelTimer(kind) => {
-                self.queue.cancel_timer(&(n as u64 * TIMER_KINDS + kind as u64));
+                self.queue.cancel_timer(&NodeTimer { node: n, kind });
             }
             MacAction::Deliver { uid, origin, seq, created, payload_bits } => {
                 let lat = now.saturating_since(created);
@@ -546,40 +550,6 @@ impl Network {
             self.free.push(tx);
         }
     }
-
-    /// Run the queue until `end` (inclusive) or an error; external events
-    /// go to `external`, and `progress` sees the clock every 4096 events.
-    pub fn run_until(
-        &mut self,
-        end: SimTime,
-        mut external: impl FnMut(&mut Network, SimTime, u32),
-        progress: &mut dyn FnMut(SimTime),
-    ) -> SimTime {
-        let mut now = SimTime::ZERO;
-        while let Some(t) = self.queue.peek_time() {
-            if t > end || self.error.is_some() {
-                break;
-            }
-            let (t, item) = self.queue.pop().expect("peeked");
-            now = t;
-            if self.queue.popped() % 4096 == 0 {
-                progress(t);
-                if self.queue.popped() >= crate::limits::MAX_RUN_EVENTS {
-                    self.fail(format!(
-                        "stopped after {} events, the most one run may process (limits::MAX_RUN_EVENTS)",
-                        self.queue.popped()
-                    ));
-                }
-            }
-            match item {
-                Popped::Event(Event::ArrivalEnd { rx, tx }) => self.run_train(t, rx, tx, end, progress),
-                Popped::Event(Event::External(k)) => external(self, t, k),
-                Popped::Event(e) => self.handle_event(t, e),
-                Popped::Timer(key) => self.handle_timer(t, key),
-            }
-        }
-        now
-    }
 }
 
 impl Network {
@@ -587,7 +557,7 @@ impl Network {
     /// next ones for as long as each is the earliest item (and within
     /// `end`): the same order as popping each from the queue, without the
     /// push and pop. The first one that is not earliest goes on the queue.
-    fn run_train(&mut self, t: SimTime, rx: NodeId, tx: u32, end: SimTime, progress: &mut dyn FnMut(SimTime)) {
+    fn run_train(&mut self, t: SimTime, rx: NodeId, tx: u32, end: SimTime) {
         let (mut t, mut rx) = (t, rx);
         loop {
             // The slot stays live until its last arrival has been decided.
@@ -595,12 +565,9 @@ impl Network {
             self.arrival_end(t, rx, tx, k);
             let Some((t_next, seq, r)) = next else { return };
             if t_next <= end && self.error.is_none() && self.queue.advance_if_earliest(t_next, seq) {
-                if self.queue.popped() % 4096 == 0 {
-                    progress(t_next);
-                }
                 (t, rx) = (t_next, r);
             } else {
-                self.queue.schedule_reserved(t_next, seq, Event::ArrivalEnd { rx: r, tx });
+                self.queue.schedule_reserved(t_next, seq, NetEvent::ArrivalEnd { rx: r, tx }.into());
                 return;
             }
         }

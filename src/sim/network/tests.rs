@@ -1,7 +1,7 @@
 //! Unit tests of the network core.
 
 use super::*;
-use crate::kernel::{stream_rng, Purpose};
+use crate::kernel::{stream_rng, Popped, Purpose};
 use crate::mac::{MacConfig, MacKind, Packet};
 use std::sync::{Arc, Mutex};
 
@@ -13,6 +13,20 @@ impl std::io::Write for Shared {
     }
     fn flush(&mut self) -> std::io::Result<()> {
         Ok(())
+    }
+}
+
+/// Run the network alone to `end` (inclusive): its events and timers as
+/// `sim::run` dispatches them; `observed` sees each observation with the
+/// time its event popped.
+fn run_alone(net: &mut Network, end: SimTime, mut observed: impl FnMut(SimTime, Observation)) {
+    while net.queue.peek_time().is_some_and(|t| t <= end) && net.error().is_none() {
+        match net.queue.pop().expect("peeked") {
+            (t, Popped::Event(Event::Net(e))) => net.handle_event(t, e, end),
+            (t, Popped::Timer(key)) => net.handle_timer(t, key),
+            (t, Popped::Event(Event::Observation)) => observed(t, net.take_observation().expect("one per event")),
+            (_, Popped::Event(e)) => panic!("{e:?} without a world to take it"),
+        }
     }
 }
 
@@ -79,7 +93,7 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
     let mut net = Network::new(setup, Recorder::new(Some(Box::new(Shared(buf.clone())))));
     let p = Packet { uid: 0, origin: 0, dst: 1, created: SimTime::ZERO, payload_bits: 1000, relays: vec![] };
     net.mac_input(SimTime::ZERO, 0, MacInput::Packet(p));
-    net.run_until(SimTime::from_secs_f64(10.0), |_, _, _| {}, &mut |_| {});
+    run_alone(&mut net, SimTime::from_secs_f64(10.0), |_, _| {});
     net.rec.finish().unwrap();
     let text = String::from_utf8(buf.lock().unwrap().clone()).unwrap();
     let rx = text.lines().find(|l| l.starts_with("r ") && l.contains(" MAC ")).expect("received");
@@ -146,7 +160,7 @@ fn a_silenced_relay_makes_the_source_go_direct() {
     net.silence(1, SimTime::ZERO);
     let uid = net.generate_packet(SimTime::ZERO, 0, 2, 1000, Some(vec![1]));
     assert_eq!(net.fate(uid, 2), Some(Fate::InFlight));
-    net.run_until(SimTime::from_secs_f64(500.0), |_, _, _| {}, &mut |_| {});
+    run_alone(&mut net, SimTime::from_secs_f64(500.0), |_, _| {});
     net.rec.finish().unwrap();
     let text = String::from_utf8(buf.lock().unwrap().clone()).unwrap();
     let rts: Vec<&str> = text
@@ -210,15 +224,7 @@ fn aloha(ack: bool) -> MacConfig {
 /// popped.
 fn observations(net: &mut Network, end: f64) -> Vec<(SimTime, Observation)> {
     let mut seen = Vec::new();
-    net.run_until(
-        SimTime::from_secs_f64(end),
-        |net, t, code| {
-            if code == OBSERVATION_CODE {
-                seen.push((t, net.take_observation().expect("an observation per event")));
-            }
-        },
-        &mut |_| {},
-    );
+    run_alone(net, SimTime::from_secs_f64(end), |t, o| seen.push((t, o)));
     seen
 }
 

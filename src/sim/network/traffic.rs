@@ -3,7 +3,7 @@
 
 use rand::RngExt;
 
-use super::{distance, exp_interval, Arrivals, DestRule, Event, Network};
+use super::{distance, exp_interval, Arrivals, DestRule, NetEvent, Network};
 use crate::kernel::{NodeId, SimTime};
 use crate::mac::{MacInput, MacKind, Packet, PacketFate, BROADCAST};
 use crate::net::topology::rank_relays;
@@ -16,7 +16,7 @@ impl Network {
             let following = rows.get(*next).map(|r| r.0);
             let node = self.sources[source as usize].node;
             if let Some(t) = following.filter(|&t| t <= self.end) {
-                self.queue.schedule_sparse(t, Event::Traffic { source });
+                self.queue.schedule_sparse(t, NetEvent::Traffic { source }.into());
             }
             self.generate_packet(now, node, dst, bits, None);
             return;
@@ -54,7 +54,7 @@ impl Network {
         };
         if let Some(t) = next {
             if t <= self.end {
-                self.queue.schedule_sparse(t, Event::Traffic { source });
+                self.queue.schedule_sparse(t, NetEvent::Traffic { source }.into());
             }
         }
         self.in_range = in_range;
@@ -154,7 +154,7 @@ impl Network {
     pub(super) fn packet_done(&mut self, now: SimTime, n: NodeId, _uid: u64, _fate: PacketFate) {
         if let Some(src) = self.saturated_of_node[n as usize] {
             if now < self.end {
-                self.queue.schedule_sparse(now, Event::Traffic { source: src });
+                self.queue.schedule_sparse(now, NetEvent::Traffic { source: src }.into());
             }
         }
     }

@@ -4,7 +4,7 @@
 
 use rand::RngExt;
 
-use super::{call_mac, distance, Event, Heard, LinkMemo, Network, Observation, TxSlot};
+use super::{call_mac, distance, Heard, LinkMemo, NetEvent, Network, Observation, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
@@ -48,7 +48,7 @@ impl Network {
             let train = Vec::new();
             self.txs[slot_id as usize] =
                 Some(TxSlot { frame: f, uid: u64::MAX, bits, pending: 1, train, next: 0, seq_base: 0 });
-            self.queue.schedule(now + airtime, Event::TxEnd { node: n, tx: slot_id });
+            self.queue.schedule(now + airtime, NetEvent::TxEnd { node: n, tx: slot_id }.into());
             return;
         }
         let fl = self.level_of(now, n, &f);
@@ -156,10 +156,10 @@ impl Network {
         let seq_base = self.queue.reserve_seqs(train.len() as u64);
         sort_train(&mut self.nodes[n as usize].train_order, &mut train, &mut self.train_scratch);
         if let Some(&(end, k, r)) = train.first() {
-            self.queue.schedule_reserved(end, seq_base + k, Event::ArrivalEnd { rx: r, tx: slot_id });
+            self.queue.schedule_reserved(end, seq_base + k, NetEvent::ArrivalEnd { rx: r, tx: slot_id }.into());
         }
         self.txs[slot_id as usize] = Some(TxSlot { frame: f, uid, bits, pending, train, next: 0, seq_base });
-        self.queue.schedule(now + airtime, Event::TxEnd { node: n, tx: slot_id });
+        self.queue.schedule(now + airtime, NetEvent::TxEnd { node: n, tx: slot_id }.into());
     }
 
     /// The arrival end of `tx` at the head of its train has been popped:

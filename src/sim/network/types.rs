@@ -4,13 +4,13 @@
 use crate::acoustic::ChannelModel;
 use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
 use crate::learning::qlearn::PowerPolicy;
-use crate::mac::{FrameKind, HopInfo, Mac, MacKind};
+use crate::mac::{FrameKind, HopInfo, Mac, MacKind, TimerKind};
 use crate::net::topology::TopologyConfig;
 use crate::phy::{CollisionModel, LossReason, ModemParams, Ns3Uan};
 
-/// One-shot events of the network.
-#[derive(Debug, Clone, Copy)]
-pub enum Event {
+/// One-shot events of the network (on the queue as `sim::Event::Net`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NetEvent {
     /// A frame's arrival at `rx` ends: decide it.
     ArrivalEnd {
         /// Receiver.
@@ -30,9 +30,43 @@ pub enum Event {
         /// Index into the sources.
         source: u32,
     },
-    /// Something outside the network (vehicle tick, sampling): the owner
-    /// of the queue handles it.
-    External(u32),
+}
+
+/// A keyed timer of the queue: MAC timer `kind` of node `node` (a node
+/// has at most one armed timer of each kind).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NodeTimer {
+    /// The node.
+    pub node: NodeId,
+    /// Which of its timers.
+    pub kind: TimerKind,
+}
+
+impl NodeTimer {
+    /// The dense index `node · TimerKind::COUNT + kind`: one per
+    /// (node, kind), and every index is some key's (see
+    /// [`NodeTimer::from_slot`]).
+    #[inline]
+    pub fn slot(self) -> usize {
+        self.node as usize * TimerKind::COUNT + self.kind as usize
+    }
+
+    /// The key of index `slot`, the inverse of [`NodeTimer::slot`]; total
+    /// (panics only for a node beyond `NodeId`, an index no key has).
+    #[inline]
+    pub fn from_slot(slot: usize) -> NodeTimer {
+        let node = NodeId::try_from(slot / TimerKind::COUNT).expect("timer slot of a node id");
+        NodeTimer { node, kind: TimerKind::ALL[slot % TimerKind::COUNT] }
+    }
+}
+
+impl std::hash::Hash for NodeTimer {
+    /// Hashes the slot: one word, consistent with `Eq` (the slot is one
+    /// to one).
+    #[inline]
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.slot().hash(h)
+    }
 }
 
 /// How a traffic source draws its packets.

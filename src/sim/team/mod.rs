@@ -132,7 +132,8 @@ pub use crate::output::formation::{LocRow, TeamResults};
 
 use nalgebra::Vector3;
 
-use super::network::{Event, Heard, Network, Observation};
+use super::event::Event;
+use super::network::{Heard, Network, Observation};
 use crate::error::FieldError;
 use crate::formation::collision::{obstacle_repulsion, vehicle_repulsion};
 use crate::formation::controller::{AttitudeInputs, ControllerInputs, SurgeInputs};
@@ -160,11 +161,6 @@ use metrics::Metrics;
 /// vehicle index below it, so they never coincide with a network traffic
 /// source's stream (entity = node id < 2¹⁶).
 const REPORT_STREAM_ENTITY: u64 = 1 << 40;
-
-/// `Event::External` codes from this one up (below the network's
-/// observation code) are report deadlines: the code minus this is the
-/// index of the expectation.
-pub const REPORT_DUE_CODE: u32 = 1 << 30;
 
 /// A member's expectation of one neighbour's reports (module docs).
 struct Expectation {
@@ -474,7 +470,7 @@ impl Team {
         for (i, e) in expectations.iter().enumerate() {
             let due = SimTime::ZERO + phases[e.from] + due_after;
             if due <= end {
-                net.queue.schedule(due, Event::External(REPORT_DUE_CODE + i as u32));
+                net.queue.schedule(due, Event::ReportDue { expectation: i as u32 });
             }
         }
         let metrics = Metrics::new(
@@ -651,7 +647,7 @@ impl Team {
         self.agents[owner].table.link_event(node, now, !arrived);
         let due = SimTime::ZERO + self.phases[from] + self.report_period * next + self.due_after;
         if due <= self.end {
-            net.queue.schedule(due, Event::External(REPORT_DUE_CODE + e as u32));
+            net.queue.schedule(due, Event::ReportDue { expectation: e as u32 });
         }
     }
 
