@@ -232,7 +232,7 @@ impl Fleet {
         }
         if self.vehicles[v].lost_at.is_some_and(|t| now >= t) {
             self.vehicles[v].gone = true;
-            net.rec.digest_mut().record(12, now).u32(v as u32);
+            net.rec.vehicle_lost(now, v as u32);
             return;
         }
         let k = now.as_nanos() / self.dt.as_nanos();
@@ -252,17 +252,7 @@ impl Fleet {
             (veh.node, pos, [vel.x, vel.y, vel.z])
         };
         net.set_kinematics(node, Kinematics { pos, vel, t_ref: now });
-        {
-            let veh = &self.vehicles[v];
-            let d = net.rec.digest_mut();
-            d.record(10, now).u32(v as u32);
-            for i in 0..6 {
-                d.f64(veh.state.eta[i]);
-            }
-            for i in 0..6 {
-                d.f64(veh.state.nu[i]);
-            }
-        }
+        net.rec.vehicle_state(now, v as u32, &self.vehicles[v].state);
         if self.snapshot_k != Some(k) {
             self.snapshot_k = Some(k);
             self.snapshot(net, now, k);

@@ -20,9 +20,37 @@
 
 use std::io::Write;
 
+use crate::formation::ShapeKind;
 use crate::kernel::{NodeId, SimDuration, SimTime, TraceDigest};
 use crate::mac::{DropReason, Frame, PacketFate, BROADCAST};
 use crate::phy::RxOutcome;
+use crate::vehicle::VehicleState;
+
+/// The type tag that starts each digest record. The numbers are part of
+/// every golden digest: never renumber, only append. Only the
+/// [`Recorder`] writes them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+enum Tag {
+    /// A frame leaves its sender ([`Recorder::tx`]).
+    Tx = 1,
+    /// A reception ends ([`Recorder::rx`]).
+    Rx = 2,
+    /// A packet is handed to its origin's MAC ([`Recorder::generate`]).
+    Generate = 3,
+    /// A packet reaches a final receiver ([`Recorder::deliver`]).
+    Deliver = 4,
+    /// A packet's life at its origin ends ([`Recorder::done`]).
+    Done = 5,
+    /// A vehicle's state at its tick ([`Recorder::vehicle_state`]).
+    VehicleState = 10,
+    /// The team switches shape ([`Recorder::shape_switch`]).
+    ShapeSwitch = 11,
+    /// A vehicle leaves the water ([`Recorder::vehicle_lost`]).
+    VehicleLost = 12,
+    /// What a power learner learns from ([`Recorder::hop_outcome`]).
+    HopOutcome = 13,
+}
 
 /// Digest and optional text trace.
 pub struct Recorder {
@@ -51,9 +79,9 @@ impl Recorder {
         &self.digest
     }
 
-    /// Mutable access for records outside the network (vehicle states).
-    pub fn digest_mut(&mut self) -> &mut TraceDigest {
-        &mut self.digest
+    /// Start a record of type `tag` at `now`.
+    fn record(&mut self, tag: Tag, now: SimTime) -> &mut TraceDigest {
+        self.digest.record(tag as u8, now)
     }
 
     fn emit(&mut self) {
@@ -75,7 +103,7 @@ impl Recorder {
 
     /// A frame leaves `node`.
     pub fn tx(&mut self, now: SimTime, node: NodeId, uid: u64, f: &Frame, bits: u32, level: usize) {
-        self.digest.record(1, now).u32(node).u64(uid).u8(f.kind as u8).u32(bits).u32(f.dst).u32(level as u32);
+        self.record(Tag::Tx, now).u32(node).u64(uid).u8(f.kind as u8).u32(bits).u32(f.dst).u32(level as u32);
         self.digest.u16(f.seq).f32(f.pos[0]).f32(f.pos[1]).f32(f.pos[2]);
         if self.trace.is_some() {
             use std::fmt::Write as _;
@@ -106,7 +134,7 @@ impl Recorder {
         b[..2].copy_from_slice(&(node as u16).to_le_bytes());
         b[2..6].copy_from_slice(&(uid as u32).to_le_bytes());
         b[6] = code;
-        self.digest.record_bytes(2, now, &b);
+        self.digest.record_bytes(Tag::Rx as u8, now, &b);
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();
@@ -127,7 +155,7 @@ impl Recorder {
 
     /// A packet is handed to the MAC of `node`.
     pub fn generate(&mut self, now: SimTime, node: NodeId, puid: u64, dst: NodeId, bits: u32) {
-        self.digest.record(3, now).u32(node).u64(puid).u32(dst).u32(bits);
+        self.record(Tag::Generate, now).u32(node).u64(puid).u32(dst).u32(bits);
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();
@@ -148,7 +176,7 @@ impl Recorder {
         bits: u32,
         latency: SimDuration,
     ) {
-        self.digest.record(4, now).u32(node).u32(origin).u32(seq as u32).u64(latency.as_nanos());
+        self.record(Tag::Deliver, now).u32(node).u32(origin).u32(seq as u32).u64(latency.as_nanos());
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();
@@ -167,7 +195,7 @@ impl Recorder {
             PacketFate::Dropped(DropReason::QueueFull) => 3,
             PacketFate::Dropped(DropReason::Silenced) => 4,
         };
-        self.digest.record(5, now).u32(node).u64(puid).u8(code);
+        self.record(Tag::Done, now).u32(node).u64(puid).u8(code);
         if let PacketFate::Dropped(r) = fate {
             if self.trace.is_some() {
                 use std::fmt::Write as _;
@@ -183,6 +211,31 @@ impl Recorder {
         }
     }
 
+    /// Vehicle `v`'s state at its tick `now`: pose and body velocities.
+    pub fn vehicle_state(&mut self, now: SimTime, v: u32, state: &VehicleState) {
+        let d = self.record(Tag::VehicleState, now).u32(v);
+        for x in state.eta.iter().chain(state.nu.iter()) {
+            d.f64(*x);
+        }
+    }
+
+    /// Vehicle `v` is lost (a fault) at `now`.
+    pub fn vehicle_lost(&mut self, now: SimTime, v: u32) {
+        self.record(Tag::VehicleLost, now).u32(v);
+    }
+
+    /// The team switches to `shape` at `now`, the channel `width_m` wide
+    /// ahead (the shape by its discriminant).
+    pub fn shape_switch(&mut self, now: SimTime, shape: ShapeKind, width_m: f64) {
+        self.record(Tag::ShapeSwitch, now).u8(shape as u8).f64(width_m);
+    }
+
+    /// `node`'s hop to `peer` ended, acknowledged or not: what its power
+    /// learner learns from.
+    pub fn hop_outcome(&mut self, now: SimTime, node: NodeId, peer: NodeId, acked: bool) {
+        self.record(Tag::HopOutcome, now).u32(node).u32(peer).u8(u8::from(acked));
+    }
+
     /// Flush the trace; report the first write error, if any.
     pub fn finish(&mut self) -> std::io::Result<()> {
         if let Some(e) = self.io_error.take() {
@@ -192,5 +245,48 @@ impl Recorder {
             w.flush()?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The records of the world around the network keep the bytes they
+    /// had when each caller wrote its own tag (the golden digests hold
+    /// them): tag, time, then the fields, little-endian.
+    #[test]
+    fn records_outside_the_network_keep_their_encoding() {
+        let mut state = VehicleState::at_rest_at(nalgebra::Vector3::new(1.0, -2.0, 3.5), 0.25);
+        state.nu[0] = 1.5;
+        let mut rec = Recorder::new(None);
+        rec.vehicle_state(SimTime(7), 2, &state);
+        rec.shape_switch(SimTime(8), ShapeKind::Triangle, 120.0);
+        rec.vehicle_lost(SimTime(9), 3);
+        rec.hop_outcome(SimTime(10), 4, 5, true);
+        let mut want = Vec::new();
+        let head = |w: &mut Vec<u8>, tag: u8, t: u64| {
+            w.push(tag);
+            w.extend_from_slice(&t.to_le_bytes());
+        };
+        head(&mut want, 10, 7);
+        want.extend_from_slice(&2u32.to_le_bytes());
+        for i in 0..6 {
+            want.extend_from_slice(&state.eta[i].to_bits().to_le_bytes());
+        }
+        for i in 0..6 {
+            want.extend_from_slice(&state.nu[i].to_bits().to_le_bytes());
+        }
+        head(&mut want, 11, 8);
+        want.push(1);
+        want.extend_from_slice(&120.0f64.to_bits().to_le_bytes());
+        head(&mut want, 12, 9);
+        want.extend_from_slice(&3u32.to_le_bytes());
+        head(&mut want, 13, 10);
+        want.extend_from_slice(&4u32.to_le_bytes());
+        want.extend_from_slice(&5u32.to_le_bytes());
+        want.push(1);
+        assert_eq!(rec.digest().records(), 4);
+        assert_eq!(rec.digest().hex(), blake3::hash(&want).to_hex().to_string());
     }
 }

@@ -514,7 +514,7 @@ impl Network {
                 let power = &mut self.nodes[n as usize].power;
                 if power.learns() {
                     // What the learner learnt from (fixed levels learn nothing).
-                    self.rec.digest_mut().record(13, now).u32(n).u32(peer).u8(u8::from(acked));
+                    self.rec.hop_outcome(now, n, peer, acked);
                 }
                 power.outcome(peer, acked, now, own, self.modem.max_range_m);
             }

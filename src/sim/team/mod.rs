@@ -612,7 +612,7 @@ impl Team {
             self.shape.since_s = t;
             self.shape.current = next;
             self.shape.switches += 1;
-            net.rec.digest_mut().record(11, now).u8(next as u8).f64(w);
+            net.rec.shape_switch(now, next, w);
         }
     }
 
