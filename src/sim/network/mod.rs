@@ -50,6 +50,7 @@ use crate::phy::{CollisionModel, LinkBudget, ModemParams, Ns3Uan, RxState};
 use super::event::Event;
 use super::record::Recorder;
 use stats::Stats;
+use transmit::TrainEntry;
 
 /// Where a node is and whether its modem works: what every transmission
 /// reads of each candidate receiver, kept apart from the rest of the node
@@ -143,7 +144,7 @@ struct TxSlot {
     /// The arrival ends still to come, sorted by (end, sequence offset):
     /// only the next one is on the queue, so the heap holds one entry per
     /// frame in flight instead of one per receiver.
-    train: Vec<(SimTime, u64, NodeId)>,
+    train: Vec<TrainEntry>,
     /// Index of the arrival end on the queue.
     next: u32,
     /// First of the sequence numbers reserved for the train.
@@ -201,9 +202,9 @@ pub struct Network {
     /// Emptied action buffers, reused by the MAC calls.
     action_pool: Vec<Vec<MacAction>>,
     /// Emptied arrival trains, reused by the transmissions.
-    train_pool: Vec<Vec<(SimTime, u64, NodeId)>>,
+    train_pool: Vec<Vec<TrainEntry>>,
     /// Scratch train for the sort.
-    train_scratch: Vec<(SimTime, u64, NodeId)>,
+    train_scratch: Vec<TrainEntry>,
     /// Scratch list of nodes in range (traffic to a random neighbour).
     in_range: Vec<NodeId>,
     /// What each node knows for choosing relays (linear MAC only).
@@ -401,7 +402,7 @@ impl Network {
         self.txs.iter().flatten().any(|s| {
             s.frame.kind == FrameKind::Data
                 && s.frame.packet == uid
-                && s.train[s.next as usize..].iter().any(|&(_, _, r)| r == node)
+                && s.train[s.next as usize..].iter().any(|e| e.rx == node)
         })
     }
 
@@ -563,11 +564,11 @@ impl Network {
             // The slot stays live until its last arrival has been decided.
             let (k, next) = self.advance_train(tx);
             self.arrival_end(t, rx, tx, k);
-            let Some((t_next, seq, r)) = next else { return };
-            if t_next <= end && self.error.is_none() && self.queue.advance_if_earliest(t_next, seq) {
-                (t, rx) = (t_next, r);
+            let Some(next) = next else { return };
+            if next.end <= end && self.error.is_none() && self.queue.advance_if_earliest(next.end, next.seq) {
+                (t, rx) = (next.end, next.rx);
             } else {
-                self.queue.schedule_reserved(t_next, seq, NetEvent::ArrivalEnd { rx: r, tx }.into());
+                self.queue.schedule_reserved(next.end, next.seq, NetEvent::ArrivalEnd { rx: next.rx, tx }.into());
                 return;
             }
         }

@@ -4,15 +4,26 @@
 
 use rand::RngExt;
 
-use super::{call_mac, distance, Heard, LinkMemo, NetEvent, Network, Observation, TxSlot};
+use super::power::FrameLevel;
+use super::{call_mac, distance, Heard, Kinematics, LinkMemo, NetEvent, Network, Observation, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
 use crate::phy::{decide_with, needs_draw, Lock, LossReason, PerBrackets, RxOutcome};
 
+/// Stamp frame `f` of sender `n` at `now`: its sender, send time, and the
+/// sender's position and velocity then, as the wire carries them (f32).
+fn stamp(f: &mut Frame, n: NodeId, now: SimTime, kin: &Kinematics) {
+    let p = kin.pos_at(now);
+    f.src = n;
+    f.stamp_ns = now.as_nanos();
+    f.pos = [p[0] as f32, p[1] as f32, p[2] as f32];
+    f.vel = [kin.vel[0] as f32, kin.vel[1] as f32, kin.vel[2] as f32];
+}
+
 impl Network {
     /// How node `n` sends frame `f` now (see `power`).
-    fn level_of(&mut self, now: SimTime, n: NodeId, f: &Frame) -> super::power::FrameLevel {
+    fn level_of(&mut self, now: SimTime, n: NodeId, f: &Frame) -> FrameLevel {
         let top = self.modem.max_level();
         let own = self.place[n as usize].kin.pos_at(now);
         let fl = self.nodes[n as usize].power.frame_level(f, now, own, top, self.modem.max_range_m);
@@ -22,43 +33,72 @@ impl Network {
         fl
     }
 
+    /// Node `n`'s MAC sends `f` now: stamp it, account for it, and start
+    /// its arrival at every receiver in range.
     pub(super) fn transmit(&mut self, now: SimTime, n: NodeId, mut f: Frame) {
         if self.nodes[n as usize].tx_until > now {
             self.fail(format!("node {n}'s MAC transmitted while its modem was busy at t = {now} s"));
             return;
         }
         let kin = self.place[n as usize].kin;
-        let p_s = kin.pos_at(now);
-        f.src = n;
-        f.stamp_ns = now.as_nanos();
-        f.pos = [p_s[0] as f32, p_s[1] as f32, p_s[2] as f32];
-        f.vel = [kin.vel[0] as f32, kin.vel[1] as f32, kin.vel[2] as f32];
+        stamp(&mut f, n, now, &kin);
         let bits = self.air_bits(&f);
         let airtime = self.timing.airtime(bits);
-        let slot_id = match self.free.pop() {
+        let tx = self.open_slot();
+        self.nodes[n as usize].tx_until = now + airtime;
+        if self.place[n as usize].silent(now) {
+            // A dead modem: the MAC believes it sent, nobody hears it.
+            self.txs[tx as usize] =
+                Some(TxSlot { frame: f, uid: u64::MAX, bits, pending: 1, train: Vec::new(), next: 0, seq_base: 0 });
+            self.queue.schedule(now + airtime, NetEvent::TxEnd { node: n, tx }.into());
+            return;
+        }
+        let fl = self.level_of(now, n, &f);
+        let uid = self.next_uid;
+        self.next_uid += 1;
+        self.rec.tx(now, n, uid, &f, bits, fl.level);
+        self.account(now, n, &f, bits, airtime, fl);
+        // The last bit leaves from where the sender is then (DESIGN §3).
+        let on_air = OnAir {
+            now,
+            node: n,
+            tx,
+            level: fl.level,
+            airtime,
+            first_bit_at: kin.pos_at(now),
+            last_bit_at: kin.pos_at(now + airtime),
+            moves: kin.vel != [0.0; 3],
+        };
+        let mut train = self.train_pool.pop().unwrap_or_default();
+        train.clear();
+        let dst_reached = self.propagate(&on_air, f.dst, &mut train);
+        let dst = f.dst;
+        if !dst_reached && dst != n && (dst as usize) < self.nodes.len() && !self.place[dst as usize].silent(now) {
+            self.out_of_range(now, uid, &f, bits);
+        }
+        let pending = 1 + train.len() as u32;
+        let seq_base = self.launch_train(n, tx, &mut train);
+        self.txs[tx as usize] = Some(TxSlot { frame: f, uid, bits, pending, train, next: 0, seq_base });
+        self.queue.schedule(now + airtime, NetEvent::TxEnd { node: n, tx }.into());
+    }
+
+    /// A free transmission slot.
+    fn open_slot(&mut self) -> u32 {
+        match self.free.pop() {
             Some(i) => i,
             None => {
                 self.txs.push(None);
                 (self.txs.len() - 1) as u32
             }
-        };
-        self.nodes[n as usize].tx_until = now + airtime;
-        if self.place[n as usize].silent(now) {
-            // A dead modem: the MAC believes it sent, nobody hears it.
-            let train = Vec::new();
-            self.txs[slot_id as usize] =
-                Some(TxSlot { frame: f, uid: u64::MAX, bits, pending: 1, train, next: 0, seq_base: 0 });
-            self.queue.schedule(now + airtime, NetEvent::TxEnd { node: n, tx: slot_id }.into());
-            return;
         }
-        let fl = self.level_of(now, n, &f);
-        let level = fl.level;
-        let power_w = self.modem.power_levels_w[level];
-        let uid = self.next_uid;
-        self.next_uid += 1;
-        self.rec.tx(now, n, uid, &f, bits, level);
+    }
+
+    /// The counters, the energy and the sender's own receiver of frame `f`
+    /// of node `n`, `bits` long, sent now at `fl`'s level.
+    fn account(&mut self, now: SimTime, n: NodeId, f: &Frame, bits: u32, airtime: SimDuration, fl: FrameLevel) {
+        let power_w = self.modem.power_levels_w[fl.level];
         if f.kind == FrameKind::Rts && f.origin == n {
-            self.relay_view.attempt(n, &f);
+            self.relay_view.attempt(n, f);
         }
         if f.kind == FrameKind::Data && f.origin == n {
             // Count each packet once, not its retransmissions.
@@ -68,109 +108,124 @@ impl Network {
         self.stats.tx_power_time += power_w * airtime.as_secs_f64();
         self.stats.tx_time_s += airtime.as_secs_f64();
         self.bin_of(now).frames_sent += 1;
-        {
-            let max_w = self.modem.power_levels_w[self.modem.max_level()];
-            let node = &mut self.nodes[n as usize];
-            node.tx_time += airtime;
-            node.tx_energy_j += power_w * airtime.as_secs_f64();
-            if fl.attempt {
-                node.power.charge(power_w, max_w, airtime.as_secs_f64());
-            }
-            node.rx.transmit(now, now + airtime);
+        let max_w = self.modem.power_levels_w[self.modem.max_level()];
+        let node = &mut self.nodes[n as usize];
+        node.tx_time += airtime;
+        node.tx_energy_j += power_w * airtime.as_secs_f64();
+        if fl.attempt {
+            node.power.charge(power_w, max_w, airtime.as_secs_f64());
         }
-        let c = self.timing.sound_speed_mps;
-        // The last bit leaves from where the sender is then (DESIGN §3).
-        let p_s_end = kin.pos_at(now + airtime);
-        let sender_moves = kin.vel != [0.0; 3];
-        let mut pending = 1u32;
-        let dst = f.dst;
-        let mut dst_reached = false;
-        let mut train = self.train_pool.pop().unwrap_or_default();
-        train.clear();
+        node.rx.transmit(now, now + airtime);
+    }
+
+    /// The audience of `on_air`: every other working node within range,
+    /// its arrival announced to its receiver and entered in `train` in
+    /// audience order. Returns whether `dst` is among them.
+    fn propagate(&mut self, on_air: &OnAir, dst: NodeId, train: &mut Vec<TrainEntry>) -> bool {
         let mut cands = std::mem::take(&mut self.candidates);
         match &self.grid {
-            Some(g) => g.candidates(p_s, &mut cands),
+            Some(g) => g.candidates(on_air.first_bit_at, &mut cands),
             None => {
                 cands.clear();
                 cands.extend(0..self.nodes.len() as NodeId);
             }
         }
+        let mut dst_reached = false;
         for &r in &cands {
-            if r == n || self.place[r as usize].silent(now) {
+            if r == on_air.node || self.place[r as usize].silent(on_air.now) {
                 continue;
             }
-            let rk = self.place[r as usize].kin;
-            let tau = if rk.vel == [0.0; 3] {
-                // A static receiver: the fixed point is reached at once.
-                distance(p_s, rk.pos) / c
-            } else {
-                propagation_delay_s(p_s, |t| rk.pos_at(now + SimDuration::from_secs_f64(t)), c)
-            };
-            let d = c * tau;
-            if d > self.modem.max_range_m {
-                continue;
+            if let Some(e) = self.arrival(on_air, r, train.len()) {
+                dst_reached |= r == dst;
+                train.push(e);
             }
-            dst_reached |= r == dst;
-            // Memoised per sender and audience position: a static sender
-            // meets the same receivers at the same delays every time.
-            let k = train.len();
-            let memo = &mut self.link_memo[n as usize];
-            if memo.len() <= k {
-                memo.resize(k + 1, LinkMemo::EMPTY);
-            }
-            let (delay, gain) = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
-            let signal = self.budget.rx_power_gain(level, gain);
-            let start = now + delay;
-            let end = if sender_moves || rk.vel != [0.0; 3] {
-                // First and last bit each from its own solve: motion
-                // compresses or stretches the arrival.
-                let tau_end = if rk.vel == [0.0; 3] {
-                    distance(p_s_end, rk.pos) / c
-                } else {
-                    let t_end = now + airtime;
-                    propagation_delay_s(p_s_end, |t| rk.pos_at(t_end + SimDuration::from_secs_f64(t)), c)
-                };
-                let end = now + airtime + SimDuration::from_secs_f64_trusted(tau_end);
-                self.nodes[r as usize].rx.announce_after_own(n, slot_id as u64, signal, start, end);
-                end
-            } else {
-                self.nodes[r as usize].rx.announce(slot_id as u64, signal, start, start + airtime);
-                start + airtime
-            };
-            train.push((end, k as u64, r));
-            self.stats.audience += 1;
-            self.stats.in_flight += 1;
-            pending += 1;
         }
         self.candidates = cands;
-        if !dst_reached && dst != n && (dst as usize) < self.nodes.len() && !self.place[dst as usize].silent(now) {
-            // The addressed receiver is beyond range: its loss is recorded.
-            self.stats.audience += 1;
-            self.stats.losses[LossReason::OutOfRange.index()] += 1;
-            self.bin_of(now).lost[LossReason::OutOfRange.index()] += 1;
-            self.rec.rx(now, dst, uid, &f, bits, RxOutcome::Lost(LossReason::OutOfRange));
+        dst_reached
+    }
+
+    /// The arrival of `on_air` at receiver `r`, position `k` of the
+    /// audience, if `r` is within range: delay and received power from
+    /// the solved propagation distance, announced to `r`'s receiver.
+    #[inline]
+    fn arrival(&mut self, on_air: &OnAir, r: NodeId, k: usize) -> Option<TrainEntry> {
+        let c = self.timing.sound_speed_mps;
+        let now = on_air.now;
+        let rk = self.place[r as usize].kin;
+        let tau = if rk.vel == [0.0; 3] {
+            // A static receiver: the fixed point is reached at once.
+            distance(on_air.first_bit_at, rk.pos) / c
+        } else {
+            propagation_delay_s(on_air.first_bit_at, |t| rk.pos_at(now + SimDuration::from_secs_f64(t)), c)
+        };
+        let d = c * tau;
+        if d > self.modem.max_range_m {
+            return None;
         }
-        // The arrival ends take the sequence numbers they would have taken
-        // if each were scheduled here, in audience order: the queue pops
-        // them exactly as if they were all on it.
+        // Memoised per sender and audience position: a static sender
+        // meets the same receivers at the same delays every time.
+        let memo = &mut self.link_memo[on_air.node as usize];
+        if memo.len() <= k {
+            memo.resize(k + 1, LinkMemo::EMPTY);
+        }
+        let (delay, gain) = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
+        let signal = self.budget.rx_power_gain(on_air.level, gain);
+        let start = now + delay;
+        let t_end = now + on_air.airtime;
+        let end = if on_air.moves || rk.vel != [0.0; 3] {
+            // First and last bit each from its own solve: motion
+            // compresses or stretches the arrival.
+            let tau_end = if rk.vel == [0.0; 3] {
+                distance(on_air.last_bit_at, rk.pos) / c
+            } else {
+                propagation_delay_s(on_air.last_bit_at, |t| rk.pos_at(t_end + SimDuration::from_secs_f64(t)), c)
+            };
+            let end = t_end + SimDuration::from_secs_f64_trusted(tau_end);
+            self.nodes[r as usize].rx.announce_after_own(on_air.node, on_air.tx as u64, signal, start, end);
+            end
+        } else {
+            self.nodes[r as usize].rx.announce(on_air.tx as u64, signal, start, start + on_air.airtime);
+            start + on_air.airtime
+        };
+        self.stats.audience += 1;
+        self.stats.in_flight += 1;
+        Some(TrainEntry { end, offset: k as u64, rx: r })
+    }
+
+    /// The addressed receiver of `f` is beyond range: its loss is recorded.
+    fn out_of_range(&mut self, now: SimTime, uid: u64, f: &Frame, bits: u32) {
+        self.stats.audience += 1;
+        self.stats.losses[LossReason::OutOfRange.index()] += 1;
+        self.bin_of(now).lost[LossReason::OutOfRange.index()] += 1;
+        self.rec.rx(now, f.dst, uid, f, bits, RxOutcome::Lost(LossReason::OutOfRange));
+    }
+
+    /// Put node `n`'s `train` (in audience order) in arrival order and its
+    /// first arrival end on the queue; returns the first of the sequence
+    /// numbers reserved for it. The arrival ends take the sequence numbers
+    /// they would have taken if each were scheduled now, in audience
+    /// order: the queue pops them exactly as if they were all on it.
+    fn launch_train(&mut self, n: NodeId, tx: u32, train: &mut Vec<TrainEntry>) -> u64 {
         let seq_base = self.queue.reserve_seqs(train.len() as u64);
-        sort_train(&mut self.nodes[n as usize].train_order, &mut train, &mut self.train_scratch);
-        if let Some(&(end, k, r)) = train.first() {
-            self.queue.schedule_reserved(end, seq_base + k, NetEvent::ArrivalEnd { rx: r, tx: slot_id }.into());
+        sort_train(&mut self.nodes[n as usize].train_order, train, &mut self.train_scratch);
+        if let Some(e) = train.first() {
+            self.queue.schedule_reserved(e.end, seq_base + e.offset, NetEvent::ArrivalEnd { rx: e.rx, tx }.into());
         }
-        self.txs[slot_id as usize] = Some(TxSlot { frame: f, uid, bits, pending, train, next: 0, seq_base });
-        self.queue.schedule(now + airtime, NetEvent::TxEnd { node: n, tx: slot_id }.into());
+        seq_base
     }
 
     /// The arrival end of `tx` at the head of its train has been popped:
-    /// returns its audience position, and the next one, `(end, sequence
-    /// number, receiver)`, which now heads the train. The caller runs it
-    /// at once or puts it on the queue.
-    pub(super) fn advance_train(&mut self, tx: u32) -> (u32, Option<(SimTime, u64, NodeId)>) {
+    /// returns its audience position, and the next arrival, which now
+    /// heads the train. The caller runs it at once or puts it on the queue.
+    pub(super) fn advance_train(&mut self, tx: u32) -> (u32, Option<NextArrival>) {
         let slot = self.txs[tx as usize].as_mut().expect("live tx");
-        let k = slot.train[slot.next as usize].1 as u32;
+        let k = slot.train[slot.next as usize].offset as u32;
         slot.next += 1;
-        let next = slot.train.get(slot.next as usize).map(|&(end, j, r)| (end, slot.seq_base + j, r));
+        let next = slot.train.get(slot.next as usize).map(|e| NextArrival {
+            end: e.end,
+            seq: slot.seq_base + e.offset,
+            rx: e.rx,
+        });
         (k, next)
     }
 
@@ -283,17 +338,56 @@ impl Network {
     }
 }
 
+/// What a transmission going on the air is, for each of its arrivals.
+struct OnAir {
+    /// When it starts.
+    now: SimTime,
+    /// The sender.
+    node: NodeId,
+    /// Its transmission slot.
+    tx: u32,
+    /// Power level index.
+    level: usize,
+    /// Time on the air.
+    airtime: SimDuration,
+    /// Where the sender is at the first bit, m (NED).
+    first_bit_at: [f64; 3],
+    /// And at the last bit, m (NED).
+    last_bit_at: [f64; 3],
+    /// Does the sender move?
+    moves: bool,
+}
+
+/// One arrival of a transmission's train.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct TrainEntry {
+    /// When the arrival ends.
+    pub end: SimTime,
+    /// Position in the audience: the offset of its sequence number from
+    /// the train's first.
+    pub offset: u64,
+    /// The receiver.
+    pub rx: NodeId,
+}
+
+/// The next arrival end of a train, with its reserved sequence number.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct NextArrival {
+    /// When it ends.
+    pub end: SimTime,
+    /// Its sequence number.
+    pub seq: u64,
+    /// The receiver.
+    pub rx: NodeId,
+}
+
 /// Sort an arrival train by (end, sequence offset). `order` is the
 /// permutation that sorted the sender's previous train: when it sorts this
 /// one too (a static sender, the same audience), applying it costs one
 /// pass instead of a sort; otherwise the train is sorted and `order`
-/// remembered. The second field of each entry is its index before sorting.
-fn sort_train(
-    order: &mut Vec<u32>,
-    train: &mut Vec<(SimTime, u64, NodeId)>,
-    scratch: &mut Vec<(SimTime, u64, NodeId)>,
-) {
-    let key = |e: &(SimTime, u64, NodeId)| (e.0, e.1);
+/// remembered. Each entry's offset is its index before sorting.
+fn sort_train(order: &mut Vec<u32>, train: &mut Vec<TrainEntry>, scratch: &mut Vec<TrainEntry>) {
+    let key = |e: &TrainEntry| (e.end, e.offset);
     if order.len() == train.len() {
         scratch.clear();
         scratch.extend(order.iter().map(|&i| train[i as usize]));
@@ -304,15 +398,15 @@ fn sort_train(
     }
     train.sort_unstable_by_key(key);
     order.clear();
-    order.extend(train.iter().map(|e| e.1 as u32));
+    order.extend(train.iter().map(|e| e.offset as u32));
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn entry(end: u64, k: u64) -> (SimTime, u64, NodeId) {
-        (SimTime(end), k, k as NodeId + 10)
+    fn entry(end: u64, k: u64) -> TrainEntry {
+        TrainEntry { end: SimTime(end), offset: k, rx: k as NodeId + 10 }
     }
 
     #[test]
