@@ -62,9 +62,15 @@ struct Rec {
 #[derive(Default)]
 pub struct Ledger {
     recs: Vec<Rec>,
-    /// The units of each broadcast packet, by packet id: receiver and
-    /// whether it delivered.
-    bcast: std::collections::BTreeMap<u64, Vec<(NodeId, bool)>>,
+    /// The units of each broadcast packet, by packet id.
+    bcast: std::collections::BTreeMap<u64, Vec<Unit>>,
+}
+
+/// One final receiver of a broadcast packet.
+#[derive(Clone, Copy, Debug)]
+struct Unit {
+    rx: NodeId,
+    delivered: bool,
 }
 
 /// The ledger's totals at the end of a run.
@@ -91,7 +97,7 @@ impl Ledger {
         debug_assert_eq!(uid as usize, self.recs.len(), "packet ids are dense");
         let units = if dst == BROADCAST { receivers.len() as u32 } else { 1 };
         if dst == BROADCAST && units > 0 {
-            self.bcast.insert(uid, receivers.iter().map(|&n| (n, false)).collect());
+            self.bcast.insert(uid, receivers.iter().map(|&rx| Unit { rx, delivered: false }).collect());
         }
         self.recs.push(Rec { dst, units, delivered: 0, end: None, sent: false });
         units
@@ -121,8 +127,8 @@ impl Ledger {
         let r = self.recs.get_mut(uid as usize)?;
         if r.dst == BROADCAST {
             let units = self.bcast.get_mut(&uid)?;
-            match units.iter_mut().find(|u| u.0 == node) {
-                Some(u) if !u.1 => u.1 = true,
+            match units.iter_mut().find(|u| u.rx == node) {
+                Some(u) if !u.delivered => u.delivered = true,
                 _ => return None,
             }
         } else if r.dst != node || r.delivered > 0 {
@@ -156,7 +162,7 @@ impl Ledger {
     pub fn fate(&self, uid: u64, node: NodeId, in_water: impl Fn(NodeId) -> bool) -> Option<Fate> {
         let r = self.recs.get(uid as usize)?;
         let delivered = if r.dst == BROADCAST {
-            self.bcast.get(&uid)?.iter().find(|u| u.0 == node)?.1
+            self.bcast.get(&uid)?.iter().find(|u| u.rx == node)?.delivered
         } else {
             if node != r.dst {
                 return None;
@@ -200,7 +206,7 @@ impl Ledger {
                 Some(PacketFate::Sent | PacketFate::Acked) => {
                     let waiting = if r.dst == BROADCAST {
                         let units = self.bcast.get(&uid).map_or(&[][..], |v| v.as_slice());
-                        units.iter().filter(|u| !u.1 && in_water(uid, u.0)).count() as u64
+                        units.iter().filter(|u| !u.delivered && in_water(uid, u.rx)).count() as u64
                     } else {
                         u64::from(in_water(uid, r.dst))
                     };

@@ -135,6 +135,15 @@ impl LinkMemo {
     }
 }
 
+/// A time bin's span `[start_ns, end_ns)` and its index (an empty span
+/// holds no time).
+#[derive(Clone, Copy, Debug)]
+struct BinSpan {
+    start_ns: u64,
+    end_ns: u64,
+    index: usize,
+}
+
 struct TxSlot {
     frame: Frame,
     uid: u64,
@@ -180,8 +189,8 @@ pub struct Network {
     ledger: Ledger,
     bins: Vec<Bin>,
     bin: SimDuration,
-    /// The bin counted last: `[start, end)` in ns and its index.
-    bin_at: (u64, u64, usize),
+    /// The bin counted last.
+    bin_at: BinSpan,
     end: SimTime,
     rx_power_w: f64,
     idle_power_w: f64,
@@ -283,7 +292,7 @@ impl Network {
             ledger: Ledger::default(),
             bins: vec![Bin::default(); nbins],
             bin: setup.bin,
-            bin_at: (1, 0, 0),
+            bin_at: BinSpan { start_ns: 1, end_ns: 0, index: 0 },
             end: setup.end,
             rx_power_w: setup.modem.rx_power_w,
             idle_power_w: setup.modem.idle_power_w,
@@ -426,9 +435,9 @@ impl Network {
 
     fn bin_of(&mut self, t: SimTime) -> &mut Bin {
         let ns = t.as_nanos();
-        let (lo, hi, i) = self.bin_at;
-        if lo <= ns && ns < hi {
-            return &mut self.bins[i];
+        let at = self.bin_at;
+        if at.start_ns <= ns && ns < at.end_ns {
+            return &mut self.bins[at.index];
         }
         // Time moves forward: the division runs once per bin, not per count.
         let w = self.bin.as_nanos().max(1);
@@ -436,7 +445,7 @@ impl Network {
         let k = ((ns / w) as usize).min(last);
         let lo = k as u64 * w;
         let hi = if k == last { u64::MAX } else { lo + w };
-        self.bin_at = (lo, hi, k);
+        self.bin_at = BinSpan { start_ns: lo, end_ns: hi, index: k };
         &mut self.bins[k]
     }
 

@@ -24,8 +24,17 @@ struct Known {
 struct Record {
     /// The relay of the attempt under way (`Some(None)`: direct).
     open: Option<Option<NodeId>>,
-    /// (relay, acknowledged, failed), in order of first use.
-    seen: Vec<(NodeId, u32, u32)>,
+    /// Per relay, in order of first use.
+    seen: Vec<(NodeId, Tally)>,
+}
+
+/// Attempts through one relay, by how they ended.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Tally {
+    /// Acknowledged.
+    pub acked: u32,
+    /// Failed.
+    pub failed: u32,
 }
 
 impl Record {
@@ -33,14 +42,15 @@ impl Record {
         let i = match self.seen.iter().position(|s| s.0 == relay) {
             Some(i) => i,
             None => {
-                self.seen.push((relay, 0, 0));
+                self.seen.push((relay, Tally::default()));
                 self.seen.len() - 1
             }
         };
+        let t = &mut self.seen[i].1;
         if ok {
-            self.seen[i].1 += 1;
+            t.acked += 1;
         } else {
-            self.seen[i].2 += 1;
+            t.failed += 1;
         }
     }
 }
@@ -98,9 +108,12 @@ impl RelayView {
         }
     }
 
-    /// (acknowledged, failed) attempts of `n` through `relay`.
-    pub fn record(&self, n: NodeId, relay: NodeId) -> (u32, u32) {
-        self.records.get(n as usize).and_then(|r| r.seen.iter().find(|s| s.0 == relay)).map_or((0, 0), |s| (s.1, s.2))
+    /// `n`'s attempts through `relay`.
+    pub fn record(&self, n: NodeId, relay: NodeId) -> Tally {
+        self.records
+            .get(n as usize)
+            .and_then(|r| r.seen.iter().find(|s| s.0 == relay))
+            .map_or_else(Tally::default, |s| s.1)
     }
 
     /// `n`'s estimate of `m`'s position now: its last heard position
@@ -118,8 +131,8 @@ impl RelayView {
             .filter(|&m| m != n && m != dst)
             .filter_map(|m| {
                 let pos = self.estimate(n, m, now)?;
-                let (delivered, failed) = self.record(n, m);
-                Some(Candidate { id: m, pos, delivered, failed })
+                let t = self.record(n, m);
+                Some(Candidate { id: m, pos, delivered: t.acked, failed: t.failed })
             })
             .collect()
     }

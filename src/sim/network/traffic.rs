@@ -146,7 +146,8 @@ impl Network {
     /// `node`'s record of attempts through relay `relay`: (acknowledged,
     /// failed).
     pub fn relay_record(&self, node: NodeId, relay: NodeId) -> (u32, u32) {
-        self.relay_view.record(node, relay)
+        let t = self.relay_view.record(node, relay);
+        (t.acked, t.failed)
     }
 
     /// A packet of `n` ended: a saturated source makes the next one.
