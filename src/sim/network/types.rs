@@ -245,3 +245,23 @@ pub struct NetworkSetup<'a> {
     /// Use the spatial grid even for small populations (tests).
     pub force_grid: bool,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timer_slots_are_dense_and_decode_to_their_key() {
+        let mut seen = Vec::new();
+        for node in 0..5 {
+            for kind in TimerKind::ALL {
+                let key = NodeTimer { node, kind };
+                assert_eq!(NodeTimer::from_slot(key.slot()), key);
+                seen.push(key.slot());
+            }
+        }
+        // Every index below 5 nodes' worth is one key's, none twice.
+        seen.sort_unstable();
+        assert_eq!(seen, (0..5 * TimerKind::COUNT).collect::<Vec<_>>());
+    }
+}
