@@ -35,24 +35,22 @@ mod types;
 pub use ledger::{Fate, Ledger, Totals};
 pub use power::PowerCtl;
 pub use stats::template_frame_bits;
-pub use types::{Arrivals, DestRule, Event, Heard, Kinematics, NetworkSetup, Observation, TrafficSource};
-
-/// The `Event::External` code of an observation: the next one of
-/// [`Network::take_observation`] is due (codes below it are the owner's).
-pub const OBSERVATION_CODE: u32 = u32::MAX;
+pub use types::{Arrivals, DestRule, Heard, Kinematics, NetEvent, NetworkSetup, NodeTimer, Observation, TrafficSource};
 
 use rand::RngExt;
 
 use crate::acoustic::ChannelModel;
-use crate::kernel::{EventQueue, NodeId, Popped, SimDuration, SimTime, StreamRng};
-use crate::mac::{Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacKind, MacTiming, TimerKind, TIMER_KINDS};
+use crate::kernel::{EventQueue, NodeId, SimDuration, SimTime, StreamRng};
+use crate::mac::{Frame, FrameKind, Mac, MacAction, MacCtx, MacInput, MacKind, MacTiming};
 use crate::net::grid::SpatialGrid;
 use crate::net::topology::TopologyConfig;
 use crate::output::netseries::NetBin as Bin;
 use crate::phy::{CollisionModel, LinkBudget, ModemParams, Ns3Uan, RxState};
 
+use super::event::Event;
 use super::record::Recorder;
 use stats::Stats;
+use transmit::TrainEntry;
 
 /// Where a node is and whether its modem works: what every transmission
 /// reads of each candidate receiver, kept apart from the rest of the node
@@ -137,6 +135,15 @@ impl LinkMemo {
     }
 }
 
+/// A time bin's span `[start_ns, end_ns)` and its index (an empty span
+/// holds no time).
+#[derive(Clone, Copy, Debug)]
+struct BinSpan {
+    start_ns: u64,
+    end_ns: u64,
+    index: usize,
+}
+
 struct TxSlot {
     frame: Frame,
     uid: u64,
@@ -146,7 +153,7 @@ struct TxSlot {
     /// The arrival ends still to come, sorted by (end, sequence offset):
     /// only the next one is on the queue, so the heap holds one entry per
     /// frame in flight instead of one per receiver.
-    train: Vec<(SimTime, u64, NodeId)>,
+    train: Vec<TrainEntry>,
     /// Index of the arrival end on the queue.
     next: u32,
     /// First of the sequence numbers reserved for the train.
@@ -155,8 +162,9 @@ struct TxSlot {
 
 /// The network and its event queue.
 pub struct Network {
-    /// The queue (shared with the owner for external events).
-    pub queue: EventQueue<Event, u64>,
+    /// The queue of the whole run: the network's events and timers, and
+    /// the world's events (see `sim::event`).
+    pub queue: EventQueue<Event, NodeTimer>,
     nodes: Vec<NetNode>,
     /// Per node: position and modem state (see [`Placement`]).
     place: Vec<Placement>,
@@ -181,8 +189,8 @@ pub struct Network {
     ledger: Ledger,
     bins: Vec<Bin>,
     bin: SimDuration,
-    /// The bin counted last: `[start, end)` in ns and its index.
-    bin_at: (u64, u64, usize),
+    /// The bin counted last.
+    bin_at: BinSpan,
     end: SimTime,
     rx_power_w: f64,
     idle_power_w: f64,
@@ -203,9 +211,9 @@ pub struct Network {
     /// Emptied action buffers, reused by the MAC calls.
     action_pool: Vec<Vec<MacAction>>,
     /// Emptied arrival trains, reused by the transmissions.
-    train_pool: Vec<Vec<(SimTime, u64, NodeId)>>,
+    train_pool: Vec<Vec<TrainEntry>>,
     /// Scratch train for the sort.
-    train_scratch: Vec<(SimTime, u64, NodeId)>,
+    train_scratch: Vec<TrainEntry>,
     /// Scratch list of nodes in range (traffic to a random neighbour).
     in_range: Vec<NodeId>,
     /// What each node knows for choosing relays (linear MAC only).
@@ -284,7 +292,7 @@ impl Network {
             ledger: Ledger::default(),
             bins: vec![Bin::default(); nbins],
             bin: setup.bin,
-            bin_at: (1, 0, 0),
+            bin_at: BinSpan { start_ns: 1, end_ns: 0, index: 0 },
             end: setup.end,
             rx_power_w: setup.modem.rx_power_w,
             idle_power_w: setup.modem.idle_power_w,
@@ -317,7 +325,7 @@ impl Network {
                 Arrivals::Saturated => setup.traffic_start,
                 Arrivals::Replay { rows, .. } => rows[0].0,
             };
-            net.queue.schedule(first, Event::Traffic { source: i as u32 });
+            net.queue.schedule(first, NetEvent::Traffic { source: i as u32 }.into());
         }
         net
     }
@@ -354,7 +362,7 @@ impl Network {
     /// Observe `nodes` from now on: every frame each decodes, every frame
     /// it detects and loses, and the end of each of its own unicast
     /// packets become [`Observation`]s, each announced by an
-    /// `Event::External(OBSERVATION_CODE)` scheduled at its instant; the
+    /// `Event::Observation` scheduled at its instant; the
     /// owner takes it with [`Network::take_observation`] when the event
     /// pops.
     pub fn observe_nodes(&mut self, nodes: &[NodeId]) {
@@ -377,7 +385,7 @@ impl Network {
     /// Queue an observation at `now` (see [`Network::observe_nodes`]).
     fn push_observation(&mut self, now: SimTime, o: Observation) {
         self.observations.push_back(o);
-        self.queue.schedule(now, Event::External(OBSERVATION_CODE));
+        self.queue.schedule(now, Event::Observation);
     }
 
     /// The observation whose event has just popped.
@@ -403,13 +411,20 @@ impl Network {
         self.txs.iter().flatten().any(|s| {
             s.frame.kind == FrameKind::Data
                 && s.frame.packet == uid
-                && s.train[s.next as usize..].iter().any(|&(_, _, r)| r == node)
+                && s.train[s.next as usize..].iter().any(|e| e.rx == node)
         })
     }
 
     /// The first internal error, if any (a MAC asked for the impossible).
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
+    }
+
+    /// Stop the run for `why` (a limit of the run loop): the first reason
+    /// given, this or an internal one, is [`Network::error`], and no
+    /// further arrival of a train runs.
+    pub fn stop(&mut self, why: String) {
+        self.fail(why);
     }
 
     fn fail(&mut self, msg: String) {
@@ -420,9 +435,9 @@ impl Network {
 
     fn bin_of(&mut self, t: SimTime) -> &mut Bin {
         let ns = t.as_nanos();
-        let (lo, hi, i) = self.bin_at;
-        if lo <= ns && ns < hi {
-            return &mut self.bins[i];
+        let at = self.bin_at;
+        if at.start_ns <= ns && ns < at.end_ns {
+            return &mut self.bins[at.index];
         }
         // Time moves forward: the division runs once per bin, not per count.
         let w = self.bin.as_nanos().max(1);
@@ -430,7 +445,7 @@ impl Network {
         let k = ((ns / w) as usize).min(last);
         let lo = k as u64 * w;
         let hi = if k == last { u64::MAX } else { lo + w };
-        self.bin_at = (lo, hi, k);
+        self.bin_at = BinSpan { start_ns: lo, end_ns: hi, index: k };
         &mut self.bins[k]
     }
 
@@ -439,24 +454,23 @@ impl Network {
         &self.bins
     }
 
-    /// Handle one network event at `now`.
-    pub fn handle_event(&mut self, now: SimTime, ev: Event) {
+    /// Handle network event `ev`, popped at `now`. An arrival end runs
+    /// its train's next ones too, while each is the earliest item on the
+    /// queue and not later than `end` (see `Network::run_train`).
+    pub fn handle_event(&mut self, now: SimTime, ev: NetEvent, end: SimTime) {
         match ev {
-            Event::ArrivalEnd { rx, tx } => self.run_train(now, rx, tx, now, &mut |_| {}),
-            Event::TxEnd { node, tx } => {
+            NetEvent::ArrivalEnd { rx, tx } => self.run_train(now, rx, tx, end),
+            NetEvent::TxEnd { node, tx } => {
                 self.release(tx);
                 self.mac_input(now, node, MacInput::TxDone);
             }
-            Event::Traffic { source } => self.traffic(now, source),
-            Event::External(_) => {}
+            NetEvent::Traffic { source } => self.traffic(now, source),
         }
     }
 
-    /// Handle a fired timer key.
-    pub fn handle_timer(&mut self, now: SimTime, key: u64) {
-        let node = (key / TIMER_KINDS) as NodeId;
-        let kind = TimerKind::from_index((key % TIMER_KINDS) as u8);
-        self.mac_input(now, node, MacInput::Timer(kind));
+    /// Handle a fired timer.
+    pub fn handle_timer(&mut self, now: SimTime, key: NodeTimer) {
+        self.mac_input(now, key.node, MacInput::Timer(key.kind));
     }
 
     /// Feed `input` to node `n`'s MAC and carry out its actions.
@@ -483,10 +497,10 @@ impl Network {
                     self.fail(format!("node {n} set timer {kind:?} in the past at t = {now} s"));
                     return;
                 }
-                self.queue.set_timer(n as u64 * TIMER_KINDS + kind as u64, at);
+                self.queue.set_timer(NodeTimer { node: n, kind }, at);
             }
             MacAction::CancelTimer(kind) => {
-                self.queue.cancel_timer(&(n as u64 * TIMER_KINDS + kind as u64));
+                self.queue.cancel_timer(&NodeTimer { node: n, kind });
             }
             MacAction::Deliver { uid, origin, seq, created, payload_bits } => {
                 let lat = now.saturating_since(created);
@@ -510,7 +524,7 @@ impl Network {
                 let power = &mut self.nodes[n as usize].power;
                 if power.learns() {
                     // What the learner learnt from (fixed levels learn nothing).
-                    self.rec.digest_mut().record(13, now).u32(n).u32(peer).u8(u8::from(acked));
+                    self.rec.hop_outcome(now, n, peer, acked);
                 }
                 power.outcome(peer, acked, now, own, self.modem.max_range_m);
             }
@@ -546,40 +560,6 @@ impl Network {
             self.free.push(tx);
         }
     }
-
-    /// Run the queue until `end` (inclusive) or an error; external events
-    /// go to `external`, and `progress` sees the clock every 4096 events.
-    pub fn run_until(
-        &mut self,
-        end: SimTime,
-        mut external: impl FnMut(&mut Network, SimTime, u32),
-        progress: &mut dyn FnMut(SimTime),
-    ) -> SimTime {
-        let mut now = SimTime::ZERO;
-        while let Some(t) = self.queue.peek_time() {
-            if t > end || self.error.is_some() {
-                break;
-            }
-            let (t, item) = self.queue.pop().expect("peeked");
-            now = t;
-            if self.queue.popped() % 4096 == 0 {
-                progress(t);
-                if self.queue.popped() >= crate::limits::MAX_RUN_EVENTS {
-                    self.fail(format!(
-                        "stopped after {} events, the most one run may process (limits::MAX_RUN_EVENTS)",
-                        self.queue.popped()
-                    ));
-                }
-            }
-            match item {
-                Popped::Event(Event::ArrivalEnd { rx, tx }) => self.run_train(t, rx, tx, end, progress),
-                Popped::Event(Event::External(k)) => external(self, t, k),
-                Popped::Event(e) => self.handle_event(t, e),
-                Popped::Timer(key) => self.handle_timer(t, key),
-            }
-        }
-        now
-    }
 }
 
 impl Network {
@@ -587,20 +567,17 @@ impl Network {
     /// next ones for as long as each is the earliest item (and within
     /// `end`): the same order as popping each from the queue, without the
     /// push and pop. The first one that is not earliest goes on the queue.
-    fn run_train(&mut self, t: SimTime, rx: NodeId, tx: u32, end: SimTime, progress: &mut dyn FnMut(SimTime)) {
+    fn run_train(&mut self, t: SimTime, rx: NodeId, tx: u32, end: SimTime) {
         let (mut t, mut rx) = (t, rx);
         loop {
             // The slot stays live until its last arrival has been decided.
             let (k, next) = self.advance_train(tx);
             self.arrival_end(t, rx, tx, k);
-            let Some((t_next, seq, r)) = next else { return };
-            if t_next <= end && self.error.is_none() && self.queue.advance_if_earliest(t_next, seq) {
-                if self.queue.popped() % 4096 == 0 {
-                    progress(t_next);
-                }
-                (t, rx) = (t_next, r);
+            let Some(next) = next else { return };
+            if next.end <= end && self.error.is_none() && self.queue.advance_if_earliest(next.end, next.seq) {
+                (t, rx) = (next.end, next.rx);
             } else {
-                self.queue.schedule_reserved(t_next, seq, Event::ArrivalEnd { rx: r, tx });
+                self.queue.schedule_reserved(next.end, next.seq, NetEvent::ArrivalEnd { rx: next.rx, tx }.into());
                 return;
             }
         }

@@ -4,13 +4,13 @@
 use crate::acoustic::ChannelModel;
 use crate::kernel::{NodeId, SimDuration, SimTime, StreamRng};
 use crate::learning::qlearn::PowerPolicy;
-use crate::mac::{FrameKind, HopInfo, Mac, MacKind};
+use crate::mac::{FrameKind, HopInfo, Mac, MacKind, TimerKind};
 use crate::net::topology::TopologyConfig;
 use crate::phy::{CollisionModel, LossReason, ModemParams, Ns3Uan};
 
-/// One-shot events of the network.
-#[derive(Debug, Clone, Copy)]
-pub enum Event {
+/// One-shot events of the network (on the queue as `sim::Event::Net`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NetEvent {
     /// A frame's arrival at `rx` ends: decide it.
     ArrivalEnd {
         /// Receiver.
@@ -30,9 +30,33 @@ pub enum Event {
         /// Index into the sources.
         source: u32,
     },
-    /// Something outside the network (vehicle tick, sampling): the owner
-    /// of the queue handles it.
-    External(u32),
+}
+
+/// A keyed timer of the queue: MAC timer `kind` of node `node` (a node
+/// has at most one armed timer of each kind).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NodeTimer {
+    /// The node.
+    pub node: NodeId,
+    /// Which of its timers.
+    pub kind: TimerKind,
+}
+
+/// The dense index `node · TimerKind::COUNT + kind`: one per (node, kind),
+/// and every index is some key's, so the queue's slot table never decodes
+/// to a key nothing arms.
+impl crate::kernel::TimerKey for NodeTimer {
+    #[inline]
+    fn slot(self) -> usize {
+        self.node as usize * TimerKind::COUNT + self.kind as usize
+    }
+
+    /// Total: panics only for a node beyond `NodeId`, an index no key has.
+    #[inline]
+    fn from_slot(slot: usize) -> NodeTimer {
+        let node = NodeId::try_from(slot / TimerKind::COUNT).expect("timer slot of a node id");
+        NodeTimer { node, kind: TimerKind::ALL[slot % TimerKind::COUNT] }
+    }
 }
 
 /// How a traffic source draws its packets.
@@ -210,4 +234,25 @@ pub struct NetworkSetup<'a> {
     pub end: SimTime,
     /// Use the spatial grid even for small populations (tests).
     pub force_grid: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::TimerKey;
+
+    #[test]
+    fn timer_slots_are_dense_and_decode_to_their_key() {
+        let mut seen = Vec::new();
+        for node in 0..5 {
+            for kind in TimerKind::ALL {
+                let key = NodeTimer { node, kind };
+                assert_eq!(NodeTimer::from_slot(key.slot()), key);
+                seen.push(key.slot());
+            }
+        }
+        // Every index below 5 nodes' worth is one key's, none twice.
+        seen.sort_unstable();
+        assert_eq!(seen, (0..5 * TimerKind::COUNT).collect::<Vec<_>>());
+    }
 }
