@@ -1,0 +1,176 @@
+//! What each member learns from the frames it decodes (module docs of
+//! `team`, "What reaches the tables" and "Localization learner"): the
+//! reports a frame carries go to the member's neighbour table, and every
+//! fresher report gives its localization network one learning step.
+
+use nalgebra::Vector3;
+
+use super::{v3, Own};
+use crate::formation::rot_z;
+use crate::kernel::{NodeId, SimDuration, SimTime};
+use crate::learning::rbf::LocalizationRbf;
+use crate::mac::{Frame, FrameKind, HopInfo};
+use crate::net::neighbors::{NeighborTable, TableParams};
+use crate::scenario::{LocalizationSpec, Scenario};
+use crate::sim::network::{Heard, Network};
+use crate::Error;
+
+/// What one member knows of its neighbours.
+pub(super) struct Knowledge {
+    pub(super) table: NeighborTable,
+    pub(super) rbf: LocalizationRbf,
+    /// The heading-frame network (`localization.heading_frame_term`).
+    pub(super) rbf_heading: Option<LocalizationRbf>,
+}
+
+/// Every member's knowledge and how it is fed.
+pub(super) struct Localization {
+    pub(super) spec: LocalizationSpec,
+    /// Age of the far hop's record in an aggregated CTS, then ACK (module
+    /// docs of `team`).
+    hop_back: [SimDuration; 2],
+    pub(super) members: Vec<Knowledge>,
+}
+
+fn frame_bits(kind: FrameKind, hops: usize, data_bits: u32) -> u32 {
+    let mut f = Frame::new(kind, 0, 1);
+    f.data_bits = data_bits;
+    f.hops = vec![HopInfo { node: 0, pos: [0.0; 3], vel: [0.0; 3] }; hops];
+    f.bits()
+}
+
+impl Localization {
+    /// Empty tables and untrained networks for `members` (vehicle
+    /// indices) on `net`.
+    pub(super) fn new(scn: &Scenario, members: &[usize], net: &Network) -> Result<Localization, Error> {
+        let timing = net.timing().clone();
+        let guard = timing.cml() + timing.turnaround;
+        let hop_back = [
+            timing.airtime(frame_bits(FrameKind::Cts, 1, 0)) + guard,
+            timing.airtime(frame_bits(FrameKind::Ack, 1, 0)) + guard,
+        ];
+        let tparams = TableParams {
+            stale_after_s: scn.localization.stale_after_s,
+            rate_window_s: scn.localization.rate_window_s,
+            loss_window_s: scn.localization.loss_window_s,
+        };
+        let n_nodes = net.node_count();
+        let mut knowledge = Vec::with_capacity(members.len());
+        for &v in members {
+            let rbf = LocalizationRbf::new(&scn.localization.rbf)
+                .map_err(|e| Error::Input(format!("localization.rbf: {e}")))?;
+            knowledge.push(Knowledge {
+                table: NeighborTable::new(v as NodeId, n_nodes, tparams),
+                rbf_heading: if scn.localization.heading_frame_term { Some(rbf.clone()) } else { None },
+                rbf,
+            });
+        }
+        Ok(Localization { spec: scn.localization.clone(), hop_back, members: knowledge })
+    }
+
+    /// A frame `h` decoded at member `k`, at `me`: its bits count for the
+    /// sender's throughput, its reports (`report_bits`: the payload of a
+    /// report DATA frame) go to the table and the learner.
+    pub(super) fn ingest(&mut self, k: usize, h: &Heard, me: &Own, report_bits: u32, n_vehicles: usize) {
+        let data = if h.kind == FrameKind::Data { report_bits } else { 0 };
+        let bits = frame_bits(h.kind, h.hops.len(), data);
+        let back = match h.kind {
+            FrameKind::Cts => Some(self.hop_back[0]),
+            FrameKind::Ack => Some(self.hop_back[1]),
+            _ => None,
+        };
+        let comp = &mut self.members[k];
+        comp.table.count_bits(h.src, h.at, bits);
+        let reports = reports_of(h, back, n_vehicles);
+        for (node, p, v, stamp) in reports {
+            if let Some(fr) = comp.table.report(node, p, v, stamp, h.at, me.p, me.speed) {
+                if let Some(e) = fr.observed_error_m {
+                    match comp.rbf_heading.as_mut() {
+                        None => {
+                            comp.rbf.learn(&fr.features, e, 1.0);
+                        }
+                        Some(hb) => {
+                            // Joint fit, one block at a time: the NED
+                            // network on what the heading-frame one
+                            // leaves, then the other way round.
+                            let r = rot_z(me.psi);
+                            let b = r * hb.correction_m(&fr.features);
+                            comp.rbf.learn(&fr.features, e - b, 1.0);
+                            let a = comp.rbf.correction_m(&fr.features);
+                            hb.learn(&fr.features, r.transpose() * (e - a), 1.0);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The reports a decoded frame carries: its sender's (position, velocity,
+/// send time), then every hop record of another vehicle (not the sender,
+/// not the receiver) with its send time one slot before the frame's,
+/// `back` = `T_CTS¹ + CML + turnaround` (or the ACK's) on the linear
+/// protocol's schedule (module docs). Hop records are read only when
+/// `back` is given (CTS and ACK).
+pub fn reports_of(
+    h: &Heard,
+    back: Option<SimDuration>,
+    n_vehicles: usize,
+) -> Vec<(NodeId, Vector3<f64>, Vector3<f64>, SimTime)> {
+    let mut out = vec![(h.src, v3(h.pos), v3(h.vel), SimTime::from_nanos(h.stamp_ns))];
+    if let Some(back) = back {
+        for hop in h.hops.iter().filter(|x| x.node != h.src && x.node != h.rx) {
+            if (hop.node as usize) < n_vehicles && h.stamp_ns >= back.as_nanos() {
+                let stamp = SimTime::from_nanos(h.stamp_ns - back.as_nanos());
+                out.push((hop.node, v3(hop.pos), v3(hop.vel), stamp));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn heard(kind: FrameKind, hops: Vec<HopInfo>) -> Heard {
+        Heard {
+            at: SimTime::from_secs_f64(10.5),
+            rx: 0,
+            kind,
+            src: 1,
+            origin: 0,
+            pos: [1.0, 2.0, 3.0],
+            vel: [0.5, 0.0, 0.0],
+            stamp_ns: 10_000_000_000,
+            hops,
+            final_dst: 0,
+            data_bits: 0,
+            created_ns: 0,
+        }
+    }
+
+    /// The relay's aggregated CTS at the source: the relay's own record is
+    /// the frame itself; the far hop's record is one slot older.
+    #[test]
+    fn hop_records_are_reports_one_slot_older() {
+        let hops = vec![
+            HopInfo { node: 1, pos: [1.0, 2.0, 3.0], vel: [0.5, 0.0, 0.0] },
+            HopInfo { node: 2, pos: [9.0, 8.0, 7.0], vel: [0.0, 1.5, 0.0] },
+        ];
+        let back = SimDuration::from_nanos(364_062_500);
+        let r = reports_of(&heard(FrameKind::Cts, hops.clone()), Some(back), 3);
+        assert_eq!(r.len(), 2);
+        assert_eq!(
+            r[0],
+            (1, Vector3::new(1.0, 2.0, 3.0), Vector3::new(0.5, 0.0, 0.0), SimTime::from_nanos(10_000_000_000))
+        );
+        assert_eq!(r[1].0, 2);
+        assert_eq!(r[1].1, Vector3::new(9.0, 8.0, 7.0));
+        assert_eq!(r[1].3, SimTime::from_nanos(10_000_000_000 - 364_062_500));
+        // Without a schedule (not CTS/ACK), or naming a static node: the
+        // sender only.
+        assert_eq!(reports_of(&heard(FrameKind::Data, hops.clone()), None, 3).len(), 1);
+        assert_eq!(reports_of(&heard(FrameKind::Cts, hops), Some(back), 2).len(), 1);
+    }
+}
