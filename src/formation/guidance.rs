@@ -221,15 +221,39 @@ pub fn depth_pitch_los(z_m: f64, z_d_m: f64, lookahead_m: f64, max_pitch_rad: f6
     libm::atan((z_m - z_d_m) / lookahead_m).clamp(-max_pitch_rad, max_pitch_rad)
 }
 
+/// A reference filter's output: the reference, its rate and its
+/// acceleration (units of the reference, per s, per s²).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Filtered {
+    /// x.
+    pub value: f64,
+    /// ẋ.
+    pub rate: f64,
+    /// ẍ.
+    pub accel: f64,
+}
+
+/// What a [`ReferenceModel`] filters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// A plain quantity.
+    Linear,
+    /// An angle, rad: the error is wrapped and x kept in [−π, π].
+    Angle,
+}
+
 /// Second-order reference model `ẍ = ω²(x_t − x) − 2ζω ẋ` (critically
 /// damped for ζ = 1), integrated by semi-implicit Euler; for angles the
 /// error `x_t − x` is wrapped so the filter takes the short way round, and
 /// `x` is kept in [−π, π]. An optional rate limit clamps ẋ.
+///
+/// Built critically damped at rest at 0:
+/// `ReferenceModel::angle(ω).with_max_rate(r)`, `ReferenceModel::linear(ω)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ReferenceModel {
     omega_rad_s: f64,
     zeta: f64,
-    angle: bool,
+    quantity: Quantity,
     max_rate: Option<f64>,
     x: f64,
     v: f64,
@@ -237,29 +261,52 @@ pub struct ReferenceModel {
 }
 
 impl ReferenceModel {
-    /// A filter at rest at `x0` with natural frequency `omega_rad_s` (>0),
-    /// damping ratio `zeta` (>0), `angle` wrapping and an optional rate limit
-    /// (unit of x per second).
-    pub fn new(omega_rad_s: f64, zeta: f64, x0: f64, angle: bool, max_rate: Option<f64>) -> Self {
-        ReferenceModel {
-            omega_rad_s,
-            zeta,
-            angle,
-            max_rate,
-            x: if angle { wrap_angle_rad(x0) } else { x0 },
-            v: 0.0,
-            a: 0.0,
-        }
+    /// A critically damped filter of `quantity` at rest at 0 with natural
+    /// frequency `omega_rad_s` (>0) and no rate limit.
+    pub fn new(quantity: Quantity, omega_rad_s: f64) -> Self {
+        ReferenceModel { omega_rad_s, zeta: 1.0, quantity, max_rate: None, x: 0.0, v: 0.0, a: 0.0 }
+    }
+
+    /// [`ReferenceModel::new`] of a plain quantity.
+    pub fn linear(omega_rad_s: f64) -> Self {
+        ReferenceModel::new(Quantity::Linear, omega_rad_s)
+    }
+
+    /// [`ReferenceModel::new`] of an angle.
+    pub fn angle(omega_rad_s: f64) -> Self {
+        ReferenceModel::new(Quantity::Angle, omega_rad_s)
+    }
+
+    /// With damping ratio `zeta` (>0).
+    pub fn with_zeta(self, zeta: f64) -> Self {
+        ReferenceModel { zeta, ..self }
+    }
+
+    /// With ẋ limited to ±`max_rate` (unit of x per second).
+    pub fn with_max_rate(self, max_rate: f64) -> Self {
+        ReferenceModel { max_rate: Some(max_rate), ..self }
+    }
+
+    /// At rest at `x0` instead.
+    pub fn starting_at(mut self, x0: f64) -> Self {
+        self.reset(x0);
+        self
+    }
+
+    fn is_angle(&self) -> bool {
+        self.quantity == Quantity::Angle
     }
 
     /// Reset to `x0` at rest.
     pub fn reset(&mut self, x0: f64) {
-        *self = ReferenceModel::new(self.omega_rad_s, self.zeta, x0, self.angle, self.max_rate);
+        self.x = if self.is_angle() { wrap_angle_rad(x0) } else { x0 };
+        self.v = 0.0;
+        self.a = 0.0;
     }
 
-    /// Advance by `dt_s` toward `target`; returns (x, ẋ, ẍ).
-    pub fn step(&mut self, target: f64, dt_s: f64) -> (f64, f64, f64) {
-        let err = if self.angle { wrap_angle_rad(target - self.x) } else { target - self.x };
+    /// Advance by `dt_s` toward `target`.
+    pub fn step(&mut self, target: f64, dt_s: f64) -> Filtered {
+        let err = if self.is_angle() { wrap_angle_rad(target - self.x) } else { target - self.x };
         let w = self.omega_rad_s;
         self.a = w * w * err - 2.0 * self.zeta * w * self.v;
         self.v += dt_s * self.a;
@@ -267,15 +314,15 @@ impl ReferenceModel {
             self.v = self.v.clamp(-m, m);
         }
         self.x += dt_s * self.v;
-        if self.angle {
+        if self.is_angle() {
             self.x = wrap_angle_rad(self.x);
         }
-        (self.x, self.v, self.a)
+        self.state()
     }
 
-    /// Current (x, ẋ, ẍ).
-    pub fn state(&self) -> (f64, f64, f64) {
-        (self.x, self.v, self.a)
+    /// The present output.
+    pub fn state(&self) -> Filtered {
+        Filtered { value: self.x, rate: self.v, accel: self.a }
     }
 }
 
@@ -412,30 +459,30 @@ mod tests {
 
     #[test]
     fn reference_model_is_smooth_and_takes_the_short_way() {
-        let mut m = ReferenceModel::new(0.5, 1.0, 0.0, false, None);
+        let mut m = ReferenceModel::linear(0.5);
         let dt = 0.01;
         let mut prev = m.state();
         let mut peak: f64 = 0.0;
         for _ in 0..4000 {
             let now = m.step(1.0, dt);
             // ẋ is the derivative of x, ẍ of ẋ (up to the Euler step).
-            assert!(((now.0 - prev.0) / dt - now.1).abs() < 1e-9);
-            peak = peak.max(now.0);
+            assert!(((now.value - prev.value) / dt - now.rate).abs() < 1e-9);
+            peak = peak.max(now.value);
             prev = now;
         }
-        assert!((m.state().0 - 1.0).abs() < 1e-6);
+        assert!((m.state().value - 1.0).abs() < 1e-6);
         assert!(peak <= 1.0 + 1e-9, "critically damped: no overshoot ({peak})");
         // Angles: from 170° to −170° through 180°, not through 0.
-        let mut a = ReferenceModel::new(1.0, 1.0, 170f64.to_radians(), true, Some(0.2));
+        let mut a = ReferenceModel::angle(1.0).with_max_rate(0.2).starting_at(170f64.to_radians());
         let mut min_abs = PI;
         for _ in 0..3000 {
-            let (x, v, _) = a.step(-170f64.to_radians(), dt);
-            min_abs = min_abs.min(x.abs());
-            assert!(v.abs() <= 0.2 + 1e-12);
+            let f = a.step(-170f64.to_radians(), dt);
+            min_abs = min_abs.min(f.value.abs());
+            assert!(f.rate.abs() <= 0.2 + 1e-12);
         }
         // It starts at |x| = 170° and only passes larger |x| (through 180°).
         assert!(min_abs > 2.96, "went through zero: {min_abs}");
-        assert!((a.state().0 + 170f64.to_radians()).abs() < 1e-6);
+        assert!((a.state().value + 170f64.to_radians()).abs() < 1e-6);
     }
 
     #[test]

@@ -31,7 +31,7 @@ pub mod shape;
 
 pub use collision::{CollisionLayers, Obstacle};
 pub use controller::{ControlOutput, ControllerInputs, ControllerParams, FormationController};
-pub use guidance::{AttitudeRefs, GuidanceParams, ReferenceModel};
+pub use guidance::{AttitudeRefs, Filtered, GuidanceParams, Quantity, ReferenceModel};
 pub use path::{Path, PathSpec, ReferenceState, SlotFrame};
 pub use potential::PotentialShape;
 pub use region::{RegionGradient, RegionParams};

@@ -149,11 +149,28 @@ pub fn required_width_m(kind: ShapeKind, n: usize, params: &ShapeParams, clearan
     lateral_extent_m(&offsets(kind, n, params)) + 2.0 * clearance_m
 }
 
+/// Clearance to the walls on each side of a point, along the horizontal
+/// rays square to its heading, m (`None` on a side with no wall).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Clearance {
+    /// To port.
+    pub port_m: Option<f64>,
+    /// To starboard.
+    pub starboard_m: Option<f64>,
+}
+
+impl Clearance {
+    /// The available channel width across the track: the sum of the two
+    /// sides, m (∞ if a side is open).
+    pub fn width_m(&self) -> f64 {
+        self.port_m.unwrap_or(f64::INFINITY) + self.starboard_m.unwrap_or(f64::INFINITY)
+    }
+}
+
 /// Port and starboard clearance of a point heading ψ among walls: the
-/// distances along the horizontal rays to port and to starboard to the
-/// first wall segment they cross, m (`None` on a side with no wall).
-/// Their sum is the available channel width across the track.
-pub fn lateral_clearance_m(p_m: Vector3<f64>, psi_rad: f64, walls: &[Obstacle]) -> (Option<f64>, Option<f64>) {
+/// distances along the rays to port and to starboard to the first wall
+/// segment they cross.
+pub fn lateral_clearance_m(p_m: Vector3<f64>, psi_rad: f64, walls: &[Obstacle]) -> Clearance {
     let o = Vector2::new(p_m.x, p_m.y);
     let stbd = Vector2::new(-libm::sin(psi_rad), libm::cos(psi_rad));
     let ray = |dir: Vector2<f64>| -> Option<f64> {
@@ -180,7 +197,7 @@ pub fn lateral_clearance_m(p_m: Vector3<f64>, psi_rad: f64, walls: &[Obstacle]) 
         }
         best
     };
-    (ray(-stbd), ray(stbd))
+    Clearance { port_m: ray(-stbd), starboard_m: ray(stbd) }
 }
 
 fn d_to_tri() -> f64 {
@@ -397,16 +414,19 @@ mod tests {
             Obstacle::Wall { vertices_m: vec![[-100.0, -12.0], [100.0, -12.0]] },
             Obstacle::Wall { vertices_m: vec![[-100.0, 18.0], [0.0, 18.0], [100.0, 28.0]] },
         ];
-        let (port, stbd) = lateral_clearance_m(Vector3::new(0.0, 0.0, 5.0), 0.0, &walls);
-        assert!((port.unwrap() - 12.0).abs() < 1e-12);
-        assert!((stbd.unwrap() - 18.0).abs() < 1e-12);
+        let c = lateral_clearance_m(Vector3::new(0.0, 0.0, 5.0), 0.0, &walls);
+        assert!((c.port_m.unwrap() - 12.0).abs() < 1e-12);
+        assert!((c.starboard_m.unwrap() - 18.0).abs() < 1e-12);
+        assert!((c.width_m() - 30.0).abs() < 1e-12);
         // Heading south swaps the sides.
-        let (port, stbd) = lateral_clearance_m(Vector3::new(-50.0, 0.0, 5.0), std::f64::consts::PI, &walls);
-        assert!((port.unwrap() - 18.0).abs() < 1e-9);
-        assert!((stbd.unwrap() - 12.0).abs() < 1e-9);
+        let c = lateral_clearance_m(Vector3::new(-50.0, 0.0, 5.0), std::f64::consts::PI, &walls);
+        assert!((c.port_m.unwrap() - 18.0).abs() < 1e-9);
+        assert!((c.starboard_m.unwrap() - 12.0).abs() < 1e-9);
         // Where the starboard wall slants away: 18 + 10·(50/100) at north 50.
-        let (_, stbd) = lateral_clearance_m(Vector3::new(50.0, 0.0, 0.0), 0.0, &walls);
-        assert!((stbd.unwrap() - 23.0).abs() < 1e-9);
-        assert_eq!(lateral_clearance_m(Vector3::zeros(), 0.0, &[]), (None, None));
+        let c = lateral_clearance_m(Vector3::new(50.0, 0.0, 0.0), 0.0, &walls);
+        assert!((c.starboard_m.unwrap() - 23.0).abs() < 1e-9);
+        let open = lateral_clearance_m(Vector3::zeros(), 0.0, &[]);
+        assert_eq!(open, Clearance { port_m: None, starboard_m: None });
+        assert_eq!(open.width_m(), f64::INFINITY);
     }
 }

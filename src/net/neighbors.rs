@@ -92,6 +92,30 @@ struct LossCount {
     at: SimTime,
 }
 
+/// A neighbour's report: where it was and how it moved when it sent
+/// (a frame's sender, or a hop record of an aggregated CTS/ACK).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Report {
+    /// The neighbour.
+    pub node: NodeId,
+    /// Reported position, m (NED).
+    pub pos_m: Vector3<f64>,
+    /// Reported velocity, m/s (NED).
+    pub vel_mps: Vector3<f64>,
+    /// Send time of the report.
+    pub stamp: SimTime,
+}
+
+/// One link event of a neighbour (module docs, `loss_rate`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinkEvent {
+    /// A frame decoded, a report arrived by its deadline, an own packet
+    /// acknowledged.
+    Success,
+    /// A frame detected and lost, a report missed, an own packet dropped.
+    Loss,
+}
+
 /// What a fresher report taught.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FreshReport {
@@ -213,16 +237,15 @@ impl NeighborTable {
         }
     }
 
-    /// One link event of `node` observed at `at` (module docs): a loss or
-    /// a success.
-    pub fn link_event(&mut self, node: NodeId, at: SimTime, lost: bool) {
+    /// One link event of `node` observed at `at` (module docs).
+    pub fn link_event(&mut self, node: NodeId, at: SimTime, event: LinkEvent) {
         let w = self.params.loss_window_s;
         let Some(c) = self.losses.get_mut(node as usize) else { return };
         if node == self.owner {
             return;
         }
         let decay = libm::exp(-secs_between(at, c.at).max(0.0) / w);
-        c.lost = c.lost * decay + f64::from(u8::from(lost));
+        c.lost = c.lost * decay + f64::from(u8::from(event == LinkEvent::Loss));
         c.events = c.events * decay + 1.0;
         c.at = c.at.max(at);
     }
@@ -235,21 +258,18 @@ impl NeighborTable {
         }
     }
 
-    /// A report of `node` (position, velocity, send time `stamp`) decoded
-    /// at `at`. Returns what it taught if it is fresher than the entry
-    /// held, `None` if it is not (or names the owner). The caller's
-    /// position and speed at `at` give the features of the old prediction.
-    #[allow(clippy::too_many_arguments)]
+    /// A report `r` decoded at `at`. Returns what it taught if it is
+    /// fresher than the entry held, `None` if it is not (or names the
+    /// owner). The caller's position and speed at `at` give the features
+    /// of the old prediction.
     pub fn report(
         &mut self,
-        node: NodeId,
-        pos_m: Vector3<f64>,
-        vel_mps: Vector3<f64>,
-        stamp: SimTime,
+        r: &Report,
         at: SimTime,
         own_pos_m: Vector3<f64>,
         own_speed_mps: f64,
     ) -> Option<FreshReport> {
+        let Report { node, pos_m, vel_mps, stamp } = *r;
         if node == self.owner || node as usize >= self.entries.len() {
             return None;
         }
@@ -304,6 +324,10 @@ mod tests {
         SimTime::from_secs_f64(s)
     }
 
+    fn rep(node: NodeId, pos_m: Vector3<f64>, vel_mps: Vector3<f64>, stamp: SimTime) -> Report {
+        Report { node, pos_m, vel_mps, stamp }
+    }
+
     fn table() -> NeighborTable {
         NeighborTable::new(0, 4, TableParams::default())
     }
@@ -312,7 +336,7 @@ mod tests {
     fn dead_reckoning_between_reports() {
         let mut tb = table();
         let v = Vector3::new(1.0, -0.5, 0.0);
-        assert!(tb.report(2, Vector3::new(10.0, 0.0, 5.0), v, t(1.0), t(1.4), Vector3::zeros(), 1.0).is_some());
+        assert!(tb.report(&rep(2, Vector3::new(10.0, 0.0, 5.0), v, t(1.0)), t(1.4), Vector3::zeros(), 1.0).is_some());
         let p = tb.predict(2, t(4.0)).unwrap();
         assert!((p - Vector3::new(13.0, -1.5, 5.0)).norm() < 1e-12);
         assert!((tb.age_s(2, t(4.0)).unwrap() - 3.0).abs() < 1e-12);
@@ -323,7 +347,7 @@ mod tests {
         assert_eq!(f.own_speed_mps, 1.2);
         assert!(tb.predict(1, t(4.0)).is_none());
         // The owner never enters its own table.
-        assert!(tb.report(0, Vector3::zeros(), v, t(2.0), t(2.0), Vector3::zeros(), 0.0).is_none());
+        assert!(tb.report(&rep(0, Vector3::zeros(), v, t(2.0)), t(2.0), Vector3::zeros(), 0.0).is_none());
     }
 
     /// The observed error of a fresh report is the report brought to now
@@ -335,8 +359,8 @@ mod tests {
         let v_water = Vector3::new(1.5, 0.0, 0.0);
         let current = Vector3::new(0.0, -0.1, 0.0);
         let truth = |s: f64| (v_water + current) * s;
-        tb.report(1, truth(0.0), v_water, t(0.0), t(0.2), Vector3::zeros(), 1.5).unwrap();
-        let r = tb.report(1, truth(5.0), v_water, t(5.0), t(5.3), Vector3::zeros(), 1.5).unwrap();
+        tb.report(&rep(1, truth(0.0), v_water, t(0.0)), t(0.2), Vector3::zeros(), 1.5).unwrap();
+        let r = tb.report(&rep(1, truth(5.0), v_water, t(5.0)), t(5.3), Vector3::zeros(), 1.5).unwrap();
         let e = r.observed_error_m.unwrap();
         // Brought to 5.3 s: truth(5) + v_water·0.3; prediction: v_water·5.3.
         let want = truth(5.0) + v_water * 0.3 - v_water * 5.3;
@@ -345,8 +369,8 @@ mod tests {
         assert!((r.features.age_s - 5.3).abs() < 1e-12);
         assert!((r.features.delay_s - 0.2).abs() < 1e-12);
         // Stale and repeated reports are ignored.
-        assert!(tb.report(1, truth(4.0), v_water, t(4.0), t(6.0), Vector3::zeros(), 1.5).is_none());
-        assert!(tb.report(1, truth(5.0), v_water, t(5.0), t(6.0), Vector3::zeros(), 1.5).is_none());
+        assert!(tb.report(&rep(1, truth(4.0), v_water, t(4.0)), t(6.0), Vector3::zeros(), 1.5).is_none());
+        assert!(tb.report(&rep(1, truth(5.0), v_water, t(5.0)), t(6.0), Vector3::zeros(), 1.5).is_none());
         assert_eq!(tb.entry(1).unwrap().reports, 2);
     }
 
@@ -354,7 +378,7 @@ mod tests {
     fn freshness_throughput_and_loss_rate() {
         let p = TableParams { stale_after_s: 10.0, rate_window_s: 20.0, loss_window_s: 10.0 };
         let mut tb = NeighborTable::new(0, 3, p);
-        tb.report(1, Vector3::zeros(), Vector3::zeros(), t(0.0), t(0.1), Vector3::zeros(), 0.0);
+        tb.report(&rep(1, Vector3::zeros(), Vector3::zeros(), t(0.0)), t(0.1), Vector3::zeros(), 0.0);
         assert!(tb.is_fresh(1, t(10.0)));
         assert!(!tb.is_fresh(1, t(10.1)));
         assert!(!tb.is_fresh(2, t(0.0)));
@@ -367,19 +391,19 @@ mod tests {
         // Loss rate: decayed losses over decayed events. Neighbour 2 has
         // no entry, its losses count all the same.
         assert_eq!(tb.loss_rate(2), 0.0);
-        tb.link_event(2, t(0.0), false);
-        tb.link_event(2, t(0.0), true);
+        tb.link_event(2, t(0.0), LinkEvent::Success);
+        tb.link_event(2, t(0.0), LinkEvent::Loss);
         assert!((tb.loss_rate(2) - 0.5).abs() < 1e-15);
         // 10 s later (one time constant) a loss: (e^-1 + 1) / (2 e^-1 + 1).
-        tb.link_event(2, t(10.0), true);
+        tb.link_event(2, t(10.0), LinkEvent::Loss);
         let e = libm::exp(-1.0);
         assert!((tb.loss_rate(2) - (e + 1.0) / (2.0 * e + 1.0)).abs() < 1e-12);
         // The ratio does not move between events, and enters the features.
-        tb.report(2, Vector3::zeros(), Vector3::zeros(), t(11.0), t(11.0), Vector3::zeros(), 0.0);
+        tb.report(&rep(2, Vector3::zeros(), Vector3::zeros(), t(11.0)), t(11.0), Vector3::zeros(), 0.0);
         let f = tb.features(2, t(50.0), Vector3::zeros(), 0.0).unwrap();
         assert!((f.loss_rate - (e + 1.0) / (2.0 * e + 1.0)).abs() < 1e-12);
         // The owner is not its own neighbour.
-        tb.link_event(0, t(12.0), true);
+        tb.link_event(0, t(12.0), LinkEvent::Loss);
         assert_eq!(tb.loss_rate(0), 0.0);
         tb.forget(1);
         assert!(tb.entry(1).is_none());

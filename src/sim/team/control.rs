@@ -11,7 +11,7 @@ use crate::formation::controller::{AttitudeInputs, ControllerInputs, SurgeInputs
 use crate::formation::guidance::{attitude_references, body_x_axis, delta_epsilon, reference_velocity};
 use crate::formation::wrap_angle_rad;
 use crate::formation::{
-    CollisionLayers, ControllerParams, FormationController, GuidanceParams, ReferenceModel, ReferenceState,
+    CollisionLayers, ControllerParams, Filtered, FormationController, GuidanceParams, ReferenceModel, ReferenceState,
     RegionParams,
 };
 use crate::kernel::{NodeId, SimDuration, SimTime};
@@ -52,14 +52,14 @@ struct HeadingFilter {
 }
 
 impl HeadingFilter {
-    fn step(&mut self, target: f64, target_rate: f64, dt: f64) -> (f64, f64, f64) {
+    fn step(&mut self, target: f64, target_rate: f64, dt: f64) -> Filtered {
         let w = self.omega;
         let a = w * w * wrap_angle_rad(target - self.x) + 2.0 * w * (target_rate - self.v);
         let v = (self.v + dt * a).clamp(-self.max_rate, self.max_rate);
         let a = (v - self.v) / dt;
         self.v = v;
         self.x = wrap_angle_rad(self.x + dt * v);
-        (self.x, self.v, a)
+        Filtered { value: self.x, rate: self.v, accel: a }
     }
 }
 
@@ -162,8 +162,8 @@ impl ControlLaw {
                     Coupling::All => (0..n).filter(|&j| j != k).collect(),
                     _ => Vec::new(),
                 },
-                theta_f: ReferenceModel::new(f.pitch_omega_rad_s, 1.0, 0.0, true, Some(f.pitch_max_rate_rad_s)),
-                u_f: ReferenceModel::new(f.surge_omega_rad_s, 1.0, 0.0, false, None),
+                theta_f: ReferenceModel::angle(f.pitch_omega_rad_s).with_max_rate(f.pitch_max_rate_rad_s),
+                u_f: ReferenceModel::linear(f.surge_omega_rad_s),
                 filters_ready: false,
                 current_est: Vector3::zeros(),
                 tau: [0.0; 3],
@@ -220,7 +220,7 @@ impl Team {
             if j == self.plan.members[k] {
                 continue;
             }
-            let Some((pj, _)) = self.loc.estimate(k, j as NodeId, now, me) else { continue };
+            let Some(pj) = self.loc.estimate(k, j as NodeId, now, me).map(|e| e.used) else { continue };
             rho += vehicle_repulsion(&law.collision, me.p, pj);
             let young = self.loc.members[k].table.age_s(j as NodeId, now).is_some_and(|a| a <= law.coupling_max_age_s);
             let coupled = self.plan.member_of[j]
@@ -280,38 +280,38 @@ impl ControlLaw {
             agent.filters_ready = true;
         }
         let beta = if self.sideslip && u_r > 0.1 { libm::atan2(nu_r[1], u_r) } else { 0.0 };
-        let (psi_d, r_d, rdot_d) = agent.psi_f.step(wrap_angle_rad(refs.psi_d_rad - beta), slot.yaw_rate_rad_s, dt);
-        let (theta_d, q_d, qdot_d) = agent.theta_f.step(refs.theta_d_rad, dt);
-        let (u_d, udot_d, _) = agent.u_f.step(refs.u_d_mps, dt);
+        let psi_d = agent.psi_f.step(wrap_angle_rad(refs.psi_d_rad - beta), slot.yaw_rate_rad_s, dt);
+        let theta_d = agent.theta_f.step(refs.theta_d_rad, dt);
+        let u_d = agent.u_f.step(refs.u_d_mps, dt);
         let inputs = ControllerInputs {
             surge: SurgeInputs {
                 u_mps: u_r,
-                u_d_mps: u_d,
-                u_d_dot_mps2: udot_d,
+                u_d_mps: u_d.value,
+                u_d_dot_mps2: u_d.rate,
                 delta_epsilon_mps: de.dot(&body_x_axis(psi, theta)),
             },
             pitch: AttitudeInputs {
                 angle_rad: theta,
                 rate_rad_s: state.nu[4],
-                angle_d_rad: theta_d,
-                rate_d_rad_s: q_d,
-                accel_d_rad_s2: qdot_d,
+                angle_d_rad: theta_d.value,
+                rate_d_rad_s: theta_d.rate,
+                accel_d_rad_s2: theta_d.accel,
             },
             yaw: AttitudeInputs {
                 angle_rad: psi,
                 rate_rad_s: state.nu[5],
-                angle_d_rad: psi_d,
-                rate_d_rad_s: r_d,
-                accel_d_rad_s2: rdot_d,
+                angle_d_rad: psi_d.value,
+                rate_d_rad_s: psi_d.rate,
+                accel_d_rad_s2: psi_d.accel,
             },
         };
         let out = agent.ctrl.step(&inputs, dt);
         agent.tau = [out.tau_surge_n, out.tau_pitch_nm, out.tau_yaw_nm];
         agent.last = ControlRecord {
             slot_m: slot.position_m.into(),
-            u_d_mps: u_d,
-            psi_d_rad: psi_d,
-            theta_d_rad: theta_d,
+            u_d_mps: u_d.value,
+            psi_d_rad: psi_d.value,
+            theta_d_rad: theta_d.value,
             tau: agent.tau,
             delta_epsilon_mps: de.norm(),
         };

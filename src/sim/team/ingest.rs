@@ -3,14 +3,12 @@
 //! reports a frame carries go to the member's neighbour table, and every
 //! fresher report gives its localization network one learning step.
 
-use nalgebra::Vector3;
-
 use super::{v3, Own};
 use crate::formation::rot_z;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::learning::rbf::LocalizationRbf;
 use crate::mac::{Frame, FrameKind, HopInfo};
-use crate::net::neighbors::{NeighborTable, TableParams};
+use crate::net::neighbors::{NeighborTable, Report, TableParams};
 use crate::scenario::{LocalizationSpec, Scenario};
 use crate::sim::network::{Heard, Network};
 use crate::Error;
@@ -26,10 +24,17 @@ pub(super) struct Knowledge {
 /// Every member's knowledge and how it is fed.
 pub(super) struct Localization {
     pub(super) spec: LocalizationSpec,
-    /// Age of the far hop's record in an aggregated CTS, then ACK (module
-    /// docs of `team`).
-    hop_back: [SimDuration; 2],
+    hop_back: HopBack,
     pub(super) members: Vec<Knowledge>,
+}
+
+/// How much older than an aggregated frame's own stamp the far hop's
+/// record in it is (module docs of `team`): one slot of the linear
+/// protocol, the hop's own CTS (or ACK) plus CML and turnaround.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct HopBack {
+    cts: SimDuration,
+    ack: SimDuration,
 }
 
 fn frame_bits(kind: FrameKind, hops: usize, data_bits: u32) -> u32 {
@@ -45,10 +50,10 @@ impl Localization {
     pub(super) fn new(scn: &Scenario, members: &[usize], net: &Network) -> Result<Localization, Error> {
         let timing = net.timing().clone();
         let guard = timing.cml() + timing.turnaround;
-        let hop_back = [
-            timing.airtime(frame_bits(FrameKind::Cts, 1, 0)) + guard,
-            timing.airtime(frame_bits(FrameKind::Ack, 1, 0)) + guard,
-        ];
+        let hop_back = HopBack {
+            cts: timing.airtime(frame_bits(FrameKind::Cts, 1, 0)) + guard,
+            ack: timing.airtime(frame_bits(FrameKind::Ack, 1, 0)) + guard,
+        };
         let tparams = TableParams {
             stale_after_s: scn.localization.stale_after_s,
             rate_window_s: scn.localization.rate_window_s,
@@ -75,15 +80,15 @@ impl Localization {
         let data = if h.kind == FrameKind::Data { report_bits } else { 0 };
         let bits = frame_bits(h.kind, h.hops.len(), data);
         let back = match h.kind {
-            FrameKind::Cts => Some(self.hop_back[0]),
-            FrameKind::Ack => Some(self.hop_back[1]),
+            FrameKind::Cts => Some(self.hop_back.cts),
+            FrameKind::Ack => Some(self.hop_back.ack),
             _ => None,
         };
         let comp = &mut self.members[k];
         comp.table.count_bits(h.src, h.at, bits);
         let reports = reports_of(h, back, n_vehicles);
-        for (node, p, v, stamp) in reports {
-            if let Some(fr) = comp.table.report(node, p, v, stamp, h.at, me.p, me.speed) {
+        for r in &reports {
+            if let Some(fr) = comp.table.report(r, h.at, me.p, me.speed) {
                 if let Some(e) = fr.observed_error_m {
                     match comp.rbf_heading.as_mut() {
                         None => {
@@ -106,23 +111,19 @@ impl Localization {
     }
 }
 
-/// The reports a decoded frame carries: its sender's (position, velocity,
-/// send time), then every hop record of another vehicle (not the sender,
+/// The reports a decoded frame carries: its sender's, then every hop record of another vehicle (not the sender,
 /// not the receiver) with its send time one slot before the frame's,
 /// `back` = `T_CTS¹ + CML + turnaround` (or the ACK's) on the linear
 /// protocol's schedule (module docs). Hop records are read only when
 /// `back` is given (CTS and ACK).
-pub fn reports_of(
-    h: &Heard,
-    back: Option<SimDuration>,
-    n_vehicles: usize,
-) -> Vec<(NodeId, Vector3<f64>, Vector3<f64>, SimTime)> {
-    let mut out = vec![(h.src, v3(h.pos), v3(h.vel), SimTime::from_nanos(h.stamp_ns))];
+pub fn reports_of(h: &Heard, back: Option<SimDuration>, n_vehicles: usize) -> Vec<Report> {
+    let mut out =
+        vec![Report { node: h.src, pos_m: v3(h.pos), vel_mps: v3(h.vel), stamp: SimTime::from_nanos(h.stamp_ns) }];
     if let Some(back) = back {
         for hop in h.hops.iter().filter(|x| x.node != h.src && x.node != h.rx) {
             if (hop.node as usize) < n_vehicles && h.stamp_ns >= back.as_nanos() {
                 let stamp = SimTime::from_nanos(h.stamp_ns - back.as_nanos());
-                out.push((hop.node, v3(hop.pos), v3(hop.vel), stamp));
+                out.push(Report { node: hop.node, pos_m: v3(hop.pos), vel_mps: v3(hop.vel), stamp });
             }
         }
     }
@@ -132,6 +133,7 @@ pub fn reports_of(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     fn heard(kind: FrameKind, hops: Vec<HopInfo>) -> Heard {
         Heard {
@@ -161,13 +163,16 @@ mod tests {
         let back = SimDuration::from_nanos(364_062_500);
         let r = reports_of(&heard(FrameKind::Cts, hops.clone()), Some(back), 3);
         assert_eq!(r.len(), 2);
-        assert_eq!(
-            r[0],
-            (1, Vector3::new(1.0, 2.0, 3.0), Vector3::new(0.5, 0.0, 0.0), SimTime::from_nanos(10_000_000_000))
-        );
-        assert_eq!(r[1].0, 2);
-        assert_eq!(r[1].1, Vector3::new(9.0, 8.0, 7.0));
-        assert_eq!(r[1].3, SimTime::from_nanos(10_000_000_000 - 364_062_500));
+        let sender = Report {
+            node: 1,
+            pos_m: Vector3::new(1.0, 2.0, 3.0),
+            vel_mps: Vector3::new(0.5, 0.0, 0.0),
+            stamp: SimTime::from_nanos(10_000_000_000),
+        };
+        assert_eq!(r[0], sender);
+        assert_eq!(r[1].node, 2);
+        assert_eq!(r[1].pos_m, Vector3::new(9.0, 8.0, 7.0));
+        assert_eq!(r[1].stamp, SimTime::from_nanos(10_000_000_000 - 364_062_500));
         // Without a schedule (not CTS/ACK), or naming a static node: the
         // sender only.
         assert_eq!(reports_of(&heard(FrameKind::Data, hops.clone()), None, 3).len(), 1);

@@ -156,6 +156,7 @@ use nalgebra::Vector3;
 use super::network::{Event, Heard, Network, Observation};
 use crate::formation::{ReferenceState, ShapeKind};
 use crate::kernel::{NodeId, SimDuration, SimTime};
+use crate::net::neighbors::LinkEvent;
 use crate::scenario::Scenario;
 use crate::vehicle::{allocate_in_current, ned_velocity_mps, Command, Current, VehicleModel, VehicleState};
 use crate::Error;
@@ -257,8 +258,7 @@ impl Team {
 
     /// The reference state of member k's slot at `t_s`.
     pub fn slot(&self, k: usize, t_s: f64) -> ReferenceState {
-        let (o, rate) = self.shape.offset_at(k, t_s);
-        self.plan.slot(t_s, o, rate)
+        self.plan.slot(t_s, self.shape.offset_at(k, t_s))
     }
 
     /// Shared shape update at `now` (called once per tick time, before any
@@ -278,12 +278,13 @@ impl Team {
             Observation::Decoded(h) => self.decoded(h, now, states),
             Observation::Lost { at, rx, src, .. } => {
                 if let Some(k) = self.plan.member(rx as usize) {
-                    self.loc.members[k].table.link_event(src, at, true);
+                    self.loc.members[k].table.link_event(src, at, LinkEvent::Loss);
                 }
             }
             Observation::OwnPacket { at, node, dst, acked } => {
                 if let Some(k) = self.plan.member(node as usize) {
-                    self.loc.members[k].table.link_event(dst, at, !acked);
+                    let event = if acked { LinkEvent::Success } else { LinkEvent::Loss };
+                    self.loc.members[k].table.link_event(dst, at, event);
                 }
             }
         }
@@ -294,7 +295,8 @@ impl Team {
     pub fn report_due(&mut self, net: &mut Network, now: SimTime, e: usize) {
         let Some(d) = self.reports.deadline(e) else { return };
         let node = self.plan.members[d.from] as NodeId;
-        self.loc.members[d.owner].table.link_event(node, now, !d.arrived);
+        let event = if d.arrived { LinkEvent::Success } else { LinkEvent::Loss };
+        self.loc.members[d.owner].table.link_event(node, now, event);
         if let Some(due) = d.next_due {
             schedule_report_due(net, due, e);
         }
@@ -305,7 +307,7 @@ impl Team {
     /// noted for its deadline.
     fn decoded(&mut self, h: Heard, now: SimTime, states: &[Option<(&VehicleState, SimTime)>]) {
         let Some(k) = self.plan.member(h.rx as usize) else { return };
-        self.loc.members[k].table.link_event(h.src, h.at, false);
+        self.loc.members[k].table.link_event(h.src, h.at, LinkEvent::Success);
         self.reports.note_decoded(k, self.plan.member(h.origin as usize), &h);
         if h.src as usize >= self.plan.n_vehicles {
             return;

@@ -5,6 +5,7 @@
 
 use nalgebra::Vector3;
 
+use super::shape::SlotOffset;
 use crate::error::FieldError;
 use crate::formation::{Obstacle, Path, ReferenceState, SlotFrame};
 use crate::scenario::{Scenario, TeamSpec};
@@ -59,9 +60,10 @@ impl Plan {
         self.member_of.get(v).copied().flatten()
     }
 
-    /// The reference state at `t_s` of the slot at offset `o` from the
-    /// virtual leader, the offset moving at `rate` (m/s).
-    pub(super) fn slot(&self, t_s: f64, o: Vector3<f64>, rate: Vector3<f64>) -> ReferenceState {
+    /// The reference state at `t_s` of the slot at `offset` from the
+    /// virtual leader.
+    pub(super) fn slot(&self, t_s: f64, offset: SlotOffset) -> ReferenceState {
+        let SlotOffset { offset_m: o, rate_mps: rate } = offset;
         let s = self.s0 + self.speed * t_s;
         let mut r = self.path.slot_reference(s, self.speed, o, self.slot_frame);
         if rate != Vector3::zeros() {

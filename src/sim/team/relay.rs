@@ -48,14 +48,14 @@ impl Team {
         };
         let members = &self.plan.members;
         let dnode = members[dst] as NodeId;
-        let Some((dpos, _)) = self.loc.estimate(k, dnode, now, me) else { return Vec::new() };
+        let Some(dpos) = self.loc.estimate(k, dnode, now, me).map(|e| e.used) else { return Vec::new() };
         let src = members[k] as NodeId;
         let others: Vec<Candidate> = (0..members.len())
             .filter(|&j| j != k && j != dst)
             .filter_map(|j| {
                 let n = members[j] as NodeId;
                 let (delivered, failed) = net.relay_record(src, n);
-                self.loc.estimate(k, n, now, me).map(|(p, _)| Candidate {
+                self.loc.estimate(k, n, now, me).map(|e| e.used).map(|p| Candidate {
                     id: n,
                     pos: [p.x, p.y, p.z],
                     delivered,

@@ -35,7 +35,8 @@ impl Team {
                 let s_lead = self.plan.s0 + self.plan.speed * t;
                 for (k, p) in member_pos.iter().enumerate() {
                     if let Some(p) = p {
-                        let pr = self.plan.path.nearest(*p, Some((s_lead + self.shape.offset_at(k, t).0.x, 50.0)));
+                        let pr =
+                            self.plan.path.nearest(*p, Some((s_lead + self.shape.offset_at(k, t).offset_m.x, 50.0)));
                         self.metrics.along_path[k].push((pr.s_m, pr.cross_track_m));
                     }
                 }
@@ -55,20 +56,20 @@ impl Team {
                 if j == v {
                     continue;
                 }
-                let (Some(truth), Some((used, raw))) = (*truth, self.loc.estimate(k, j as NodeId, now, &me)) else {
+                let (Some(truth), Some(est)) = (*truth, self.loc.estimate(k, j as NodeId, now, &me)) else {
                     continue;
                 };
                 let age = self.loc.members[k].table.age_s(j as NodeId, now).unwrap_or(0.0);
                 let loss_rate = self.loc.members[k].table.loss_rate(j as NodeId);
-                let e = (used - truth).norm();
+                let e = (est.used - truth).norm();
                 self.metrics.localization(LocRow {
                     t_s: t,
                     vehicle: v,
                     neighbour: j,
-                    estimate_m: used.into(),
+                    estimate_m: est.used.into(),
                     truth_m: truth.into(),
                     error_m: e,
-                    raw_error_m: (raw - truth).norm(),
+                    raw_error_m: (est.raw - truth).norm(),
                     age_s: age,
                     loss_rate,
                 });
@@ -105,9 +106,9 @@ impl Team {
             for i in 0..=n {
                 let s = lo + (hi - lo) * i as f64 / n as f64;
                 let pt = self.plan.path.point(s);
-                let (port, stbd) = lateral_clearance_m(pt.position_m, pt.heading_rad, &self.plan.walls);
-                profile.0.push((s, port.map_or(f64::NAN, |x| -x)));
-                profile.1.push((s, stbd.unwrap_or(f64::NAN)));
+                let c = lateral_clearance_m(pt.position_m, pt.heading_rad, &self.plan.walls);
+                profile.0.push((s, c.port_m.map_or(f64::NAN, |x| -x)));
+                profile.1.push((s, c.starboard_m.unwrap_or(f64::NAN)));
             }
         }
         self.metrics.finish(

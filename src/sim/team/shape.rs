@@ -26,6 +26,14 @@ pub(super) struct Shapes {
     pub(super) switches: u64,
 }
 
+/// A member's slot offset from the virtual leader (in the slot frame),
+/// m, and its rate while the shape changes, m/s.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct SlotOffset {
+    pub(super) offset_m: Vector3<f64>,
+    pub(super) rate_mps: Vector3<f64>,
+}
+
 /// One width check of [`Shapes::check`].
 pub(super) struct ShapeCheck {
     /// The narrowest channel width ahead, m.
@@ -64,16 +72,15 @@ impl Shapes {
         })
     }
 
-    /// Slot offset of member `k` at `t_s` (moving to a new shape's) and
-    /// its rate.
-    pub(super) fn offset_at(&self, k: usize, t_s: f64) -> (Vector3<f64>, Vector3<f64>) {
+    /// Slot offset of member `k` at `t_s` (moving to a new shape's).
+    pub(super) fn offset_at(&self, k: usize, t_s: f64) -> SlotOffset {
         let (a, b) = (self.from[k], self.to[k]);
         let tr = self.spec.transition_s;
         if tr <= 0.0 || t_s - self.since_s >= tr {
-            return (b, Vector3::zeros());
+            return SlotOffset { offset_m: b, rate_mps: Vector3::zeros() };
         }
         let frac = ((t_s - self.since_s) / tr).clamp(0.0, 1.0);
-        (a + (b - a) * frac, (b - a) / tr)
+        SlotOffset { offset_m: a + (b - a) * frac, rate_mps: (b - a) / tr }
     }
 
     /// The narrowest channel width across the path from the rearmost slot
@@ -96,8 +103,7 @@ impl Shapes {
         let mut w = f64::INFINITY;
         for i in 0..=steps {
             let pt = plan.path.point(lo + (hi - lo) * i as f64 / steps as f64);
-            let (port, stbd) = lateral_clearance_m(pt.position_m, pt.heading_rad, &plan.walls);
-            w = w.min(port.unwrap_or(f64::INFINITY) + stbd.unwrap_or(f64::INFINITY));
+            w = w.min(lateral_clearance_m(pt.position_m, pt.heading_rad, &plan.walls).width_m());
         }
         w
     }
@@ -116,7 +122,7 @@ impl Shapes {
         let switched = next != self.current;
         if switched {
             let n = plan.members.len();
-            let from: Vec<Vector3<f64>> = (0..n).map(|k| self.offset_at(k, t).0).collect();
+            let from: Vec<Vector3<f64>> = (0..n).map(|k| self.offset_at(k, t).offset_m).collect();
             self.from = from;
             self.to = offsets(next, n, &shape_params(&self.spec));
             self.since_s = t;
