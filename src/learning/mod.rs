@@ -7,7 +7,7 @@
 pub mod qlearn;
 pub mod rbf;
 
-pub use qlearn::{LinkObservation, PowerLearner, PowerPolicy, QLearnParams, StateQuantiser};
+pub use qlearn::{Level, LinkObservation, Outcome, PowerLearner, PowerPolicy, QLearnParams, StateId, StateQuantiser};
 pub use rbf::{
     CentreLayout, ErrorSignal, Feature, FeatureAxis, LinkFeatures, LocalizationRbf, RbfBasis, RbfNetwork, RbfParams,
 };

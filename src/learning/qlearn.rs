@@ -145,6 +145,24 @@ use crate::error::{check, FieldError};
 use crate::kernel::StreamRng;
 use rand::RngExt;
 
+/// A state index of the learner, `< n_states` (see [`StateQuantiser`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct StateId(pub usize);
+
+/// A power level index, `< n_levels`, in ascending order of power
+/// (module docs, "Actions").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Level(pub usize);
+
+/// The outcome of one hop attempt, what the learner is rewarded on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Outcome {
+    /// The attempt was acknowledged.
+    pub acked: bool,
+    /// Its energy over the same frames' at maximum power, in [0, 1].
+    pub energy_ratio: f64,
+}
+
 /// What a node observes of one next hop (module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LinkObservation {
@@ -235,12 +253,12 @@ impl StateQuantiser {
         }
     }
 
-    /// The state index of an observation.
-    pub fn state(&self, o: &LinkObservation) -> usize {
+    /// The state of an observation.
+    pub fn state(&self, o: &LinkObservation) -> StateId {
         if !self.ack_history {
-            return self.quality(o);
+            return StateId(self.quality(o));
         }
-        2 * self.quality(o) + usize::from(o.previous_first_try == Some(false))
+        StateId(2 * self.quality(o) + usize::from(o.previous_first_try == Some(false)))
     }
 
     /// Edges must be finite and strictly increasing.
@@ -429,36 +447,42 @@ impl PowerLearner {
         self.n_states
     }
 
-    /// The state index of an observation (see [`StateQuantiser`]).
-    pub fn state(&self, o: &LinkObservation) -> usize {
-        self.params.state.state(o).min(self.n_states - 1)
+    /// The state of an observation (see [`StateQuantiser`]).
+    pub fn state(&self, o: &LinkObservation) -> StateId {
+        self.params.state.state(o).min(StateId(self.n_states - 1))
+    }
+
+    /// Out-of-range states clamp to the last state, so a caller's
+    /// off-by-one cannot panic inside a run.
+    fn row(&self, state: StateId) -> usize {
+        state.0.min(self.n_states - 1)
     }
 
     /// Decisions taken in `state` so far.
-    pub fn decisions(&self, state: usize) -> u32 {
-        self.decisions[state.min(self.n_states - 1)]
+    pub fn decisions(&self, state: StateId) -> u32 {
+        self.decisions[self.row(state)]
     }
 
     /// The exploration probability ε in `state` now.
-    pub fn epsilon(&self, state: usize) -> f64 {
+    pub fn epsilon(&self, state: StateId) -> f64 {
         let p = &self.params;
         let n = self.decisions(state) as f64;
         p.epsilon_end + (p.epsilon_start - p.epsilon_end) * libm::exp(-n / p.epsilon_decay_decisions)
     }
 
     /// w(s, a).
-    pub fn q(&self, state: usize, action: usize) -> f64 {
-        self.q[self.idx(state, action)]
+    pub fn q(&self, state: StateId, level: Level) -> f64 {
+        self.q[self.idx(state, level)]
     }
 
-    /// The row w(s, ·).
-    pub fn q_row(&self, state: usize) -> &[f64] {
-        let s = state.min(self.n_states - 1);
+    /// The row w(s, ·), by level.
+    pub fn q_row(&self, state: StateId) -> &[f64] {
+        let s = self.row(state);
         &self.q[s * self.n_levels..(s + 1) * self.n_levels]
     }
 
     /// argmax_a w(s, a), ties to the highest level (module docs).
-    pub fn greedy(&self, state: usize) -> usize {
+    pub fn greedy(&self, state: StateId) -> Level {
         let row = self.q_row(state);
         let mut best = row.len() - 1;
         for a in (0..row.len()).rev() {
@@ -466,39 +490,37 @@ impl PowerLearner {
                 best = a;
             }
         }
-        best
+        Level(best)
     }
 
-    fn idx(&self, state: usize, action: usize) -> usize {
-        // Out-of-range states clamp to the last state, so a caller's
-        // off-by-one cannot panic inside a run.
-        state.min(self.n_states - 1) * self.n_levels + action.min(self.n_levels - 1)
+    fn idx(&self, state: StateId, level: Level) -> usize {
+        self.row(state) * self.n_levels + level.0.min(self.n_levels - 1)
     }
 
     /// The power level of an attempt from `state`: ε-greedy (eq. 15).
-    pub fn choose(&mut self, state: usize, rng: &mut StreamRng) -> usize {
+    pub fn choose(&mut self, state: StateId, rng: &mut StreamRng) -> Level {
         let eps = self.epsilon(state);
-        let s = state.min(self.n_states - 1);
+        let s = self.row(state);
         self.decisions[s] = self.decisions[s].saturating_add(1);
         let x: f64 = rng.random::<f64>();
         if x < eps {
-            rng.random_range(0..self.n_levels)
+            Level(rng.random_range(0..self.n_levels))
         } else {
             self.greedy(state)
         }
     }
 
-    /// The outcome of an attempt at `action` from `state`: `acked` or not,
-    /// its energy over the same frames at maximum power, and the state
+    /// The `outcome` of an attempt at `level` from `state`, and the state
     /// observed afterwards. Updates w (module docs) and returns the reward.
-    pub fn observe(&mut self, state: usize, action: usize, acked: bool, energy_ratio: f64, next: usize) -> f64 {
+    pub fn observe(&mut self, state: StateId, level: Level, outcome: Outcome, next: StateId) -> f64 {
+        let Outcome { acked, energy_ratio } = outcome;
         let r = self.params.reward(acked, energy_ratio);
         let target = if acked {
             r
         } else {
             r + self.params.gamma * self.q_row(next).iter().fold(f64::NEG_INFINITY, |m, v| m.max(*v))
         };
-        let i = self.idx(state, action);
+        let i = self.idx(state, level);
         self.updates[i] = self.updates[i].saturating_add(1);
         let alpha = self.params.alpha.max(1.0 / self.updates[i] as f64);
         self.q[i] += alpha * (target - self.q[i]);
@@ -545,23 +567,27 @@ impl PowerPolicy {
         }
     }
 
-    /// The level of an attempt observing `obs` of its next hop.
+    /// The (state index, level index) of an attempt observing `obs` of
+    /// its next hop (state 0 for a fixed level). Plain indices at this
+    /// boundary: the network's power controller stores them.
     pub fn choose(&mut self, obs: &LinkObservation, rng: &mut StreamRng) -> (usize, usize) {
         match self {
             PowerPolicy::Fixed { level, .. } => (0, *level),
             PowerPolicy::Learned(l) => {
                 let s = l.state(obs);
-                (s, l.choose(s, rng))
+                (s.0, l.choose(s, rng).0)
             }
         }
     }
 
-    /// Record an attempt's outcome (no-op for a fixed level); see
-    /// [`PowerLearner::observe`].
-    pub fn observe(&mut self, state: usize, action: usize, acked: bool, energy_ratio: f64, next: &LinkObservation) {
+    /// Record the outcome of an attempt at level `level` from state
+    /// `state` (as [`PowerPolicy::choose`] gave them), acknowledged or
+    /// not, with `energy_ratio` of the maximum's energy (no-op for a fixed
+    /// level); see [`PowerLearner::observe`].
+    pub fn observe(&mut self, state: usize, level: usize, acked: bool, energy_ratio: f64, next: &LinkObservation) {
         if let PowerPolicy::Learned(l) = self {
             let s2 = l.state(next);
-            l.observe(state, action, acked, energy_ratio, s2);
+            l.observe(StateId(state), Level(level), Outcome { acked, energy_ratio }, s2);
         }
     }
 }
@@ -673,11 +699,11 @@ mod tests {
             previous_first_try: a,
         };
         // Nothing known; no packet yet counts as one that went through.
-        assert_eq!(q.state(&o(None, None, None)), 0);
-        assert_eq!(q.state(&o(None, None, Some(true))), 0);
-        assert_eq!(q.state(&o(None, None, Some(false))), 1);
+        assert_eq!(q.state(&o(None, None, None)), StateId(0));
+        assert_eq!(q.state(&o(None, None, Some(true))), StateId(0));
+        assert_eq!(q.state(&o(None, None, Some(false))), StateId(1));
         // Margin 10 dB: bin 3 of [3, 6, …] → quality 4.
-        assert_eq!(q.state(&o(Some(10.0), Some(0.9), Some(false))), 4 * 2 + 1);
+        assert_eq!(q.state(&o(Some(10.0), Some(0.9), Some(false))), StateId(4 * 2 + 1));
         assert_eq!(q.quality(&o(Some(3.0), None, None)), 2);
         assert_eq!(q.quality(&o(Some(-4.0), None, None)), 1);
         assert_eq!(q.quality(&o(Some(99.0), None, None)), 9);
@@ -685,9 +711,9 @@ mod tests {
         assert_eq!(q.quality(&o(None, Some(0.1), None)), 10);
         assert_eq!(q.quality(&o(None, Some(0.5), None)), 12);
         assert_eq!(q.quality(&o(None, Some(2.0), None)), 13);
-        assert_eq!(q.state(&o(None, Some(2.0), Some(false))), 27);
+        assert_eq!(q.state(&o(None, Some(2.0), Some(false))), StateId(27));
         let off = StateQuantiser { ack_history: false, ..StateQuantiser::default() };
-        assert_eq!((off.n_states(), off.state(&o(None, Some(2.0), Some(false)))), (14, 13));
+        assert_eq!((off.n_states(), off.state(&o(None, Some(2.0), Some(false)))), (14, StateId(13)));
     }
 
     /// On a hop where levels below k never get through, the learner ends on
@@ -709,7 +735,7 @@ mod tests {
                     distance_frac: None,
                     previous_first_try: None,
                 });
-                assert_eq!(l.greedy(s), k, "k {k} seed {seed}: row {:?}", l.q_row(s));
+                assert_eq!(l.greedy(s), Level(k), "k {k} seed {seed}: row {:?}", l.q_row(s));
                 assert!(after.by_level[k] >= 95, "k {k} seed {seed}: {after:?}");
                 assert_eq!(after.delivered, 100);
             }
@@ -765,7 +791,7 @@ mod tests {
                 distance_frac: None,
                 previous_first_try: None,
             });
-            assert_eq!(l.greedy(s), best, "seed {seed}: {:?} vs {qv:?}", l.q_row(s));
+            assert_eq!(l.greedy(s), Level(best), "seed {seed}: {:?} vs {qv:?}", l.q_row(s));
         }
     }
 
@@ -783,8 +809,8 @@ mod tests {
         let l = pol.learner().unwrap();
         let s =
             |m| l.state(&LinkObservation { reply_margin_db: Some(m), distance_frac: None, previous_first_try: None });
-        assert_eq!(l.greedy(s(27.0)), 0, "{:?}", l.q_row(s(27.0)));
-        assert_eq!(l.greedy(s(7.0)), 2, "{:?}", l.q_row(s(7.0)));
+        assert_eq!(l.greedy(s(27.0)), Level(0), "{:?}", l.q_row(s(27.0)));
+        assert_eq!(l.greedy(s(7.0)), Level(2), "{:?}", l.q_row(s(7.0)));
     }
 
     #[test]
@@ -795,12 +821,12 @@ mod tests {
         let mut rng = stream_rng(1, 0, Purpose::PowerLearner);
         let mut tried = Vec::new();
         for _ in 0..4 {
-            let a = l.choose(0, &mut rng);
-            tried.push(a);
-            l.observe(0, a, true, 0.1, 0);
+            let a = l.choose(StateId(0), &mut rng);
+            tried.push(a.0);
+            l.observe(StateId(0), a, Outcome { acked: true, energy_ratio: 0.1 }, StateId(0));
         }
         assert_eq!(tried, vec![3, 2, 1, 0]);
-        assert_eq!(l.decisions(0), 4);
+        assert_eq!(l.decisions(StateId(0)), 4);
     }
 
     #[test]
@@ -809,7 +835,7 @@ mod tests {
         let q = |seed: u64| {
             let mut pol = PowerPolicy::learned(PowerLearner::new(QLearnParams::default(), 4).unwrap());
             run(&mut pol, &hop, 300, seed);
-            pol.learner().unwrap().q_row(5).iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            pol.learner().unwrap().q_row(StateId(5)).iter().map(|v| v.to_bits()).collect::<Vec<_>>()
         };
         assert_eq!(q(8), q(8));
         assert_ne!(q(8), q(9));
