@@ -7,7 +7,9 @@
 pub mod qlearn;
 pub mod rbf;
 
-pub use qlearn::{Level, LinkObservation, Outcome, PowerLearner, PowerPolicy, QLearnParams, StateId, StateQuantiser};
+pub use qlearn::{
+    Decision, Level, LinkObservation, Outcome, PowerLearner, PowerPolicy, QLearnParams, StateId, StateQuantiser,
+};
 pub use rbf::{
     CentreLayout, ErrorSignal, Feature, FeatureAxis, LinkFeatures, LocalizationRbf, RbfBasis, RbfNetwork, RbfParams,
 };

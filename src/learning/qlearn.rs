@@ -154,6 +154,16 @@ pub struct StateId(pub usize);
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
 pub struct Level(pub usize);
 
+/// What a policy chose for one hop attempt: the state it observed and the
+/// level it sends at (see [`PowerPolicy::choose`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Decision {
+    /// The learner's state (0 for a fixed level).
+    pub state: StateId,
+    /// The power level of the attempt's request frames.
+    pub level: Level,
+}
+
 /// The outcome of one hop attempt, what the learner is rewarded on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
@@ -491,7 +501,7 @@ pub enum PowerPolicy {
     /// baseline of DESIGN.md §8.
     Fixed {
         /// The level, `< n_levels`.
-        level: usize,
+        level: Level,
         /// Number of power levels.
         n_levels: usize,
     },
@@ -502,12 +512,12 @@ pub enum PowerPolicy {
 impl PowerPolicy {
     /// The baseline over `n_levels` levels: always the maximum.
     pub fn fixed_max(n_levels: usize) -> Self {
-        PowerPolicy::Fixed { level: n_levels.saturating_sub(1), n_levels }
+        PowerPolicy::Fixed { level: Level(n_levels.saturating_sub(1)), n_levels }
     }
 
     /// Always `level` (clamped to the highest).
     pub fn fixed_level(level: usize, n_levels: usize) -> Self {
-        PowerPolicy::Fixed { level: level.min(n_levels.saturating_sub(1)), n_levels }
+        PowerPolicy::Fixed { level: Level(level.min(n_levels.saturating_sub(1))), n_levels }
     }
 
     /// The learner as a policy.
@@ -523,27 +533,25 @@ impl PowerPolicy {
         }
     }
 
-    /// The (state index, level index) of an attempt observing `obs` of
-    /// its next hop (state 0 for a fixed level). Plain indices at this
-    /// boundary: the network's power controller stores them.
-    pub fn choose(&mut self, obs: &LinkObservation, rng: &mut StreamRng) -> (usize, usize) {
+    /// The decision of an attempt observing `obs` of its next hop (state 0
+    /// for a fixed level).
+    pub fn choose(&mut self, obs: &LinkObservation, rng: &mut StreamRng) -> Decision {
         match self {
-            PowerPolicy::Fixed { level, .. } => (0, *level),
+            PowerPolicy::Fixed { level, .. } => Decision { state: StateId(0), level: *level },
             PowerPolicy::Learned(l) => {
-                let s = l.state(obs);
-                (s.0, l.choose(s, rng).0)
+                let state = l.state(obs);
+                Decision { state, level: l.choose(state, rng) }
             }
         }
     }
 
-    /// Record the outcome of an attempt at level `level` from state
-    /// `state` (as [`PowerPolicy::choose`] gave them), acknowledged or
-    /// not, with `energy_ratio` of the maximum's energy (no-op for a fixed
-    /// level); see [`PowerLearner::observe`].
-    pub fn observe(&mut self, state: usize, level: usize, acked: bool, energy_ratio: f64, next: &LinkObservation) {
+    /// Record the `outcome` of the attempt `decision` (as
+    /// [`PowerPolicy::choose`] gave it), observing `next` of the hop
+    /// afterwards (no-op for a fixed level); see [`PowerLearner::observe`].
+    pub fn observe(&mut self, decision: Decision, outcome: Outcome, next: &LinkObservation) {
         if let PowerPolicy::Learned(l) = self {
             let s2 = l.state(next);
-            l.observe(StateId(state), Level(level), Outcome { acked, energy_ratio }, s2);
+            l.observe(decision.state, decision.level, outcome, s2);
         }
     }
 }
@@ -592,7 +600,8 @@ mod tests {
             sc.packets += 1;
             let mut first = None;
             for _ in 0..5 {
-                let (s, a) = policy.choose(&obs, &mut explore);
+                let d = policy.choose(&obs, &mut explore);
+                let a = d.level.0;
                 sc.attempts += 1;
                 sc.by_level[a] += 1;
                 sc.energy += hop.e[a];
@@ -601,7 +610,7 @@ mod tests {
                 if acked {
                     obs.reply_margin_db = hop.margin;
                 }
-                policy.observe(s, a, acked, hop.e[a] / emax, &obs);
+                policy.observe(d, Outcome { acked, energy_ratio: hop.e[a] / emax }, &obs);
                 if acked {
                     sc.delivered += 1;
                     break;
@@ -804,10 +813,10 @@ mod tests {
         let before = rng.clone();
         let o = LinkObservation::default();
         for _ in 0..10 {
-            assert_eq!(p.choose(&o, &mut rng).1, 4);
+            assert_eq!(p.choose(&o, &mut rng).level, Level(4));
         }
-        assert_eq!(PowerPolicy::fixed_level(1, 5).choose(&o, &mut rng).1, 1);
-        assert_eq!(PowerPolicy::fixed_level(9, 5).choose(&o, &mut rng).1, 4);
+        assert_eq!(PowerPolicy::fixed_level(1, 5).choose(&o, &mut rng).level, Level(1));
+        assert_eq!(PowerPolicy::fixed_level(9, 5).choose(&o, &mut rng).level, Level(4));
         assert_eq!(rng, before);
     }
 }

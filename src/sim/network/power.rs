@@ -27,7 +27,7 @@
 //!   whether a packet arrived) is never consulted.
 
 use crate::kernel::{NodeId, SimTime, StreamRng};
-use crate::learning::qlearn::{LinkObservation, PowerPolicy};
+use crate::learning::qlearn::{Decision, LinkObservation, Outcome, PowerPolicy};
 use crate::mac::{Frame, FrameKind, BROADCAST};
 
 /// What a node knows of one next hop.
@@ -47,8 +47,7 @@ struct Hop {
 #[derive(Clone, Copy, Debug)]
 struct Attempt {
     peer: NodeId,
-    state: usize,
-    level: usize,
+    decision: Decision,
     /// Opened by an RTS whose DATA has not gone out yet.
     awaits_data: bool,
     energy_j: f64,
@@ -93,7 +92,7 @@ impl PowerCtl {
     pub fn name(&self) -> &'static str {
         match self.policy {
             PowerPolicy::Learned(_) => "q_learning",
-            PowerPolicy::Fixed { level, n_levels } if level + 1 == n_levels => "fixed_max",
+            PowerPolicy::Fixed { level, n_levels } if level.0 + 1 == n_levels => "fixed_max",
             PowerPolicy::Fixed { .. } => "fixed_level",
         }
     }
@@ -151,7 +150,7 @@ impl PowerCtl {
         if f.kind == FrameKind::Data {
             if let Some(a) = self.open.as_mut().filter(|a| a.awaits_data && a.peer == f.dst) {
                 a.awaits_data = false;
-                return FrameLevel { level: a.level, attempt: true, opened: false };
+                return FrameLevel { level: a.decision.level.0, attempt: true, opened: false };
             }
         }
         let obs = if self.learns() {
@@ -170,16 +169,15 @@ impl PowerCtl {
         } else {
             LinkObservation::default()
         };
-        let (state, level) = self.policy.choose(&obs, &mut self.rng);
+        let decision = self.policy.choose(&obs, &mut self.rng);
         self.open = Some(Attempt {
             peer: f.dst,
-            state,
-            level,
+            decision,
             awaits_data: f.kind == FrameKind::Rts,
             energy_j: 0.0,
             energy_at_max_j: 0.0,
         });
-        FrameLevel { level, attempt: true, opened: true }
+        FrameLevel { level: decision.level.0, attempt: true, opened: true }
     }
 
     /// Charge a frame of the open attempt, `airtime_s` at `power_w` (the
@@ -217,7 +215,7 @@ impl PowerCtl {
             *first = Some(acked);
         }
         let next = self.observe(peer, now, own_pos, range_m);
-        let ratio = if a.energy_at_max_j > 0.0 { a.energy_j / a.energy_at_max_j } else { 1.0 };
-        self.policy.observe(a.state, a.level, acked, ratio, &next);
+        let energy_ratio = if a.energy_at_max_j > 0.0 { a.energy_j / a.energy_at_max_j } else { 1.0 };
+        self.policy.observe(a.decision, Outcome { acked, energy_ratio }, &next);
     }
 }
