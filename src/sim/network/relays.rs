@@ -28,9 +28,10 @@ struct Record {
     seen: Vec<(NodeId, Tally)>,
 }
 
-/// Attempts through one relay, by how they ended.
+/// Attempts through one relay, by how they ended (what
+/// [`super::Network::relay_record`] returns).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub(super) struct Tally {
+pub struct Tally {
     /// Acknowledged.
     pub acked: u32,
     /// Failed.

@@ -170,7 +170,7 @@ fn a_silenced_relay_makes_the_source_go_direct() {
         .collect();
     assert_eq!(rts, vec!["relay", "relay", "direct"], "{text}");
     assert_eq!(net.fate(uid, 2), Some(Fate::Delivered { acknowledged: true }));
-    assert_eq!(net.relay_record(0, 1), (0, 2));
+    assert_eq!(net.relay_record(0, 1), super::relays::Tally { acked: 0, failed: 2 });
     let t = net.ledger_totals();
     assert_eq!((t.generated, t.delivered, t.in_flight, t.drops.total()), (1, 1, 0, 0));
 }

@@ -3,6 +3,7 @@
 
 use rand::RngExt;
 
+use super::relays::Tally;
 use super::{distance, exp_interval, Arrivals, DestRule, NetEvent, Network};
 use crate::kernel::{NodeId, SimTime};
 use crate::mac::{MacInput, MacKind, Packet, PacketFate, BROADCAST};
@@ -143,11 +144,9 @@ impl Network {
         1.0 - self.budget.packet_error(snr, self.data_header_bits + payload_bits)
     }
 
-    /// `node`'s record of attempts through relay `relay`: (acknowledged,
-    /// failed).
-    pub fn relay_record(&self, node: NodeId, relay: NodeId) -> (u32, u32) {
-        let t = self.relay_view.record(node, relay);
-        (t.acked, t.failed)
+    /// `node`'s record of attempts through relay `relay`.
+    pub fn relay_record(&self, node: NodeId, relay: NodeId) -> Tally {
+        self.relay_view.record(node, relay)
     }
 
     /// A packet of `n` ended: a saturated source makes the next one.

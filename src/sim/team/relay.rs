@@ -54,12 +54,12 @@ impl Team {
             .filter(|&j| j != k && j != dst)
             .filter_map(|j| {
                 let n = members[j] as NodeId;
-                let (delivered, failed) = net.relay_record(src, n);
+                let tally = net.relay_record(src, n);
                 self.loc.estimate(k, n, now, me).map(|e| e.used).map(|p| Candidate {
                     id: n,
                     pos: [p.x, p.y, p.z],
-                    delivered,
-                    failed,
+                    delivered: tally.acked,
+                    failed: tally.failed,
                 })
             })
             .collect();
