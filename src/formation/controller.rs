@@ -211,20 +211,45 @@ pub struct AttitudeInputs {
     pub accel_d_rad_s2: f64,
 }
 
+/// The surge channel's terms for [`AdaptiveChannel::control`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurgeTerms {
+    /// Sliding variable s = u − u_d, m/s.
+    pub sliding: f64,
+    /// The error term e: the formation term Δε, m/s.
+    pub error: f64,
+    /// Regressor `[u̇_d, u, u|u|]`.
+    pub regressor: SVector<f64, 3>,
+}
+
 /// Surge channel (3 parameters).
-pub fn surge_terms(i: &SurgeInputs) -> (f64, f64, SVector<f64, 3>) {
-    let s = i.u_mps - i.u_d_mps;
-    let y = SVector::<f64, 3>::new(i.u_d_dot_mps2, i.u_mps, i.u_mps * i.u_mps.abs());
-    (s, i.delta_epsilon_mps, y)
+pub fn surge_terms(i: &SurgeInputs) -> SurgeTerms {
+    SurgeTerms {
+        sliding: i.u_mps - i.u_d_mps,
+        error: i.delta_epsilon_mps,
+        regressor: SVector::<f64, 3>::new(i.u_d_dot_mps2, i.u_mps, i.u_mps * i.u_mps.abs()),
+    }
+}
+
+/// An attitude channel's terms: what [`AdaptiveChannel::control`] takes
+/// and the input of [`yaw_regressor`] or [`pitch_regressor`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AttitudeTerms {
+    /// Sliding variable s = rate − reference rate, rad/s.
+    pub sliding: f64,
+    /// Angle error e (wrapped), rad.
+    pub error_rad: f64,
+    /// Reference-rate acceleration, rad/s².
+    pub accel_r_rad_s2: f64,
 }
 
 /// Sliding variable, angle error, reference rate acceleration for an
 /// attitude channel with surface slope `lambda_1ps` (Λ, 1/s); angles wrapped.
-pub fn attitude_terms(i: &AttitudeInputs, lambda_1ps: f64) -> (f64, f64, f64) {
+pub fn attitude_terms(i: &AttitudeInputs, lambda_1ps: f64) -> AttitudeTerms {
     let e = wrap_angle_rad(i.angle_rad - i.angle_d_rad);
     let rate_r = i.rate_d_rad_s - lambda_1ps * e;
     let accel_r = i.accel_d_rad_s2 - lambda_1ps * (i.rate_rad_s - i.rate_d_rad_s);
-    (i.rate_rad_s - rate_r, e, accel_r)
+    AttitudeTerms { sliding: i.rate_rad_s - rate_r, error_rad: e, accel_r_rad_s2: accel_r }
 }
 
 /// Yaw regressor `[ṙ_r, r, r|r|]`.
@@ -479,9 +504,11 @@ impl FormationController {
     /// estimates, then the adaptation of λ̂ (and of Ŵ when the RBF term is
     /// on).
     pub fn step(&mut self, i: &ControllerInputs, dt_s: f64) -> ControlOutput {
-        let (s_u, e_u, y_u) = surge_terms(&i.surge);
-        let (s_q, e_q, acc_q) = attitude_terms(&i.pitch, self.params.pitch_lambda_1ps);
-        let (s_r, e_r, acc_r) = attitude_terms(&i.yaw, self.params.yaw_lambda_1ps);
+        let SurgeTerms { sliding: s_u, error: e_u, regressor: y_u } = surge_terms(&i.surge);
+        let AttitudeTerms { sliding: s_q, error_rad: e_q, accel_r_rad_s2: acc_q } =
+            attitude_terms(&i.pitch, self.params.pitch_lambda_1ps);
+        let AttitudeTerms { sliding: s_r, error_rad: e_r, accel_r_rad_s2: acc_r } =
+            attitude_terms(&i.yaw, self.params.yaw_lambda_1ps);
         let y_q = pitch_regressor(&i.pitch, acc_q);
         let y_r = yaw_regressor(&i.yaw, acc_r);
         let sliding = Vector3::new(s_u, s_q, s_r);
@@ -586,7 +613,7 @@ mod tests {
             let t = k as f64 * dt;
             let (ud, udd) = surge_ref(t);
             let inp = SurgeInputs { u_mps: u, u_d_mps: ud, u_d_dot_mps2: udd, delta_epsilon_mps: 0.0 };
-            let (s, e, y) = surge_terms(&inp);
+            let SurgeTerms { sliding: s, error: e, regressor: y } = surge_terms(&inp);
             let v = lyap(s, ch.lambda(), &ch.gain);
             if k == 0 {
                 v0 = v;
@@ -664,7 +691,7 @@ mod tests {
                 rate_d_rad_s: rd,
                 accel_d_rad_s2: accd,
             };
-            let (s, e, acc_r) = attitude_terms(&inp, lambda);
+            let AttitudeTerms { sliding: s, error_rad: e, accel_r_rad_s2: acc_r } = attitude_terms(&inp, lambda);
             let yr = yaw_regressor(&inp, acc_r);
             let yq = pitch_regressor(&inp, acc_r);
             let y = SVector::<f64, P>::from_fn(|r, _| if P == 3 { yr[r] } else { yq[r] });
@@ -738,7 +765,7 @@ mod tests {
         for k in 0..30_000 {
             let (ud, udd) = surge_ref(k as f64 * 0.01);
             let inp = SurgeInputs { u_mps: u, u_d_mps: ud, u_d_dot_mps2: udd, delta_epsilon_mps: 0.0 };
-            let (s, e, y) = surge_terms(&inp);
+            let SurgeTerms { sliding: s, error: e, regressor: y } = surge_terms(&inp);
             let tau = ch.control(s, e, &y, 0.0);
             ch.adapt(s, &y, 0.01);
             plant.step(&mut u, &mut a, tau, 0.01);
@@ -827,14 +854,16 @@ mod tests {
                 },
             };
             let out = c.step(&i, 0.02);
-            let (s, e, y) = surge_terms(&i.surge);
+            let SurgeTerms { sliding: s, error: e, regressor: y } = surge_terms(&i.surge);
             assert_eq!(out.tau_surge_n, su.control(s, e, &y, 0.0));
             su.adapt(s, &y, 0.02);
-            let (s, e, a) = attitude_terms(&i.pitch, p.pitch_lambda_1ps);
+            let AttitudeTerms { sliding: s, error_rad: e, accel_r_rad_s2: a } =
+                attitude_terms(&i.pitch, p.pitch_lambda_1ps);
             let y = pitch_regressor(&i.pitch, a);
             assert_eq!(out.tau_pitch_nm, pq.control(s, e, &y, 0.0));
             pq.adapt(s, &y, 0.02);
-            let (s, e, a) = attitude_terms(&i.yaw, p.yaw_lambda_1ps);
+            let AttitudeTerms { sliding: s, error_rad: e, accel_r_rad_s2: a } =
+                attitude_terms(&i.yaw, p.yaw_lambda_1ps);
             // ψ = 3.0 and ψ_d = −3.0 are 0.28 rad apart across ±π, not 6.
             assert!((e - (6.0 - 2.0 * std::f64::consts::PI)).abs() < 1e-12);
             let y = yaw_regressor(&i.yaw, a);

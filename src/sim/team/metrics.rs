@@ -22,6 +22,30 @@ use crate::kernel::{SimDuration, SimTime};
 use crate::output::formation::{FormationSeries, LocRow, TeamResults, WallProfile};
 use crate::output::summary::{FormationSummary, LocalizationSummary, VehicleFormationSummary};
 
+/// What [`Metrics::finish`] takes from the rest of the team.
+pub(super) struct RunFacts {
+    /// Member names, in member order.
+    pub member_names: Vec<String>,
+    /// The collision layer's innermost radius, m.
+    pub innermost_radius_m: f64,
+    /// The obstacle layer's innermost radius, m (`None`: no obstacles).
+    pub obstacle_radius_m: Option<f64>,
+    /// Shape switches made.
+    pub switches: u64,
+    /// RBF compensation was on.
+    pub compensation: bool,
+    /// Names of the RBF's input features.
+    pub rbf_features: Vec<String>,
+    /// The desired path as (east, north) points, m.
+    pub path: Vec<(f64, f64)>,
+    /// Walls as (east, north) polylines, m.
+    pub walls: Vec<Vec<(f64, f64)>>,
+    /// Shape-switching widths (to line, to triangle), m.
+    pub width_thresholds_m: Option<(f64, f64)>,
+    /// Wall clearance along the path.
+    pub wall_profile: WallProfile,
+}
+
 #[derive(Clone, Copy, Default)]
 struct Acc {
     sum: f64,
@@ -189,20 +213,21 @@ impl Metrics {
         self.sample_n = 0;
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn finish(
-        self,
-        member_names: Vec<String>,
-        innermost_radius_m: f64,
-        obstacle_radius_m: Option<f64>,
-        switches: u64,
-        compensation: bool,
-        rbf_features: Vec<String>,
-        path: Vec<(f64, f64)>,
-        walls: Vec<Vec<(f64, f64)>>,
-        width_thresholds_m: Option<(f64, f64)>,
-        wall_profile: WallProfile,
-    ) -> TeamResults {
+    /// The team's results: these metrics with what the rest of the team
+    /// knows of the run.
+    pub(super) fn finish(self, run: RunFacts) -> TeamResults {
+        let RunFacts {
+            member_names,
+            innermost_radius_m,
+            obstacle_radius_m,
+            switches,
+            compensation,
+            rbf_features,
+            path,
+            walls,
+            width_thresholds_m,
+            wall_profile,
+        } = run;
         let per_vehicle = member_names
             .iter()
             .zip(&self.per_member)

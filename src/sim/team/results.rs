@@ -4,6 +4,7 @@
 
 use nalgebra::Vector3;
 
+use super::metrics::RunFacts;
 use super::{own, secs, Team};
 use crate::formation::shape::lateral_clearance_m;
 use crate::formation::{Obstacle, Path, ReferenceState};
@@ -111,18 +112,22 @@ impl Team {
                 profile.1.push((s, c.starboard_m.unwrap_or(f64::NAN)));
             }
         }
-        self.metrics.finish(
+        self.metrics.finish(RunFacts {
             member_names,
-            self.control.collision.inner_radius_m(),
-            if self.plan.obstacles.is_empty() { None } else { Some(self.control.obstacle_layers.inner_radius_m()) },
-            self.shape.switches,
-            self.loc.spec.rbf_compensation,
-            self.loc.spec.rbf.features.iter().map(|a| a.feature.name().to_string()).collect(),
-            path_pts,
+            innermost_radius_m: self.control.collision.inner_radius_m(),
+            obstacle_radius_m: if self.plan.obstacles.is_empty() {
+                None
+            } else {
+                Some(self.control.obstacle_layers.inner_radius_m())
+            },
+            switches: self.shape.switches,
+            compensation: self.loc.spec.rbf_compensation,
+            rbf_features: self.loc.spec.rbf.features.iter().map(|a| a.feature.name().to_string()).collect(),
+            path: path_pts,
             walls,
-            thresholds,
-            profile,
-        )
+            width_thresholds_m: thresholds,
+            wall_profile: profile,
+        })
     }
 }
 
