@@ -24,7 +24,7 @@ fn run(scn: &Scenario, trace: Option<Box<dyn Write>>) -> (Summary, TeamResults) 
     }
 }
 
-/// The targets on a finished run: separation above the innermost
+/// The formation targets (DESIGN.md §10) on a finished run: separation above the innermost
 /// collision radius, every vehicle in its region most of the time after
 /// convergence.
 fn assert_targets(name: &str, s: &Summary) {
