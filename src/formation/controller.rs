@@ -461,24 +461,9 @@ impl FormationController {
         &self.params
     }
 
-    /// Switch the RBF term on or off (weights are kept).
-    pub fn set_rbf(&mut self, on: bool) {
-        self.params.rbf = on;
-    }
-
     /// Surge estimate λ̂.
     pub fn surge_lambda(&self) -> [f64; 3] {
         (*self.surge.lambda()).into()
-    }
-
-    /// Pitch estimate λ̂.
-    pub fn pitch_lambda(&self) -> [f64; 4] {
-        (*self.pitch.lambda()).into()
-    }
-
-    /// Yaw estimate λ̂.
-    pub fn yaw_lambda(&self) -> [f64; 3] {
-        (*self.yaw.lambda()).into()
     }
 
     /// The controller's RBF network.

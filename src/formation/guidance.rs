@@ -247,11 +247,6 @@ impl ReferenceModel {
         ReferenceModel::new(Quantity::Angle, omega_rad_s)
     }
 
-    /// With damping ratio `zeta` (>0).
-    pub fn with_zeta(self, zeta: f64) -> Self {
-        ReferenceModel { zeta, ..self }
-    }
-
     /// With ẋ limited to ±`max_rate` (unit of x per second).
     pub fn with_max_rate(self, max_rate: f64) -> Self {
         ReferenceModel { max_rate: Some(max_rate), ..self }

@@ -457,11 +457,6 @@ impl RbfBasis {
         self.width
     }
 
-    /// Whether unit 0 is the constant unit.
-    pub fn has_bias(&self) -> bool {
-        self.bias
-    }
-
     /// Centre of Gaussian unit `m` (not counting the constant unit), in
     /// normalised coordinates.
     pub fn centre(&self, m: usize) -> &[f64] {
@@ -664,11 +659,6 @@ impl LocalizationRbf {
     /// The underlying network.
     pub fn network(&self) -> &RbfNetwork {
         &self.net
-    }
-
-    /// The underlying network, mutable (reset, warm start).
-    pub fn network_mut(&mut self) -> &mut RbfNetwork {
-        &mut self.net
     }
 }
 

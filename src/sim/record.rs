@@ -96,11 +96,6 @@ impl Recorder {
         }
     }
 
-    /// Is a text trace being written?
-    pub fn tracing(&self) -> bool {
-        self.trace.is_some()
-    }
-
     /// A frame leaves `node`.
     pub fn tx(&mut self, now: SimTime, node: NodeId, uid: u64, f: &Frame, bits: u32, level: usize) {
         self.record(Tag::Tx, now).u32(node).u64(uid).u8(f.kind as u8).u32(bits).u32(f.dst).u32(level as u32);

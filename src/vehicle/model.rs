@@ -66,7 +66,6 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 pub struct VehicleModel {
     pub(crate) params: VehicleParams,
     pub(crate) a_m: f64,
-    pub(crate) b_m: f64,
     pub(crate) volume_m3: f64,
     pub(crate) mass_kg: f64,
     pub(crate) weight_n: f64,
@@ -79,8 +78,6 @@ pub struct VehicleModel {
     pub(crate) m_a: Matrix6<f64>,
     pub(crate) m_total: Matrix6<f64>,
     pub(crate) m_inv: Matrix6<f64>,
-    pub(crate) omega_roll_rad_s: f64,
-    pub(crate) omega_pitch_rad_s: f64,
     /// Linear damping diagonal before the exp(−k_U U_r) reduction.
     pub(crate) d_lin: Vector6<f64>,
     pub(crate) reference_area_m2: f64,
@@ -174,7 +171,6 @@ impl VehicleModel {
         let model = VehicleModel {
             params: params.clone(),
             a_m: a,
-            b_m: b,
             volume_m3: volume,
             mass_kg: mass,
             weight_n: weight,
@@ -187,8 +183,6 @@ impl VehicleModel {
             m_a,
             m_total,
             m_inv,
-            omega_roll_rad_s: omega_roll,
-            omega_pitch_rad_s: omega_pitch,
             d_lin,
             reference_area_m2: area,
             cd0,
@@ -206,11 +200,6 @@ impl VehicleModel {
     /// The model's name.
     pub fn name(&self) -> &str {
         &self.params.name
-    }
-
-    /// Semi-axes (a, b) of the spheroid \[m\].
-    pub fn semi_axes_m(&self) -> (f64, f64) {
-        (self.a_m, self.b_m)
     }
 
     /// Displaced volume ∇ = 4/3 π a b² \[m³\].
@@ -270,21 +259,6 @@ impl VehicleModel {
         self.m_total.diagonal()
     }
 
-    /// ω_roll = √((z_g W − z_b B)/M₄₄) \[rad/s\].
-    pub fn roll_natural_frequency_rad_s(&self) -> f64 {
-        self.omega_roll_rad_s
-    }
-
-    /// ω_pitch = √((z_g W − z_b B)/M₅₅) \[rad/s\].
-    pub fn pitch_natural_frequency_rad_s(&self) -> f64 {
-        self.omega_pitch_rad_s
-    }
-
-    /// Linear damping diagonal at zero speed (before exp(−k_U U_r)).
-    pub fn linear_damping_at_rest(&self) -> Vector6<f64> {
-        self.d_lin
-    }
-
     /// S, hull reference area \[m²\].
     pub fn hull_reference_area_m2(&self) -> f64 {
         self.reference_area_m2
@@ -293,11 +267,6 @@ impl VehicleModel {
     /// C_D0, hull parasitic drag coefficient on S \[-\].
     pub fn hull_cd0(&self) -> f64 {
         self.cd0
-    }
-
-    /// C_Lα, hull lift slope \[1/rad\].
-    pub fn hull_cl_alpha_per_rad(&self) -> f64 {
-        self.cl_alpha_per_rad
     }
 
     /// The largest step that keeps the explicit integrators stable on the

@@ -242,11 +242,6 @@ impl Team {
         Ok(Team { plan, shape, reports, loc, relay: RelayChoice::new(scn, spec), control, metrics })
     }
 
-    /// Is vehicle `v` a member?
-    pub fn is_member(&self, v: usize) -> bool {
-        self.plan.member(v).is_some()
-    }
-
     /// The current shape.
     pub fn shape(&self) -> ShapeKind {
         self.shape.current
