@@ -69,17 +69,33 @@ impl Placement {
     }
 }
 
-struct NetNode {
+/// What every arrival reads and writes of its receiver: its reception
+/// ledger, when its own transmission ends and its decoding time, kept
+/// apart from the rest of the node (the MAC, three RNG streams of a few
+/// hundred bytes each, the power controller) so that announcing and
+/// deciding arrivals at hundreds of receivers touches a compact array
+/// instead of one kilobyte-strided record each.
+struct Receiver {
     rx: RxState,
+    tx_until: SimTime,
+    /// Time spent decoding detected frames (receive energy is charged for it).
+    rx_time: SimDuration,
+    /// The node's power controller learns from what it hears (fixed for
+    /// the run: its policy's kind).
+    learns: bool,
+    /// Its MAC ignores frames addressed to others (fixed for the run: a
+    /// property of the protocol, see `Mac::ignores_overheard`).
+    ignores_overheard: bool,
+}
+
+/// The rest of a node: touched when it transmits or its MAC runs.
+struct NetNode {
     mac: Box<dyn Mac>,
     mac_rng: StreamRng,
     decode_rng: StreamRng,
     power: PowerCtl,
-    tx_until: SimTime,
     tx_energy_j: f64,
     tx_time: SimDuration,
-    /// Time spent decoding detected frames (receive energy is charged for it).
-    rx_time: SimDuration,
     /// The order of this node's last arrival train (see
     /// `transmit::sort_train`): static senders repeat it.
     train_order: Vec<u32>,
@@ -168,6 +184,16 @@ pub struct Network {
     nodes: Vec<NetNode>,
     /// Per node: position and modem state (see [`Placement`]).
     place: Vec<Placement>,
+    /// Per node: its receiver (see [`Receiver`]).
+    recv: Vec<Receiver>,
+    /// Per node: its position, m (NED), while it is static (`None` while
+    /// it moves): half a placement's bytes, enough to cull the candidates
+    /// of a transmission that are clearly beyond range (see
+    /// [`Network::clearly_beyond`]).
+    static_pos: Vec<Option<[f64; 3]>>,
+    /// The square of the range with a margin, m²: a static node farther
+    /// than this is beyond range however the distance is rounded.
+    clearly_beyond_m2: f64,
     txs: Vec<Option<TxSlot>>,
     free: Vec<u32>,
     next_uid: u64,
@@ -240,21 +266,27 @@ impl Network {
         let n = setup.nodes.len();
         let mut nodes = Vec::with_capacity(n);
         let mut place = Vec::with_capacity(n);
+        let mut recv = Vec::with_capacity(n);
         let per_node = setup.nodes.into_iter().zip(setup.macs).zip(setup.mac_rngs).zip(setup.decode_rngs);
         for ((((kin, mac), mac_rng), decode_rng), (policy, prng)) in
             per_node.zip(setup.power.into_iter().zip(setup.power_rngs))
         {
             place.push(Placement { kin, silenced_from: SimTime(u64::MAX) });
-            nodes.push(NetNode {
+            let power = PowerCtl::new(policy, prng);
+            recv.push(Receiver {
                 rx: RxState::default(),
+                tx_until: SimTime::ZERO,
+                rx_time: SimDuration::ZERO,
+                learns: power.learns(),
+                ignores_overheard: mac.ignores_overheard(),
+            });
+            nodes.push(NetNode {
                 mac,
                 mac_rng,
                 decode_rng,
-                power: PowerCtl::new(policy, prng),
-                tx_until: SimTime::ZERO,
+                power,
                 tx_energy_j: 0.0,
                 tx_time: SimDuration::ZERO,
-                rx_time: SimDuration::ZERO,
                 train_order: Vec::new(),
             });
         }
@@ -268,8 +300,11 @@ impl Network {
         }
         let mut net = Network {
             queue: EventQueue::with_capacity(1024),
+            static_pos: place.iter().map(|p| static_pos(&p.kin)).collect(),
+            clearly_beyond_m2: (setup.modem.max_range_m * (1.0 + 1e-9)).powi(2),
             nodes,
             place,
+            recv,
             txs: Vec::new(),
             free: Vec::new(),
             next_uid: 0,
@@ -348,9 +383,22 @@ impl Network {
     /// Update what the network knows of node `n`'s motion (vehicle ticks).
     pub fn set_kinematics(&mut self, n: NodeId, kin: Kinematics) {
         self.place[n as usize].kin = kin;
+        self.static_pos[n as usize] = static_pos(&kin);
         if let Some(g) = self.grid.as_mut() {
             g.update(n, kin.pos);
         }
+    }
+
+    /// Is node `r` static and so far from `from` that its rounded
+    /// distance (and the distance `c·τ` of its propagation delay) exceeds
+    /// the range? Only a cheaper test than the exact one: false does not
+    /// mean in range.
+    #[inline]
+    fn clearly_beyond(&self, from: [f64; 3], r: NodeId) -> bool {
+        self.static_pos[r as usize].is_some_and(|p| {
+            let d = [from[0] - p[0], from[1] - p[1], from[2] - p[2]];
+            d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > self.clearly_beyond_m2
+        })
     }
 
     /// Silence node `n`'s modem from `at` on (a fault).
@@ -621,6 +669,11 @@ fn spans_cells(pos: &[[f64; 3]], cell_m: f64) -> bool {
         let hi = pos.iter().map(|p| p[k]).fold(f64::NEG_INFINITY, f64::max);
         hi - lo > 3.0 * cell_m
     })
+}
+
+/// The position of a static node (`None`: it moves).
+fn static_pos(kin: &Kinematics) -> Option<[f64; 3]> {
+    (kin.vel == [0.0; 3]).then_some(kin.pos)
 }
 
 fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {

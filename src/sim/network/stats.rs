@@ -85,8 +85,8 @@ impl Network {
         let tx_j: f64 = self.nodes.iter().map(|n| n.tx_energy_j).sum();
         let mut rx_time = 0.0;
         let mut idle_j = 0.0;
-        for n in &self.nodes {
-            let r = n.rx_time.as_secs_f64().min(secs);
+        for (n, recv) in self.nodes.iter().zip(&self.recv) {
+            let r = recv.rx_time.as_secs_f64().min(secs);
             rx_time += r;
             idle_j += self.idle_power_w * (secs - r - n.tx_time.as_secs_f64()).max(0.0);
         }

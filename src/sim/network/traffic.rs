@@ -73,6 +73,7 @@ impl Network {
         }
         cands.retain(|&r| {
             r != node
+                && !self.clearly_beyond(p, r)
                 && !self.place[r as usize].silent(now)
                 && distance(p, self.place[r as usize].kin.pos_at(now)) <= self.modem.max_range_m
         });

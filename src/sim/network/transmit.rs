@@ -36,7 +36,7 @@ impl Network {
     /// Node `n`'s MAC sends `f` now: stamp it, account for it, and start
     /// its arrival at every receiver in range.
     pub(super) fn transmit(&mut self, now: SimTime, n: NodeId, mut f: Frame) {
-        if self.nodes[n as usize].tx_until > now {
+        if self.recv[n as usize].tx_until > now {
             self.fail(format!("node {n}'s MAC transmitted while its modem was busy at t = {now} s"));
             return;
         }
@@ -45,7 +45,7 @@ impl Network {
         let bits = self.air_bits(&f);
         let airtime = self.timing.airtime(bits);
         let tx = self.open_slot();
-        self.nodes[n as usize].tx_until = now + airtime;
+        self.recv[n as usize].tx_until = now + airtime;
         if self.place[n as usize].silent(now) {
             // A dead modem: the MAC believes it sent, nobody hears it.
             self.txs[tx as usize] =
@@ -115,7 +115,7 @@ impl Network {
         if fl.attempt {
             node.power.charge(power_w, max_w, airtime.as_secs_f64());
         }
-        node.rx.transmit(now, now + airtime);
+        self.recv[n as usize].rx.transmit(now, now + airtime);
     }
 
     /// The audience of `on_air`: every other working node within range,
@@ -132,7 +132,10 @@ impl Network {
         }
         let mut dst_reached = false;
         for &r in &cands {
-            if r == on_air.node || self.place[r as usize].silent(on_air.now) {
+            if r == on_air.node
+                || self.clearly_beyond(on_air.first_bit_at, r)
+                || self.place[r as usize].silent(on_air.now)
+            {
                 continue;
             }
             if let Some(e) = self.arrival(on_air, r, train.len()) {
@@ -181,10 +184,10 @@ impl Network {
                 propagation_delay_s(on_air.last_bit_at, |t| rk.pos_at(t_end + SimDuration::from_secs_f64(t)), c)
             };
             let end = t_end + SimDuration::from_secs_f64_trusted(tau_end);
-            self.nodes[r as usize].rx.announce_after_own(on_air.node, on_air.tx as u64, signal, start, end);
+            self.recv[r as usize].rx.announce_after_own(on_air.node, on_air.tx as u64, signal, start, end);
             end
         } else {
-            self.nodes[r as usize].rx.announce(on_air.tx as u64, signal, start, start + on_air.airtime);
+            self.recv[r as usize].rx.announce(on_air.tx as u64, signal, start, start + on_air.airtime);
             start + on_air.airtime
         };
         self.stats.audience += 1;
@@ -236,7 +239,7 @@ impl Network {
     pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32, k: u32) {
         self.stats.in_flight -= 1;
         let silent = self.place[rx as usize].silent(now);
-        let node = &mut self.nodes[rx as usize];
+        let node = &mut self.recv[rx as usize];
         // ns-3's lock-on receiver (phy::ns3) decides by its own rules.
         let (rec, ns3) = match self.ns3.as_ref() {
             Some(p) => {
@@ -255,7 +258,11 @@ impl Network {
         if decodes && !rec.half_duplex {
             node.rx_time += rec.end - rec.start;
         }
-        let u = if ns3.is_none() && needs_draw(&rec, &self.budget) { node.decode_rng.random::<f64>() } else { 0.0 };
+        let u = if ns3.is_none() && needs_draw(&rec, &self.budget) {
+            self.nodes[rx as usize].decode_rng.random::<f64>()
+        } else {
+            0.0
+        };
         // A modem that died during the arrival decodes nothing; the loss
         // is its own half-duplex-like silence, counted as half-duplex.
         let outcome = if silent {
@@ -283,7 +290,7 @@ impl Network {
                 // The frame is borrowed from its slot, not cloned.
                 let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
                 self.relay_view.heard(rx, frame);
-                if self.nodes[rx as usize].power.learns() {
+                if self.recv[rx as usize].learns {
                     // The SNR the receiver measures, over its threshold.
                     let margin_db =
                         crate::acoustic::db(rec.signal / (self.budget.noise_power * self.budget.detect_snr));
@@ -307,7 +314,7 @@ impl Network {
                     self.push_observation(now, Observation::Decoded(h));
                 }
                 let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
-                if frame.is_for(rx) || !self.nodes[rx as usize].mac.ignores_overheard() {
+                if frame.is_for(rx) || !self.recv[rx as usize].ignores_overheard {
                     let mut out = self.action_pool.pop().unwrap_or_default();
                     let kin = self.place[rx as usize].kin;
                     call_mac(
