@@ -107,22 +107,6 @@ fn line_diff(old: &str, new: &str) -> Vec<String> {
     out
 }
 
-/// Every `*_ratio`, `*_fraction` and `normalized_throughput` outside [0, 1].
-fn ratios(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
-    if let serde_json::Value::Object(m) = v {
-        for (k, x) in m {
-            let p = format!("{path}.{k}");
-            let ratio = k.ends_with("_ratio") || k.ends_with("_fraction") || k == "normalized_throughput";
-            if let (true, Some(f)) = (ratio, x.as_f64()) {
-                if !(0.0..=1.0).contains(&f) {
-                    bad.push(format!("{p} = {f} is outside [0, 1]"));
-                }
-            }
-            ratios(x, &p, bad);
-        }
-    }
-}
-
 #[test]
 fn golden_digests() {
     let bless = std::env::var("MAUV_BLESS").is_ok_and(|v| v == "1");
@@ -163,7 +147,7 @@ fn golden_digests() {
         if n.packets_generated != n.data_delivered + n.drops.total() + n.packets_in_flight {
             bad.push(format!("{}: packet ledger does not close: {n:?}", e.name));
         }
-        ratios(&serde_json::to_value(s.as_ref()).unwrap(), &e.name, &mut bad);
+        bad.extend(common::ratios_outside_unit_interval(&serde_json::to_value(s.as_ref()).unwrap(), &e.name));
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
     // The readable snapshots: rewritten on bless, else compared.

@@ -30,28 +30,7 @@ fn identity(s: &Summary, what: &str) {
 
 /// Every `*_ratio`, `*_fraction` and `normalized_throughput` in [0, 1].
 pub fn ratios_in_unit_interval(v: &serde_json::Value, what: &str) {
-    fn walk(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
-        match v {
-            serde_json::Value::Object(m) => {
-                for (k, x) in m {
-                    let p = format!("{path}.{k}");
-                    let ratio = k.ends_with("_ratio") || k.ends_with("_fraction") || k == "normalized_throughput";
-                    if let (true, Some(f)) = (ratio, x.as_f64()) {
-                        if !(0.0..=1.0).contains(&f) {
-                            bad.push(format!("{p} = {f}"));
-                        }
-                    }
-                    walk(x, &p, bad);
-                }
-            }
-            serde_json::Value::Array(a) => {
-                a.iter().enumerate().for_each(|(i, x)| walk(x, &format!("{path}[{i}]"), bad))
-            }
-            _ => {}
-        }
-    }
-    let mut bad = Vec::new();
-    walk(v, "summary", &mut bad);
+    let bad = common::ratios_outside_unit_interval(v, "summary");
     assert!(bad.is_empty(), "{what}: ratios outside [0, 1]: {bad:?}");
 }
 
