@@ -54,12 +54,12 @@ impl SpatialGrid {
         (f(p[0]), f(p[1]), f(p[2]))
     }
 
-    /// Node `n` moved to `p`.
-    pub fn update(&mut self, n: NodeId, p: [f64; 3]) {
+    /// Node `n` moved to `p`; returns whether it changed cell.
+    pub fn update(&mut self, n: NodeId, p: [f64; 3]) -> bool {
         let c = self.cell_of(p);
         let old = self.node_cell[n as usize];
         if c == old {
-            return;
+            return false;
         }
         if let Some(v) = self.cells.get_mut(&old) {
             v.retain(|&x| x != n);
@@ -70,6 +70,7 @@ impl SpatialGrid {
         self.cells.entry(c).or_default().push(n);
         self.node_cell[n as usize] = c;
         self.z_layers = (self.z_layers.0.min(c.2), self.z_layers.1.max(c.2));
+        true
     }
 
     /// Every node in the 27 cells around `p`, sorted by id, into `out`.

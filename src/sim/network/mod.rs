@@ -23,6 +23,7 @@
 //!   out of every audience.
 
 mod ledger;
+mod near;
 mod power;
 mod relays;
 mod stats;
@@ -226,6 +227,8 @@ pub struct Network {
     /// Receiver culling for large populations (`None`: visit everyone).
     grid: Option<SpatialGrid>,
     candidates: Vec<NodeId>,
+    /// Per static sender, who may hear it (see [`near`]).
+    near: near::Near,
     /// Per sender, per position in its audience: memoised link figures.
     link_memo: Vec<Vec<LinkMemo>>,
     /// Packet-error brackets per frame size.
@@ -335,6 +338,7 @@ impl Network {
             error: None,
             grid: None,
             candidates: Vec::new(),
+            near: near::Near::new(n),
             link_memo: vec![Vec::new(); n],
             per_brackets: Vec::new(),
             observations: std::collections::VecDeque::new(),
@@ -383,10 +387,15 @@ impl Network {
     /// Update what the network knows of node `n`'s motion (vehicle ticks).
     pub fn set_kinematics(&mut self, n: NodeId, kin: Kinematics) {
         self.place[n as usize].kin = kin;
-        self.static_pos[n as usize] = static_pos(&kin);
+        let fixed = static_pos(&kin);
+        let mut moved_cell = false;
         if let Some(g) = self.grid.as_mut() {
-            g.update(n, kin.pos);
+            moved_cell = g.update(n, kin.pos);
         }
+        if moved_cell || fixed != self.static_pos[n as usize] {
+            self.near.invalidate();
+        }
+        self.static_pos[n as usize] = fixed;
     }
 
     /// Is node `r` static and so far from `from` that its rounded

@@ -327,3 +327,44 @@ fn own_packets_acknowledged_or_dropped_are_observed() {
         .collect();
     assert_eq!(own, vec![(true, 0, 1, true), (true, 0, 2, false)]);
 }
+
+/// A static sender's list of who may hear it (`near`) follows the world:
+/// a node culled as far beyond range that then comes within range — by a
+/// jump while static, or by starting to move — hears the sender's next
+/// frame, with the grid and without it.
+#[test]
+fn who_may_hear_a_static_sender_follows_nodes_that_move() {
+    for grid in [false, true] {
+        let (m, ch, _, cfg) = three_nodes(aloha(false), [0.0, 1000.0, 20000.0], 100.0);
+        let at = |x: f64, v: f64| Kinematics { pos: [x, 0.0, 10.0], vel: [v, 0.0, 0.0], t_ref: SimTime::ZERO };
+        let mut net = net_of(&m, &ch, vec![at(0.0, 0.0), at(1000.0, 0.0), at(20000.0, 0.0)], &cfg);
+        if grid {
+            let pos: Vec<[f64; 3]> = net.place.iter().map(|p| p.kin.pos).collect();
+            net.grid = Some(SpatialGrid::new(m.max_range_m + GRID_SLACK_M, &pos));
+        }
+        net.observe_nodes(&[1, 2]);
+        let heard_by = |seen: &[(SimTime, Observation)], rx: NodeId| {
+            seen.iter().filter(|(_, o)| matches!(o, Observation::Decoded(h) if h.rx == rx)).count()
+        };
+        net.mac_input(SimTime::ZERO, 0, MacInput::Packet(packet(0, 0, 1)));
+        let seen = observations(&mut net, 20.0);
+        assert_eq!((heard_by(&seen, 1), heard_by(&seen, 2)), (1, 0), "grid {grid}: 20 km is beyond range");
+        // Node 2 jumps to 2 km and stays there (static again).
+        net.set_kinematics(2, at(2000.0, 0.0));
+        net.mac_input(SimTime::from_secs_f64(30.0), 0, MacInput::Packet(packet(1, 0, 1)));
+        let seen = observations(&mut net, 50.0);
+        assert_eq!((heard_by(&seen, 1), heard_by(&seen, 2)), (1, 1), "grid {grid}: a static jump");
+        // Node 2 back beyond range, static; then it starts to move from
+        // there (no jump): while it moves it is a candidate again, and it
+        // is heard once it is within range.
+        net.set_kinematics(2, at(20000.0, 0.0));
+        net.mac_input(SimTime::from_secs_f64(60.0), 0, MacInput::Packet(packet(2, 0, 1)));
+        let seen = observations(&mut net, 80.0);
+        assert_eq!(heard_by(&seen, 2), 0, "grid {grid}: beyond range again");
+        let t0 = SimTime::from_secs_f64(100.0);
+        net.set_kinematics(2, Kinematics { pos: [4000.0, 0.0, 10.0], vel: [-1.0, 0.0, 0.0], t_ref: t0 });
+        net.mac_input(t0, 0, MacInput::Packet(packet(3, 0, 1)));
+        let seen = observations(&mut net, 120.0);
+        assert_eq!(heard_by(&seen, 2), 1, "grid {grid}: a moving node in range");
+    }
+}

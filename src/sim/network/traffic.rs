@@ -66,18 +66,14 @@ impl Network {
 
     /// Nodes within the modem's range of `node` now, ascending ids (the
     /// spatial grid's neighbourhood when there is one).
-    fn in_range_of(&self, now: SimTime, node: NodeId, cands: &mut Vec<NodeId>) {
+    fn in_range_of(&mut self, now: SimTime, node: NodeId, out: &mut Vec<NodeId>) {
         let p = self.place[node as usize].kin.pos_at(now);
-        match &self.grid {
-            Some(g) => g.candidates(p, cands),
-            None => cands.extend(0..self.nodes.len() as NodeId),
-        }
-        cands.retain(|&r| {
-            r != node
-                && !self.clearly_beyond(p, r)
-                && !self.place[r as usize].silent(now)
+        let near = self.take_near(node, p);
+        out.extend(near.iter().copied().filter(|&r| {
+            !self.place[r as usize].silent(now)
                 && distance(p, self.place[r as usize].kin.pos_at(now)) <= self.modem.max_range_m
-        });
+        }));
+        self.put_near(node, near);
     }
 
     /// Hand a new packet of `payload_bits` from `node` to `dst` to the

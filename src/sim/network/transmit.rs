@@ -122,20 +122,10 @@ impl Network {
     /// its arrival announced to its receiver and entered in `train` in
     /// audience order. Returns whether `dst` is among them.
     fn propagate(&mut self, on_air: &OnAir, dst: NodeId, train: &mut Vec<TrainEntry>) -> bool {
-        let mut cands = std::mem::take(&mut self.candidates);
-        match &self.grid {
-            Some(g) => g.candidates(on_air.first_bit_at, &mut cands),
-            None => {
-                cands.clear();
-                cands.extend(0..self.nodes.len() as NodeId);
-            }
-        }
+        let near = self.take_near(on_air.node, on_air.first_bit_at);
         let mut dst_reached = false;
-        for &r in &cands {
-            if r == on_air.node
-                || self.clearly_beyond(on_air.first_bit_at, r)
-                || self.place[r as usize].silent(on_air.now)
-            {
+        for &r in &near {
+            if self.place[r as usize].silent(on_air.now) {
                 continue;
             }
             if let Some(e) = self.arrival(on_air, r, train.len()) {
@@ -143,7 +133,7 @@ impl Network {
                 train.push(e);
             }
         }
-        self.candidates = cands;
+        self.put_near(on_air.node, near);
         dst_reached
     }
 
