@@ -41,7 +41,7 @@ use crate::scenario::{self, Scenario, Source};
 use crate::Error;
 
 /// Figures an entry gets when it names none (null ones are left out).
-pub const DEFAULT_FIGURES: [&str; 8] = [
+const DEFAULT_FIGURES: [&str; 8] = [
     "events",
     "network.frames_sent",
     "network.data_delivered",
@@ -86,7 +86,7 @@ pub struct GoldenEntry {
 
 impl GoldenEntry {
     /// The name reports use.
-    pub fn display_name(&self) -> String {
+    fn display_name(&self) -> String {
         if let Some(n) = &self.name {
             return n.clone();
         }
@@ -330,7 +330,7 @@ fn ron_str(s: &str) -> String {
 
 /// The golden file rewritten with the results: the original's leading
 /// comment lines, then every entry.
-pub fn render(original: &str, g: &GoldenFile, results: &[EntryResult]) -> String {
+fn render(original: &str, g: &GoldenFile, results: &[EntryResult]) -> String {
     let mut out = String::new();
     for line in original.lines() {
         let l = line.trim_start();

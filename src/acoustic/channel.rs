@@ -116,7 +116,7 @@ impl ChannelModel {
     }
 
     /// Absorption at `f_khz`, dB/km.
-    pub fn absorption_db_per_km(&self, f_khz: f64) -> f64 {
+    fn absorption_db_per_km(&self, f_khz: f64) -> f64 {
         match &self.absorption {
             AbsorptionModel::Thorp => thorp_db_per_km(f_khz),
             AbsorptionModel::FrancoisGarrison { temp_c, salinity_ppt, depth_m, ph } => {

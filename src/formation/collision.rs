@@ -91,7 +91,8 @@ impl CollisionLayers {
     }
 
     /// Outermost radius R_1, m: beyond it there is no repulsion.
-    pub fn outer_radius_m(&self) -> f64 {
+    #[cfg(test)]
+    fn outer_radius_m(&self) -> f64 {
         self.radii_m.first().copied().unwrap_or(0.0)
     }
 
@@ -101,7 +102,7 @@ impl CollisionLayers {
     }
 
     /// The layer values `g_h = R_h² − ‖δp‖²`.
-    pub fn layer_values(&self, dp_m: Vector3<f64>) -> impl Iterator<Item = f64> + '_ {
+    fn layer_values(&self, dp_m: Vector3<f64>) -> impl Iterator<Item = f64> + '_ {
         let d2 = dp_m.norm_squared();
         self.radii_m.iter().map(move |r| r * r - d2)
     }
@@ -124,6 +125,8 @@ pub fn vehicle_repulsion(layers: &CollisionLayers, p_i_m: Vector3<f64>, p_j_m: V
 }
 
 /// `Σ_j Δρ_ij` over the other vehicles `others_m` (do not include i).
+/// Public for the kinematic formation tests; the team's control step sums
+/// [`vehicle_repulsion`] itself over the vehicles it has estimates of.
 pub fn sum_vehicle_repulsion(layers: &CollisionLayers, p_i_m: Vector3<f64>, others_m: &[Vector3<f64>]) -> Vector3<f64> {
     others_m.iter().map(|p| vehicle_repulsion(layers, p_i_m, *p)).sum()
 }
@@ -145,7 +148,7 @@ pub enum Obstacle {
 }
 
 /// The point of segment `a`–`b` nearest to `p` (all horizontal, m).
-pub fn nearest_point_on_segment(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> Vector2<f64> {
+fn nearest_point_on_segment(p: Vector2<f64>, a: Vector2<f64>, b: Vector2<f64>) -> Vector2<f64> {
     let ab = b - a;
     let len2 = ab.norm_squared();
     if len2 == 0.0 {
@@ -215,7 +218,8 @@ pub fn obstacle_repulsion(layers: &CollisionLayers, p_m: Vector3<f64>, obstacle:
     layers.gradient(obstacle.separation_m(p_m))
 }
 
-/// `Σ Δρ` of all obstacles on a vehicle at `p_m`.
+/// `Σ Δρ` of all obstacles on a vehicle at `p_m`. Public for the kinematic
+/// formation tests; the team's control step sums [`obstacle_repulsion`].
 pub fn sum_obstacle_repulsion(layers: &CollisionLayers, p_m: Vector3<f64>, obstacles: &[Obstacle]) -> Vector3<f64> {
     obstacles.iter().map(|o| obstacle_repulsion(layers, p_m, o)).sum()
 }

@@ -127,7 +127,7 @@ impl ChannelParams {
 
 /// One channel of the adaptive law with `P` parameters.
 #[derive(Clone, Debug, PartialEq)]
-pub struct AdaptiveChannel<const P: usize> {
+struct AdaptiveChannel<const P: usize> {
     k_s: f64,
     k_p: f64,
     gain: SVector<f64, P>,
@@ -158,7 +158,8 @@ impl<const P: usize> AdaptiveChannel<P> {
     }
 
     /// The estimate λ̂.
-    pub fn lambda(&self) -> &SVector<f64, P> {
+    #[cfg(test)]
+    fn lambda(&self) -> &SVector<f64, P> {
         &self.lambda
     }
 
@@ -173,7 +174,7 @@ impl<const P: usize> AdaptiveChannel<P> {
 
     /// One Euler step of `λ̂̇ = −L Yᵀ s − σ_λ(λ̂ − λ_init)`, then projection
     /// onto the box.
-    pub fn adapt(&mut self, s: f64, y: &SVector<f64, P>, dt_s: f64) {
+    fn adapt(&mut self, s: f64, y: &SVector<f64, P>, dt_s: f64) {
         let d = -self.gain.component_mul(y) * s - (self.lambda - self.init) * self.leakage;
         self.lambda += d * dt_s;
         for k in 0..P {
@@ -213,7 +214,7 @@ pub struct AttitudeInputs {
 
 /// The surge channel's terms for [`AdaptiveChannel::control`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SurgeTerms {
+struct SurgeTerms {
     /// Sliding variable s = u − u_d, m/s.
     pub sliding: f64,
     /// The error term e: the formation term Δε, m/s.
@@ -223,7 +224,7 @@ pub struct SurgeTerms {
 }
 
 /// Surge channel (3 parameters).
-pub fn surge_terms(i: &SurgeInputs) -> SurgeTerms {
+fn surge_terms(i: &SurgeInputs) -> SurgeTerms {
     SurgeTerms {
         sliding: i.u_mps - i.u_d_mps,
         error: i.delta_epsilon_mps,
@@ -234,7 +235,7 @@ pub fn surge_terms(i: &SurgeInputs) -> SurgeTerms {
 /// An attitude channel's terms: what [`AdaptiveChannel::control`] takes
 /// and the input of [`yaw_regressor`] or [`pitch_regressor`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AttitudeTerms {
+struct AttitudeTerms {
     /// Sliding variable s = rate − reference rate, rad/s.
     pub sliding: f64,
     /// Angle error e (wrapped), rad.
@@ -245,7 +246,7 @@ pub struct AttitudeTerms {
 
 /// Sliding variable, angle error, reference rate acceleration for an
 /// attitude channel with surface slope `lambda_1ps` (Λ, 1/s); angles wrapped.
-pub fn attitude_terms(i: &AttitudeInputs, lambda_1ps: f64) -> AttitudeTerms {
+fn attitude_terms(i: &AttitudeInputs, lambda_1ps: f64) -> AttitudeTerms {
     let e = wrap_angle_rad(i.angle_rad - i.angle_d_rad);
     let rate_r = i.rate_d_rad_s - lambda_1ps * e;
     let accel_r = i.accel_d_rad_s2 - lambda_1ps * (i.rate_rad_s - i.rate_d_rad_s);
@@ -253,13 +254,13 @@ pub fn attitude_terms(i: &AttitudeInputs, lambda_1ps: f64) -> AttitudeTerms {
 }
 
 /// Yaw regressor `[ṙ_r, r, r|r|]`.
-pub fn yaw_regressor(i: &AttitudeInputs, accel_r: f64) -> SVector<f64, 3> {
+fn yaw_regressor(i: &AttitudeInputs, accel_r: f64) -> SVector<f64, 3> {
     let r = i.rate_rad_s;
     SVector::<f64, 3>::new(accel_r, r, r * r.abs())
 }
 
 /// Pitch regressor `[q̇_r, q, q|q|, sin θ]`.
-pub fn pitch_regressor(i: &AttitudeInputs, accel_r: f64) -> SVector<f64, 4> {
+fn pitch_regressor(i: &AttitudeInputs, accel_r: f64) -> SVector<f64, 4> {
     let q = i.rate_rad_s;
     SVector::<f64, 4>::new(accel_r, q, q * q.abs(), libm::sin(i.angle_rad))
 }
@@ -462,7 +463,8 @@ impl FormationController {
     }
 
     /// Surge estimate λ̂.
-    pub fn surge_lambda(&self) -> [f64; 3] {
+    #[cfg(test)]
+    fn surge_lambda(&self) -> [f64; 3] {
         (*self.surge.lambda()).into()
     }
 

@@ -6,8 +6,9 @@
 //!   is capped at `max_correction_mps` (interpretation: the potentials'
 //!   gradients grow without bound far from the region, while the vehicle's
 //!   speed does not; the cap keeps the reference reachable).
-//! - `ṗ_ci = ṗ_cd − Δε_i` ([`reference_velocity`]) and the sliding vector
-//!   `s_i = ṗ_i − ṗ_ci` ([`sliding_vector`]).
+//! - `ṗ_ci = ṗ_cd − Δε_i` ([`reference_velocity`]). The paper's sliding
+//!   vector `s_i = ṗ_i − ṗ_ci` (eq. 28) becomes, for an under-actuated
+//!   vehicle, one sliding variable per actuated channel (`controller`).
 //! - [`attitude_references`]: the water-relative velocity to fly is
 //!   `v = ṗ_ci − v̂_c` (v̂_c the current estimate, zero if unknown); heading
 //!   `ψ_d = atan2(v_E, v_N)`, pitch `θ_d = atan2(−v_D, ‖v_NE‖)` (nose up to
@@ -21,9 +22,9 @@
 //!   under-actuated vehicle (its heading is tied to its velocity, so the
 //!   heading gradient ∂P/∂ψ of `region` has no free DOF to act on): set
 //!   `max_heading_offset_rad = θ_h` to keep ψ_d inside the tolerance.
-//! - Line-of-sight path following ([`los_heading`]): with cross-track error
-//!   e (positive to starboard) and look-ahead Δ, `ψ_d = ψ_path − atan(e/Δ)`.
-//!   [`depth_pitch_los`] is its vertical analogue for a depth reference.
+//! - Line-of-sight path following (`los_heading`, in the tests only): with
+//!   cross-track error e (positive to starboard) and look-ahead Δ,
+//!   `ψ_d = ψ_path − atan(e/Δ)`.
 //! - [`ReferenceModel`]: a second-order filter that turns a stepwise
 //!   reference (such as ψ_d above) into a smooth one with its first two
 //!   derivatives, which the controller needs (r_d, ṙ_d).
@@ -31,6 +32,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+#[cfg(test)]
 use super::path::Path;
 use super::wrap_angle_rad;
 use crate::error::{check, FieldError};
@@ -111,11 +113,6 @@ pub fn reference_velocity(p_cd_dot_mps: Vector3<f64>, delta_epsilon_mps: Vector3
     p_cd_dot_mps - delta_epsilon_mps
 }
 
-/// `s_i = ṗ_i − ṗ_ci` (eq. 28), m/s.
-pub fn sliding_vector(p_dot_mps: Vector3<f64>, p_dot_ci_mps: Vector3<f64>) -> Vector3<f64> {
-    p_dot_mps - p_dot_ci_mps
-}
-
 /// The body x axis (surge direction) in NED for heading ψ and pitch θ
 /// (zero roll): `(cos θ cos ψ, cos θ sin ψ, −sin θ)`.
 pub fn body_x_axis(psi_rad: f64, theta_rad: f64) -> Vector3<f64> {
@@ -162,8 +159,9 @@ pub fn attitude_references(
 }
 
 /// LOS output.
+#[cfg(test)]
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LosOutput {
+struct LosOutput {
     /// Heading reference, rad.
     pub psi_d_rad: f64,
     /// Cross-track error, m (positive to starboard of the path).
@@ -174,21 +172,17 @@ pub struct LosOutput {
 
 /// Line-of-sight heading onto `path` from `p_m` with look-ahead
 /// `lookahead_m`: `ψ_d = ψ_path(s*) − atan(e/Δ)`; `hint` as in
-/// [`Path::nearest`].
-pub fn los_heading(path: &Path, p_m: Vector3<f64>, lookahead_m: f64, hint: Option<(f64, f64)>) -> LosOutput {
+/// [`Path::nearest`]. The vehicles steer by [`attitude_references`]; the
+/// tests steer by this law to check `Path::nearest` (cross-track sign,
+/// hints) against LOS's closed-form convergence.
+#[cfg(test)]
+fn los_heading(path: &Path, p_m: Vector3<f64>, lookahead_m: f64, hint: Option<(f64, f64)>) -> LosOutput {
     let proj = path.nearest(p_m, hint);
     LosOutput {
         psi_d_rad: wrap_angle_rad(proj.point.heading_rad - libm::atan(proj.cross_track_m / lookahead_m)),
         cross_track_m: proj.cross_track_m,
         s_m: proj.s_m,
     }
-}
-
-/// Pitch reference toward depth `z_d_m` from depth `z_m` (z down):
-/// `θ_d = atan((z − z_d)/Δ)`, clamped to ±`max_pitch_rad` (nose up when too
-/// deep).
-pub fn depth_pitch_los(z_m: f64, z_d_m: f64, lookahead_m: f64, max_pitch_rad: f64) -> f64 {
-    libm::atan((z_m - z_d_m) / lookahead_m).clamp(-max_pitch_rad, max_pitch_rad)
 }
 
 /// A reference filter's output: the reference, its rate and its
@@ -252,12 +246,6 @@ impl ReferenceModel {
         ReferenceModel { max_rate: Some(max_rate), ..self }
     }
 
-    /// At rest at `x0` instead.
-    pub fn starting_at(mut self, x0: f64) -> Self {
-        self.reset(x0);
-        self
-    }
-
     fn is_angle(&self) -> bool {
         self.quantity == Quantity::Angle
     }
@@ -307,10 +295,9 @@ mod tests {
         let d2 = delta_epsilon(&capped, Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 2.0, 0.0));
         assert!((d2.norm() - 1.0).abs() < 1e-12);
         assert!((d2.normalize() - d.normalize()).norm() < 1e-12);
-        // The sliding vector vanishes on the reference velocity.
+        // ṗ_ci = ṗ_cd − Δε.
         let pc = reference_velocity(Vector3::new(1.5, 0.0, 0.0), d);
         assert_eq!(pc, Vector3::new(-0.5, -1.0, 0.0));
-        assert_eq!(sliding_vector(pc, pc), Vector3::zeros());
     }
 
     /// Flying u_d along (ψ_d, θ_d) through water moving at v_c gives the
@@ -355,9 +342,6 @@ mod tests {
         assert_eq!(r.psi_d_rad, 0.2);
         let r = attitude_references(&p, Vector3::zeros(), Vector3::zeros(), 0.7, None);
         assert_eq!(r.psi_d_rad, 0.7);
-        // Depth LOS: too deep → nose up, clamped.
-        assert!(depth_pitch_los(12.0, 10.0, 10.0, 0.35) > 0.0);
-        assert_eq!(depth_pitch_los(100.0, 10.0, 10.0, 0.35), 0.35);
     }
 
     /// A kinematic unicycle (ẋ = U cos ψ, ẏ = U sin ψ) steered by LOS
@@ -438,7 +422,8 @@ mod tests {
         assert!((m.state().value - 1.0).abs() < 1e-6);
         assert!(peak <= 1.0 + 1e-9, "critically damped: no overshoot ({peak})");
         // Angles: from 170° to −170° through 180°, not through 0.
-        let mut a = ReferenceModel::angle(1.0).with_max_rate(0.2).starting_at(170f64.to_radians());
+        let mut a = ReferenceModel::angle(1.0).with_max_rate(0.2);
+        a.reset(170f64.to_radians());
         let mut min_abs = PI;
         for _ in 0..3000 {
             let f = a.step(-170f64.to_radians(), dt);

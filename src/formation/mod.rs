@@ -61,16 +61,6 @@ pub fn starboard_unit(psi_rad: f64) -> Vector3<f64> {
     Vector3::new(-libm::sin(psi_rad), libm::cos(psi_rad), 0.0)
 }
 
-/// The formation centre `p_c = (1/N) Σ p_i` (paper eq. 10); `None` for no
-/// vehicles.
-pub fn formation_centre(positions_m: &[Vector3<f64>]) -> Option<Vector3<f64>> {
-    if positions_m.is_empty() {
-        return None;
-    }
-    let sum: Vector3<f64> = positions_m.iter().sum();
-    Some(sum / positions_m.len() as f64)
-}
-
 /// Smallest pairwise distance among `positions_m`, m (`None` for fewer
 /// than two).
 pub fn min_separation_m(positions_m: &[Vector3<f64>]) -> Option<f64> {
@@ -109,11 +99,9 @@ mod tests {
     }
 
     #[test]
-    fn centre_and_separation() {
+    fn min_separation() {
         let p = [Vector3::new(0.0, 0.0, 0.0), Vector3::new(3.0, 4.0, 0.0), Vector3::new(6.0, 8.0, 3.0)];
-        assert_eq!(formation_centre(&p), Some(Vector3::new(3.0, 4.0, 1.0)));
         assert_eq!(min_separation_m(&p), Some(5.0));
         assert_eq!(min_separation_m(&p[..1]), None);
-        assert_eq!(formation_centre(&[]), None);
     }
 }

@@ -160,10 +160,10 @@ impl PathSpec {
 }
 
 /// Most legs of a folding-lines pattern (each is a waypoint pair).
-pub const MAX_LEGS: usize = 100_000;
+const MAX_LEGS: usize = 100_000;
 
 /// The waypoints of a folding-lines pattern (module docs).
-pub fn folding_waypoints(
+fn folding_waypoints(
     start_m: [f64; 2],
     heading_rad: f64,
     leg_m: f64,
@@ -450,12 +450,6 @@ impl Path {
             heading_rad: pt.heading_rad,
             yaw_rate_rad_s: speed_mps * pt.curvature_1pm,
         }
-    }
-
-    /// The virtual leader at time `t_s`, starting at `s0_m` with speed
-    /// `speed_mps`: `reference(s0 + U t, U)`.
-    pub fn virtual_leader(&self, t_s: f64, s0_m: f64, speed_mps: f64) -> ReferenceState {
-        self.reference(s0_m + speed_mps * t_s, speed_mps)
     }
 
     /// The reference state of the slot with offset `offset_m` (leader
@@ -791,7 +785,7 @@ mod tests {
                 let s0 = 3.0 + 11.3 * k as f64;
                 let dt = 1e-4;
                 let states = |frame: Option<SlotFrame>, t: f64| match frame {
-                    None => path.virtual_leader(t, s0, u),
+                    None => path.reference(s0 + u * t, u),
                     Some(f) => path.slot_reference(s0 + u * t, u, offset, f),
                 };
                 for frame in [None, Some(SlotFrame::Rigid), Some(SlotFrame::AlongPath)] {

@@ -18,8 +18,8 @@
 //! The paper's layer equations write the angle term with the pitch θ; the
 //! text and DESIGN.md use the heading, which is what an under-actuated
 //! vehicle steers, so f_4 uses ψ. The paper's layers (a disc of radius R1,
-//! a ring R1–R2, a ring R2–R3, …) are regions of this form, one per layer;
-//! [`RegionParams::paper_layers`] builds them. With all shape offsets zero
+//! a ring R1–R2, a ring R2–R3, …) are regions of this form, one per layer
+//! (the team file's `region` and `inner_regions`). With all shape offsets zero
 //! and `R_in > 0`, every vehicle gets the paper's common ring for a swarm.
 //!
 //! # Potential and gradient
@@ -118,24 +118,9 @@ impl RegionParams {
         self.shape.validate().map_err(|e| e.prefixed("shape"))
     }
 
-    /// The paper's layers for ascending radii `R1 < R2 < …`: a disc of
-    /// radius R1, then the rings R1–R2, R2–R3, …, each with the other
-    /// settings of `template`.
-    pub fn paper_layers(radii_m: &[f64], template: &RegionParams) -> Vec<RegionParams> {
-        let mut inner = 0.0;
-        radii_m
-            .iter()
-            .map(|&r| {
-                let layer = RegionParams { r_inner_m: inner, r_outer_m: r, ..template.clone() };
-                inner = r;
-                layer
-            })
-            .collect()
-    }
-
     /// The constraint values `[f_1, f_2, f_3, f_4]` at offset `dp_m = p − c`
     /// and heading offset `dpsi_rad = ψ − ψ_ref` (wrapped here).
-    pub fn constraints(&self, dp_m: Vector3<f64>, dpsi_rad: f64) -> [f64; 4] {
+    fn constraints(&self, dp_m: Vector3<f64>, dpsi_rad: f64) -> [f64; 4] {
         let r2 = dp_m.x * dp_m.x + dp_m.y * dp_m.y;
         let w = wrap_angle_rad(dpsi_rad);
         [
@@ -180,11 +165,6 @@ impl RegionParams {
         let d_r = (r - self.r_outer_m).max(self.r_inner_m - r).max(0.0);
         let d_z = (dp_m.z.abs() - self.half_height_m).max(0.0);
         libm::hypot(d_r, d_z)
-    }
-
-    /// Heading excess beyond the tolerance, rad (zero within θ_h).
-    pub fn heading_error_rad(&self, dpsi_rad: f64) -> f64 {
-        (wrap_angle_rad(dpsi_rad).abs() - self.heading_tol_rad).max(0.0)
     }
 }
 
@@ -309,18 +289,8 @@ mod tests {
         assert!(g.z < 0.0);
         // Heading beyond the tolerance to starboard: ∂P/∂ψ > 0.
         assert!(reg.gradient(Vector3::new(3.0, 0.0, 0.0), 0.8).heading > 0.0);
-        assert_eq!(reg.heading_error_rad(0.8), 0.8 - 0.3);
-        assert_eq!(reg.heading_error_rad(-0.2), 0.0);
         // Heading wraps: ψ − ψ_ref = 2π − 0.1 is 0.1 to port, inside.
         assert!(reg.contains(Vector3::new(3.0, 0.0, 0.0), 2.0 * std::f64::consts::PI - 0.1));
-    }
-
-    #[test]
-    fn paper_layers_are_nested_rings() {
-        let layers = RegionParams::paper_layers(&[2.0, 4.0, 7.0], &RegionParams::default());
-        let radii: Vec<(f64, f64)> = layers.iter().map(|l| (l.r_inner_m, l.r_outer_m)).collect();
-        assert_eq!(radii, vec![(0.0, 2.0), (2.0, 4.0), (4.0, 7.0)]);
-        assert!(layers.iter().all(|l| l.validate().is_ok()));
     }
 
     #[test]

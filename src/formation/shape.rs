@@ -128,19 +128,14 @@ pub fn offsets(kind: ShapeKind, n: usize, params: &ShapeParams) -> Vec<Vector3<f
 }
 
 /// Lateral extent (max y − min y) of a set of offsets, m.
-pub fn lateral_extent_m(offsets_m: &[Vector3<f64>]) -> f64 {
+#[cfg(test)]
+fn lateral_extent_m(offsets_m: &[Vector3<f64>]) -> f64 {
     let (lo, hi) = offsets_m.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), o| (lo.min(o.y), hi.max(o.y)));
     if lo.is_finite() {
         hi - lo
     } else {
         0.0
     }
-}
-
-/// Channel width a shape of `n` vehicles needs: its lateral extent plus
-/// `clearance_m` on each side, m.
-pub fn required_width_m(kind: ShapeKind, n: usize, params: &ShapeParams, clearance_m: f64) -> f64 {
-    lateral_extent_m(&offsets(kind, n, params)) + 2.0 * clearance_m
 }
 
 /// Clearance to the walls on each side of a point, along the horizontal
@@ -389,10 +384,7 @@ mod tests {
     }
 
     #[test]
-    fn required_width_and_clearance_among_walls() {
-        let p = ShapeParams::default();
-        assert!((required_width_m(ShapeKind::Triangle, 3, &p, 5.0) - 20.0).abs() < 1e-12);
-        assert!((required_width_m(ShapeKind::Line, 3, &p, 5.0) - 10.0).abs() < 1e-12);
+    fn clearance_among_walls() {
         // A straight channel along north, walls at east = −12 and +18.
         let walls = [
             Obstacle::Wall { vertices_m: vec![[-100.0, -12.0], [100.0, -12.0]] },

@@ -140,6 +140,7 @@ impl<K: TimerKey> Timers<K> {
         true
     }
 
+    #[cfg(test)]
     #[inline]
     fn deadline(&self, key: K) -> Option<SimTime> {
         self.armed.get(key.slot()).filter(|&&k| k != DISARMED).map(|&k| unpack_time(k))
@@ -304,7 +305,8 @@ impl<E: Copy, K: TimerKey> EventQueue<E, K> {
     }
 
     /// When timer `key` fires, if armed.
-    pub fn timer_deadline(&self, key: &K) -> Option<SimTime> {
+    #[cfg(test)]
+    fn timer_deadline(&self, key: &K) -> Option<SimTime> {
         self.timers.deadline(*key)
     }
 

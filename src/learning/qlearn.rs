@@ -235,7 +235,7 @@ fn check_edges(path: &str, edges: &[f64]) -> Result<(), FieldError> {
 impl StateQuantiser {
     /// Number of link-quality bins: unknown, the margin bins, the
     /// distance bins.
-    pub fn n_quality(&self) -> usize {
+    fn n_quality(&self) -> usize {
         1 + (self.margin_edges_db.len() + 1) + (self.distance_edges.len() + 1)
     }
 
@@ -245,7 +245,7 @@ impl StateQuantiser {
     }
 
     /// The link-quality bin of an observation (module docs).
-    pub fn quality(&self, o: &LinkObservation) -> usize {
+    fn quality(&self, o: &LinkObservation) -> usize {
         let m = self.margin_edges_db.len();
         match (o.reply_margin_db, o.distance_frac) {
             (Some(margin), _) => 1 + bin(&self.margin_edges_db, margin),
@@ -350,19 +350,19 @@ impl QLearnParams {
     }
 
     /// The largest reward: an ACK at no energy, π.
-    pub fn max_reward(&self) -> f64 {
+    fn max_reward(&self) -> f64 {
         self.reward_scale
     }
 
     /// The initial w(s, a) after defaulting (see [`Self::initial_q`]).
-    pub fn initial_value(&self) -> f64 {
+    fn initial_value(&self) -> f64 {
         self.initial_q.unwrap_or(self.max_reward())
     }
 
     /// The reward of one attempt (eq. 17, module docs): `acked` or not,
     /// with energy `energy_ratio = E / E_max` of the same frames at
     /// maximum power.
-    pub fn reward(&self, acked: bool, energy_ratio: f64) -> f64 {
+    fn reward(&self, acked: bool, energy_ratio: f64) -> f64 {
         self.reward_scale * (f64::from(u8::from(acked)) - self.energy_weight * energy_ratio)
     }
 }
@@ -425,7 +425,7 @@ impl PowerLearner {
     }
 
     /// Decisions taken in `state` so far.
-    pub fn decisions(&self, state: StateId) -> u32 {
+    fn decisions(&self, state: StateId) -> u32 {
         self.decisions[self.row(state)]
     }
 
@@ -442,13 +442,13 @@ impl PowerLearner {
     }
 
     /// The row w(s, ·), by level.
-    pub fn q_row(&self, state: StateId) -> &[f64] {
+    fn q_row(&self, state: StateId) -> &[f64] {
         let s = self.row(state);
         &self.q[s * self.n_levels..(s + 1) * self.n_levels]
     }
 
     /// argmax_a w(s, a), ties to the highest level (module docs).
-    pub fn greedy(&self, state: StateId) -> Level {
+    fn greedy(&self, state: StateId) -> Level {
         let row = self.q_row(state);
         let mut best = row.len() - 1;
         for a in (0..row.len()).rev() {

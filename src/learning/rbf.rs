@@ -60,10 +60,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{check, FieldError};
 
 /// Largest number of input features a network accepts.
-pub const MAX_FEATURES: usize = 6;
+const MAX_FEATURES: usize = 6;
 
 /// Largest number of Gaussian units a network may have (grid product).
-pub const MAX_UNITS: usize = 4096;
+const MAX_UNITS: usize = 4096;
 
 /// An input of the localization-error network (DESIGN.md §7). The unit
 /// given here is the unit of the raw value and of [`FeatureAxis::max`].
@@ -103,7 +103,7 @@ impl Feature {
     /// A sensible saturation value in the feature's unit: 1 (loss rate),
     /// 2 s (delay), 30 s (age), 1000 m (distance), 1000 bit/s (throughput),
     /// 2.5 m/s (own speed).
-    pub fn default_max(self) -> f64 {
+    fn default_max(self) -> f64 {
         match self {
             Feature::LossRate => 1.0,
             Feature::Delay => 2.0,
@@ -311,7 +311,7 @@ impl RbfParams {
 
 /// A normalised input point: `len` coordinates in `[0, 1]` (the rest zero).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FeaturePoint {
+struct FeaturePoint {
     /// Coordinates, the first `len` used.
     pub z: [f64; MAX_FEATURES],
     /// Number of coordinates in use.
@@ -398,7 +398,7 @@ impl RbfBasis {
     ///
     /// # Panics
     /// On a length mismatch or a non-positive width.
-    pub fn with_axis_widths(mut self, widths: &[Option<f64>]) -> Self {
+    fn with_axis_widths(mut self, widths: &[Option<f64>]) -> Self {
         assert_eq!(widths.len(), self.dim, "one entry per axis");
         if widths.iter().all(|w| w.is_none()) {
             return self;
@@ -437,11 +437,6 @@ impl RbfBasis {
         }
     }
 
-    /// Input dimension d.
-    pub fn dim(&self) -> usize {
-        self.dim
-    }
-
     /// Number of units N_h (Gaussians plus the constant unit if any).
     pub fn len(&self) -> usize {
         self.centres.len() + usize::from(self.bias)
@@ -465,7 +460,7 @@ impl RbfBasis {
 
     /// Evaluate every unit at `z` into `out` (length [`Self::len`]): the
     /// constant unit first when present, then the Gaussians in centre order.
-    pub fn eval_into(&self, z: &[f64], out: &mut [f64]) {
+    fn eval_into(&self, z: &[f64], out: &mut [f64]) {
         assert_eq!(z.len(), self.dim, "input dimension");
         assert_eq!(out.len(), self.len(), "output length");
         let off = usize::from(self.bias);
@@ -516,7 +511,8 @@ impl RbfNetwork {
     }
 
     /// Overwrite the weights (e.g. to warm-start); length must match.
-    pub fn set_weights(&mut self, w: &[Vector3<f64>]) {
+    #[cfg(test)]
+    fn set_weights(&mut self, w: &[Vector3<f64>]) {
         assert_eq!(w.len(), self.weights.len(), "weight count");
         self.weights.copy_from_slice(w);
     }
@@ -532,7 +528,8 @@ impl RbfNetwork {
     }
 
     /// Largest column norm max_k ‖ŵ_k‖ (ŵ_k: the weights of output k).
-    pub fn max_column_norm(&self) -> f64 {
+    #[cfg(test)]
+    fn max_column_norm(&self) -> f64 {
         (0..3).map(|k| libm::sqrt(self.weights.iter().map(|w| w[k] * w[k]).sum())).fold(0.0, f64::max)
     }
 
@@ -624,7 +621,7 @@ impl LocalizationRbf {
     }
 
     /// The normalised input `z_k = clamp(x_k / max_k, 0, 1)` of `features`.
-    pub fn normalise(&self, features: &LinkFeatures) -> FeaturePoint {
+    fn normalise(&self, features: &LinkFeatures) -> FeaturePoint {
         let mut z = [0.0; MAX_FEATURES];
         for (k, a) in self.axes.iter().enumerate() {
             let v = features.get(a.feature) / a.max;

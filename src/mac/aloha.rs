@@ -21,7 +21,7 @@ use super::{
 use crate::kernel::{NodeId, SimDuration, StreamRng};
 
 /// Bits of an ACK frame (no hop records).
-pub fn ack_bits() -> u32 {
+fn ack_bits() -> u32 {
     Frame::new(FrameKind::Ack, 0, 1).bits()
 }
 

@@ -147,7 +147,7 @@ const HOP_BYTES: usize = 2 + 12 + 12;
 const CRC_BYTES: usize = 2;
 
 /// CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF).
-pub fn crc16(bytes: &[u8]) -> u16 {
+fn crc16(bytes: &[u8]) -> u16 {
     let mut crc: u16 = 0xFFFF;
     for &b in bytes {
         crc ^= (b as u16) << 8;
@@ -210,7 +210,9 @@ impl Frame {
         self.dst == node || self.dst == BROADCAST
     }
 
-    /// Encode the header (without a DATA payload).
+    /// Encode the header (without a DATA payload). The simulator needs only
+    /// its size ([`Frame::header_bits`]); the byte layout is public so that
+    /// the frame property tests can check it round-trips.
     pub fn encode(&self) -> Result<Vec<u8>, DecodeError> {
         let id = |n: NodeId| -> Result<[u8; 2], DecodeError> {
             u16::try_from(n).map(|v| v.to_le_bytes()).map_err(|_| DecodeError::IdRange(n))

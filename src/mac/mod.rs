@@ -256,7 +256,7 @@ pub struct MacConfig {
 
 /// Most retransmissions a scenario may ask for (each multiplies a
 /// packet's frames).
-pub const MAX_RETRIES: u32 = 1000;
+const MAX_RETRIES: u32 = 1000;
 
 // `MacConfig` has a required field (`kind`) and so no `Default`: each of
 // its defaults is the one function its field names.

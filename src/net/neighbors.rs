@@ -307,13 +307,6 @@ impl NeighborTable {
         }
         Some(FreshReport { node, observed_error_m: observed, features })
     }
-
-    /// Forget `node` (a neighbour known to be gone).
-    pub fn forget(&mut self, node: NodeId) {
-        if let Some(e) = self.entries.get_mut(node as usize) {
-            *e = None;
-        }
-    }
 }
 
 #[cfg(test)]
@@ -405,8 +398,5 @@ mod tests {
         // The owner is not its own neighbour.
         tb.link_event(0, t(12.0), LinkEvent::Loss);
         assert_eq!(tb.loss_rate(0), 0.0);
-        tb.forget(1);
-        assert!(tb.entry(1).is_none());
-        assert_eq!(tb.known().collect::<Vec<_>>(), vec![2]);
     }
 }

@@ -83,7 +83,8 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 /// source knows about (its neighbour table), excluding both ends. The
 /// geometric rule alone: [`rank_relays`] with every hop certain and
 /// nothing observed.
-pub fn select_relays(cfg: &TopologyConfig, src: [f64; 3], dst: [f64; 3], others: &[(NodeId, [f64; 3])]) -> Vec<NodeId> {
+#[cfg(test)]
+fn select_relays(cfg: &TopologyConfig, src: [f64; 3], dst: [f64; 3], others: &[(NodeId, [f64; 3])]) -> Vec<NodeId> {
     let cands: Vec<Candidate> =
         others.iter().map(|&(id, pos)| Candidate { id, pos, delivered: 0, failed: 0 }).collect();
     rank_relays(cfg, src, dst, &cands, |_| 1.0)

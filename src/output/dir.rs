@@ -31,9 +31,9 @@ use super::{atomic_write, temp_path};
 use crate::Error;
 
 /// The ledger's file name.
-pub const LEDGER: &str = ".mauv-output";
+const LEDGER: &str = ".mauv-output";
 /// The lock's file name.
-pub const LOCK: &str = ".mauv-lock";
+const LOCK: &str = ".mauv-lock";
 const HEADER: &str = "mauv output directory, version 1: the files mauv wrote here";
 
 /// What a directory holds.

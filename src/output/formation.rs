@@ -109,7 +109,7 @@ pub fn write_localization_csv(path: &Path, rows: &[LocRow], names: &[String]) ->
 
 /// Means of `(t, y)` points over consecutive windows of `window_s`
 /// (NaN values skipped), at the window centres.
-pub fn window_means(points: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
+fn window_means(points: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
     let (mut k0, mut sum, mut n) = (None::<i64>, 0.0, 0usize);
     for &(t, y) in points {
@@ -134,7 +134,7 @@ pub fn window_means(points: &[(f64, f64)], window_s: f64) -> Vec<(f64, f64)> {
 }
 
 /// Window of the smoothed time-series plots, s.
-pub const PLOT_WINDOW_S: f64 = 5.0;
+const PLOT_WINDOW_S: f64 = 5.0;
 
 /// The desired path and the walls as reference series of the track plot.
 pub fn track_references(r: &TeamResults) -> Vec<Series> {

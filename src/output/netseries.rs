@@ -8,7 +8,7 @@ use super::plot::{write_svg, Chart, Series, Style};
 use crate::Error;
 
 /// Names of the loss reasons in [`NetBin::lost`] order.
-pub const LOSS_NAMES: [&str; 5] = ["below_threshold", "collision", "half_duplex", "bit_errors", "out_of_range"];
+const LOSS_NAMES: [&str; 5] = ["below_threshold", "collision", "half_duplex", "bit_errors", "out_of_range"];
 
 /// One time bin of the network time series.
 #[derive(Clone, Debug, Default, PartialEq)]

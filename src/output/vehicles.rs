@@ -50,7 +50,7 @@ pub struct FormationCols {
 pub const FORMATION_HEADER: &str = "slot_x_m,slot_y_m,slot_z_m,region_error_m,u_d_mps,psi_d_rad,theta_d_rad,tau_surge_n,tau_pitch_nm,tau_yaw_nm,delta_epsilon_mps,est_error_m";
 
 /// Header of `timeseries.csv`.
-pub const TIMESERIES_HEADER: &str =
+const TIMESERIES_HEADER: &str =
     "t_s,vehicle,x_m,y_m,z_m,phi_rad,theta_rad,psi_rad,u_mps,v_mps,w_mps,p_radps,q_radps,r_radps,rpm,rudder_rad,stern_rad";
 
 /// Write `timeseries.csv`: one row per vehicle and sample; with a team,

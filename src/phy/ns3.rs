@@ -141,7 +141,7 @@ impl Ns3Uan {
 
     /// SINR in dB of `signal` against `noise + interference` (linear
     /// powers), as `UanPhyCalcSinrDefault` forms it: levels in dB.
-    pub fn sinr_db(signal: f64, noise: f64, interference: f64) -> f64 {
+    fn sinr_db(signal: f64, noise: f64, interference: f64) -> f64 {
         db(signal) - db(noise + interference)
     }
 

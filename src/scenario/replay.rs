@@ -124,7 +124,7 @@ const COLUMNS: [&str; 4] = ["time_s", "src", "dst", "bits"];
 
 /// Parse the text of a replay file named `name` for a scenario of `nodes`
 /// nodes. Errors are `name:line:column: ...`.
-pub fn parse_replay(name: &str, text: &str, nodes: u32) -> Result<Vec<ReplayPacket>, Error> {
+fn parse_replay(name: &str, text: &str, nodes: u32) -> Result<Vec<ReplayPacket>, Error> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let err = |line: usize, col: usize, msg: String| Error::Input(format!("{name}:{line}:{col}: {msg}"));
     // Each field of a line with its 1-based column.

@@ -256,7 +256,7 @@ impl Source {
 
     /// Is the value at a field path written in the text (in the file, an
     /// include or a `--set`), rather than left to its default?
-    pub fn is_written(&self, path: &str) -> bool {
+    fn is_written(&self, path: &str) -> bool {
         let (Ok(root), Ok(steps)) = (rontree::parse(&self.text), rontree::parse_path(path)) else {
             return false;
         };

@@ -406,7 +406,7 @@ impl Fault {
     }
 
     /// The path of its time, as validation names it (`Lost.at_s`).
-    pub fn at_path(&self) -> String {
+    fn at_path(&self) -> String {
         format!("{}.at_s", self.variant())
     }
 }

@@ -393,7 +393,7 @@ pub enum LoadAirtime {
 /// Network-only runs with a trace and at most this many nodes write
 /// `view.html` unless `output.view` says otherwise (runs with vehicles
 /// always do).
-pub const VIEW_AUTO_MAX_NODES: usize = 300;
+const VIEW_AUTO_MAX_NODES: usize = 300;
 
 /// Output options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -35,7 +35,7 @@ pub fn node_positions(scn: &Scenario) -> Vec<[f64; 3]> {
 
 /// Airtime of one DATA frame with `payload_bits`, at the modem's rate
 /// (with the framing of the scenario's PHY).
-pub fn data_airtime(scn: &Scenario, payload_bits: u32) -> SimDuration {
+fn data_airtime(scn: &Scenario, payload_bits: u32) -> SimDuration {
     let mut d = Frame::new(FrameKind::Data, 0, 1);
     d.data_bits = payload_bits;
     let bits = scn.phy.ns3_uan().map_or_else(|| d.bits(), |p| p.frame_bits(&d));

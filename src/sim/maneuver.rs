@@ -46,10 +46,10 @@ use crate::vehicle::{Integrator, VehicleModel, VehicleState};
 use crate::Error;
 
 /// The exact CSV header.
-pub const CSV_HEADER: &str = "t,x,y,z,phi,theta,psi,u,v,w,p,q,r,rudder,stern,rpm";
+const CSV_HEADER: &str = "t,x,y,z,phi,theta,psi,u,v,w,p,q,r,rudder,stern,rpm";
 
 /// Most CSV rows one maneuver may write.
-pub const MAX_ROWS: u64 = 10_000_000;
+const MAX_ROWS: u64 = 10_000_000;
 
 /// What to run and where to write it.
 #[derive(Clone, Debug, PartialEq)]

@@ -31,7 +31,7 @@ use crate::scenario::{read_input_text, Scenario, Source};
 use crate::{Error, FieldError};
 
 /// Default `results.csv` columns (dotted paths into `summary.json`).
-pub const DEFAULT_COLUMNS: [&str; 12] = [
+const DEFAULT_COLUMNS: [&str; 12] = [
     "network.packets_generated",
     "network.data_delivered",
     "network.delivery_ratio",

@@ -154,7 +154,7 @@ impl Attitude {
     }
 
     /// R(Θ) = R_z(ψ) R_y(θ) R_x(φ), body to NED (Fossen 2021, eq. 2.18).
-    pub fn rotation(&self) -> Matrix3<f64> {
+    fn rotation(&self) -> Matrix3<f64> {
         let Attitude { sphi, cphi, sth, cth, spsi, cpsi } = *self;
         Matrix3::new(
             cpsi * cth,
@@ -171,7 +171,7 @@ impl Attitude {
 
     /// T(Θ), body angular velocity to Euler-angle rates (Fossen 2021,
     /// eq. 2.29); singular at θ = ±90°.
-    pub fn euler_rate_matrix(&self) -> Matrix3<f64> {
+    fn euler_rate_matrix(&self) -> Matrix3<f64> {
         let (sphi, cphi, cth) = (self.sphi, self.cphi, self.cth);
         let tth = self.sth / cth;
         Matrix3::new(1.0, sphi * tth, cphi * tth, 0.0, cphi, -sphi, 0.0, sphi / cth, cphi / cth)

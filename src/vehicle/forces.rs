@@ -4,14 +4,17 @@
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
-use super::model::{skew, VehicleModel};
+#[cfg(test)]
+use super::model::skew;
+use super::model::VehicleModel;
 use super::params::{CrossflowIntegration, LiftCurve, LiftDragSpeed};
 
 /// C(ν) of a 6×6 mass matrix M by the Kirchhoff parametrization
 /// (Fossen 2021, Thm 3.2):
 /// C = \[ 0, −S(M₁₁ν₁ + M₁₂ν₂) ; −S(M₁₁ν₁ + M₁₂ν₂), −S(M₂₁ν₁ + M₂₂ν₂) \],
 /// skew-symmetric, so νᵀ C(ν) ν = 0. M is symmetrized first.
-pub fn coriolis_matrix(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Matrix6<f64> {
+#[cfg(test)]
+fn coriolis_matrix(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Matrix6<f64> {
     let ms = 0.5 * (m + m.transpose());
     let t = ms * nu;
     let s1 = -skew(&Vector3::new(t[0], t[1], t[2]));
@@ -28,7 +31,8 @@ pub fn coriolis_matrix(m: &Matrix6<f64>, nu: &Vector6<f64>) -> Matrix6<f64> {
 /// their transposed partners, so that C_A stays skew-symmetric (it does no
 /// work) but no longer destabilises the model, whose rotational damping is
 /// linear only.
-pub fn added_mass_coriolis(model: &VehicleModel, nu_r: &Vector6<f64>) -> Matrix6<f64> {
+#[cfg(test)]
+fn added_mass_coriolis(model: &VehicleModel, nu_r: &Vector6<f64>) -> Matrix6<f64> {
     let mut c = coriolis_matrix(&model.m_a, nu_r);
     for (i, j) in [(4, 0), (4, 2), (5, 0), (5, 1)] {
         c[(i, j)] = 0.0;
@@ -39,7 +43,8 @@ pub fn added_mass_coriolis(model: &VehicleModel, nu_r: &Vector6<f64>) -> Matrix6
 
 /// C(ν) ν for a symmetric mass matrix M without forming C:
 /// with t = M ν = (t₁, t₂), C(ν) ν = \[ν₂ × t₁ ; ν₁ × t₁ + ν₂ × t₂\]
-/// (since −S(a) b = b × a). The hot-path form of [`coriolis_matrix`].
+/// (since −S(a) b = b × a). The hot-path form of `coriolis_matrix` (which
+/// the tests keep as the reference).
 pub fn coriolis_force(m_sym: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     let t = m_sym * nu;
     let t1 = Vector3::new(t[0], t[1], t[2]);
@@ -51,7 +56,7 @@ pub fn coriolis_force(m_sym: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     Vector6::new(f.x, f.y, f.z, g.x, g.y, g.z)
 }
 
-/// C_A(ν_r) ν_r with the Munk entries removed ([`added_mass_coriolis`]),
+/// C_A(ν_r) ν_r with the Munk entries removed (`added_mass_coriolis`),
 /// without forming the matrix: the full product minus the removed
 /// entries' contributions, which with t₁ = (M_A ν_r)₁ are
 /// C₀₄ = t₁z, C₀₅ = −t₁y, C₁₅ = t₁x, C₂₄ = −t₁x, C₄₀ = −t₁z, C₄₂ = t₁x,

@@ -158,7 +158,7 @@ impl From<StateError> for crate::Error {
 
 /// Largest |θ| accepted before the Euler angles are considered singular
 /// (89°) \[rad\].
-pub const MAX_PITCH_RAD: f64 = 89.0 * core::f64::consts::PI / 180.0;
+const MAX_PITCH_RAD: f64 = 89.0 * core::f64::consts::PI / 180.0;
 
 /// Check that `state` is finite and within the model's physical bounds
 /// ([`StateLimits`](super::StateLimits)) and away from the θ = ±90°

@@ -32,10 +32,10 @@ use crate::kernel::{SimDuration, SimTime};
 
 /// Largest fin command a maneuver accepts, deg; the fin itself stops at
 /// its model's limits.
-pub const MAX_FIN_COMMAND_DEG: f64 = 90.0;
+const MAX_FIN_COMMAND_DEG: f64 = 90.0;
 
 /// Most integration steps of one maneuver.
-pub const MAX_STEPS: u64 = 200_000_000;
+const MAX_STEPS: u64 = 200_000_000;
 
 /// What to run. Errors of [`ManeuverSpec::check`] name these fields.
 #[derive(Clone, Debug, PartialEq)]

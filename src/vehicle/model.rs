@@ -36,7 +36,7 @@ pub struct LambFactors {
 impl LambFactors {
     /// The k-factors of the spheroid with semi-major axis `a_m` and
     /// semi-minor axis `b_m` (requires 0 < b < a).
-    pub fn of_spheroid(a_m: f64, b_m: f64) -> LambFactors {
+    fn of_spheroid(a_m: f64, b_m: f64) -> LambFactors {
         let ratio = b_m / a_m;
         let e2 = 1.0 - ratio * ratio;
         let e = libm::sqrt(e2);
@@ -66,7 +66,6 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
 pub struct VehicleModel {
     pub(crate) params: VehicleParams,
     pub(crate) a_m: f64,
-    pub(crate) volume_m3: f64,
     pub(crate) mass_kg: f64,
     pub(crate) weight_n: f64,
     pub(crate) buoyancy_n: f64,
@@ -171,7 +170,6 @@ impl VehicleModel {
         let model = VehicleModel {
             params: params.clone(),
             a_m: a,
-            volume_m3: volume,
             mass_kg: mass,
             weight_n: weight,
             buoyancy_n: buoyancy,
@@ -202,11 +200,6 @@ impl VehicleModel {
         &self.params.name
     }
 
-    /// Displaced volume ∇ = 4/3 π a b² \[m³\].
-    pub fn volume_m3(&self) -> f64 {
-        self.volume_m3
-    }
-
     /// m, rigid-body mass \[kg\].
     pub fn mass_kg(&self) -> f64 {
         self.mass_kg
@@ -227,7 +220,8 @@ impl VehicleModel {
         self.inertia_cg_kg_m2
     }
 
-    /// Lamb's k-factors of the hull.
+    /// Lamb's k-factors of the hull (public for the physics tests, which
+    /// check them against the published REMUS values).
     pub fn lamb_factors(&self) -> LambFactors {
         self.lamb
     }
@@ -238,18 +232,21 @@ impl VehicleModel {
     }
 
     /// M_A, added mass matrix about CO (diagonal, positive entries:
-    /// M_A = −diag(X_u̇, Y_v̇, Z_ẇ, K_ṗ, M_q̇, N_ṙ)).
+    /// M_A = −diag(X_u̇, Y_v̇, Z_ẇ, K_ṗ, M_q̇, N_ṙ)). Public for the physics
+    /// tests.
     pub fn added_mass_matrix(&self) -> &Matrix6<f64> {
         &self.m_a
     }
 
-    /// M = M_RB + M_A, the total mass matrix of M ν̇ + … = τ.
+    /// M = M_RB + M_A, the total mass matrix of M ν̇ + … = τ. Public for the
+    /// physics tests.
     pub fn mass_matrix(&self) -> &Matrix6<f64> {
         &self.m_total
     }
 
     /// M⁻¹.
-    pub fn mass_matrix_inverse(&self) -> &Matrix6<f64> {
+    #[cfg(test)]
+    fn mass_matrix_inverse(&self) -> &Matrix6<f64> {
         &self.m_inv
     }
 
@@ -260,12 +257,14 @@ impl VehicleModel {
     }
 
     /// S, hull reference area \[m²\].
-    pub fn hull_reference_area_m2(&self) -> f64 {
+    #[cfg(test)]
+    fn hull_reference_area_m2(&self) -> f64 {
         self.reference_area_m2
     }
 
     /// C_D0, hull parasitic drag coefficient on S \[-\].
-    pub fn hull_cd0(&self) -> f64 {
+    #[cfg(test)]
+    fn hull_cd0(&self) -> f64 {
         self.cd0
     }
 

@@ -157,7 +157,7 @@ fn mm(x: f64) -> f64 {
 }
 
 /// Parse `S.NNNNNNNNN` (the trace's exact time) to nanoseconds.
-pub fn parse_time_ns(s: &str) -> Option<u64> {
+fn parse_time_ns(s: &str) -> Option<u64> {
     let (secs, frac) = s.split_once('.')?;
     if frac.len() != 9 || !frac.bytes().all(|b| b.is_ascii_digit()) {
         return None;
@@ -192,7 +192,7 @@ fn intern(list: &mut Vec<String>, s: &str) -> u32 {
 /// Read a trace file into [`TraceData`] (at most [`MAX_TRACE_LINES`] MAC
 /// lines' worth of frames). A line that is not a trace line is bad input,
 /// named by file and line.
-pub fn read_trace(path: &Path, max_lines: usize) -> Result<TraceData, Error> {
+fn read_trace(path: &Path, max_lines: usize) -> Result<TraceData, Error> {
     let f = File::open(path).map_err(|e| Error::Input(format!("{}: cannot read: {e}", path.display())))?;
     let mut d = TraceData {
         whys: vec!["---".to_string()],
@@ -354,7 +354,7 @@ fn node_of(ids: &BTreeMap<&str, u32>, name: &str, file: &str) -> Result<u32, Err
 }
 
 /// Read `timeseries.csv` into one track per vehicle of the scene.
-pub fn read_tracks(path: &Path, scene: &Scene) -> Result<Vec<VehicleTrack>, Error> {
+fn read_tracks(path: &Path, scene: &Scene) -> Result<Vec<VehicleTrack>, Error> {
     let tab = Table::read(path)?;
     let (ct, cv, cx, cy, cz, cpsi) =
         (tab.col("t_s")?, tab.col("vehicle")?, tab.col("x_m")?, tab.col("y_m")?, tab.col("z_m")?, tab.col("psi_rad")?);
@@ -407,7 +407,7 @@ pub fn read_tracks(path: &Path, scene: &Scene) -> Result<Vec<VehicleTrack>, Erro
 }
 
 /// Read `localization.csv`.
-pub fn read_localization(path: &Path, scene: &Scene) -> Result<LocData, Error> {
+fn read_localization(path: &Path, scene: &Scene) -> Result<LocData, Error> {
     let tab = Table::read(path)?;
     let c = [
         tab.col("t_s")?,

@@ -88,7 +88,7 @@ pub fn build_html(dir: &Path, summary_json: Option<&str>) -> Result<String, Erro
 /// The first bytes of every page mauv writes: `mauv view --out FILE`
 /// replaces only a file that starts with them (see
 /// [`crate::output::dir::check_own_file`]).
-pub const VIEW_MARKER: &str = "<!doctype html>\n<!-- mauv view:";
+const VIEW_MARKER: &str = "<!doctype html>\n<!-- mauv view:";
 
 /// Write `dir/view.html` (recorded in the run directory's ledger, so the
 /// rules of [`OutDir`] hold) or the page `to`, which must be new or a page

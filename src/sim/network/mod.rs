@@ -248,7 +248,7 @@ pub struct Network {
 
 /// Populations above this use the spatial grid to cull receivers (when
 /// they spread over more than three cells).
-pub const GRID_MIN_NODES: usize = 48;
+const GRID_MIN_NODES: usize = 48;
 
 /// Slack added to the range for the grid's cell width, m: covers motion
 /// between position updates and during a propagation delay.
