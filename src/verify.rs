@@ -120,9 +120,8 @@ pub struct EntryResult {
     pub old_digest: String,
     /// Digest of the run (empty if it failed).
     pub new_digest: String,
-    /// `(figure, old, new)` for every figure that differs (`None`: absent
-    /// or null).
-    pub figure_changes: Vec<(String, Option<String>, Option<String>)>,
+    /// Every figure that differs.
+    pub figure_changes: Vec<FigureChange>,
     /// The figures as blessing would store them.
     pub new_figures: BTreeMap<String, f64>,
     /// Why the run failed, if it did.
@@ -155,11 +154,23 @@ impl EntryResult {
         } else {
             parts.push(format!("digest {} (same)", short(&self.new_digest)));
         }
-        for (k, a, b) in &self.figure_changes {
-            parts.push(format!("{k} {} -> {}", a.as_deref().unwrap_or("none"), b.as_deref().unwrap_or("none")));
+        for FigureChange { name, old, new } in &self.figure_changes {
+            parts.push(format!("{name} {} -> {}", old.as_deref().unwrap_or("none"), new.as_deref().unwrap_or("none")));
         }
         format!("CHANGED  {} (seed {}): {}", self.name, self.seed, parts.join("; "))
     }
+}
+
+/// A figure of an entry whose stored and new values differ, each as
+/// [`figure_text`] writes it (`None`: absent or null).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FigureChange {
+    /// The figure's summary path.
+    pub name: String,
+    /// Stored value.
+    pub old: Option<String>,
+    /// Value of the run.
+    pub new: Option<String>,
 }
 
 /// The outcome of `verify`.
@@ -271,7 +282,7 @@ fn check(entry: &GoldenEntry, scn: &Scenario) -> EntryResult {
         }
         let (a, b) = (old.map(figure_text), new.map(figure_text));
         if a != b {
-            r.figure_changes.push((k, a, b));
+            r.figure_changes.push(FigureChange { name: k, old: a, new: b });
         }
     }
     r.summary = Some(Box::new(summary));

@@ -59,13 +59,12 @@ pub struct TeamResults {
     pub localization: LocalizationSummary,
     /// Formation series.
     pub series: FormationSeries,
-    /// Localization series: (t, mean used error, mean dead-reckoning
-    /// error), m.
-    pub loc_series: Vec<(f64, f64, f64)>,
+    /// Localization series, one point per sample period.
+    pub loc_series: Vec<LocPoint>,
     /// Every localization sample.
     pub loc_rows: Vec<LocRow>,
-    /// Channel width at the virtual leader and the shape, per check.
-    pub width_series: Vec<(f64, f64, ShapeKind)>,
+    /// Channel width ahead and the shape, per check.
+    pub width_series: Vec<WidthPoint>,
     /// The desired path, (east, north) m.
     pub path: Vec<(f64, f64)>,
     /// Walls, (east, north) m.
@@ -82,6 +81,28 @@ pub struct TeamResults {
     /// The walls across the path: (s, −port clearance) and (s, starboard
     /// clearance), m; empty without walls.
     pub wall_profile: WallProfile,
+}
+
+/// The team's mean localization errors over one sample period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LocPoint {
+    /// End of the period, s.
+    pub t_s: f64,
+    /// Mean ‖estimate − truth‖ of the estimates the team used, m.
+    pub used_error_m: f64,
+    /// Mean ‖dead reckoning − truth‖, m.
+    pub raw_error_m: f64,
+}
+
+/// One width check of the shape switcher.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WidthPoint {
+    /// Time of the check, s.
+    pub t_s: f64,
+    /// The narrowest channel width ahead, m (∞ in open water).
+    pub width_m: f64,
+    /// The shape after the check.
+    pub shape: ShapeKind,
 }
 
 /// The walls across a path: (s, −port clearance) and (s, starboard
@@ -185,8 +206,8 @@ pub fn write_plots(dir: &OutDir, title: &str, r: &TeamResults) -> Result<(), Err
         "error [m]",
     );
     l.y_from_zero = true;
-    let used: Vec<(f64, f64)> = r.loc_series.iter().map(|&(t, u, _)| (t, u)).collect();
-    let raw: Vec<(f64, f64)> = r.loc_series.iter().map(|&(t, _, d)| (t, d)).collect();
+    let used: Vec<(f64, f64)> = r.loc_series.iter().map(|p| (p.t_s, p.used_error_m)).collect();
+    let raw: Vec<(f64, f64)> = r.loc_series.iter().map(|p| (p.t_s, p.raw_error_m)).collect();
     let compensated = r.localization.rbf_compensation == Some(true);
     l.series.push(Series::line(
         if compensated { "estimate used (with RBF compensation)" } else { "estimate used (dead reckoning)" },
@@ -213,13 +234,13 @@ pub fn write_plots(dir: &OutDir, title: &str, r: &TeamResults) -> Result<(), Err
         let mut w = Chart::new(format!("{title}: channel width ahead and shape"), "time [s]", "width [m]");
         w.y_from_zero = true;
         let pts: Vec<(f64, f64)> =
-            r.width_series.iter().map(|&(t, w, _)| (t, if w.is_finite() { w } else { f64::NAN })).collect();
+            r.width_series.iter().map(|p| (p.t_s, if p.width_m.is_finite() { p.width_m } else { f64::NAN })).collect();
         w.series.push(Series::line("narrowest width ahead", pts));
         if let (Some((lo, hi)), Some(a), Some(b)) =
             (r.width_thresholds_m, r.width_series.first(), r.width_series.last())
         {
-            w.series.push(Series::styled("to line at", vec![(a.0, lo), (b.0, lo)], Style::Dashed));
-            w.series.push(Series::styled("to triangle at", vec![(a.0, hi), (b.0, hi)], Style::Dashed));
+            w.series.push(Series::styled("to line at", vec![(a.t_s, lo), (b.t_s, lo)], Style::Dashed));
+            w.series.push(Series::styled("to triangle at", vec![(a.t_s, hi), (b.t_s, hi)], Style::Dashed));
         }
         write_svg(&dir.file("channel_width.svg")?, &w)?;
         let mut sh = Chart::new(
@@ -267,7 +288,7 @@ pub fn write_comparison_plots(
     );
     l.y_from_zero = true;
     for (r, label) in [(a, la), (b, lb)] {
-        let pts: Vec<(f64, f64)> = r.loc_series.iter().map(|&(t, u, _)| (t, u)).collect();
+        let pts: Vec<(f64, f64)> = r.loc_series.iter().map(|p| (p.t_s, p.used_error_m)).collect();
         let mean = r.localization.mean_error_m.unwrap_or(f64::NAN);
         l.series.push(Series::line(format!("{label} (mean {mean:.3} m)"), window_means(&pts, PLOT_WINDOW_S)));
     }

@@ -22,9 +22,19 @@ pub struct MatrixTable {
     pub axes: Vec<String>,
     /// Numeric result columns.
     pub columns: Vec<String>,
-    /// Per group: axis values, runs averaged, mean of each column (NaN when
-    /// no run had a value).
-    pub rows: Vec<(Vec<String>, usize, Vec<f64>)>,
+    /// One row per group of runs with the same axis values.
+    pub rows: Vec<MatrixRow>,
+}
+
+/// One group of [`MatrixTable`]: the runs of one parameter point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MatrixRow {
+    /// Axis values, in the order of [`MatrixTable::axes`].
+    pub key: Vec<String>,
+    /// Runs averaged.
+    pub runs: usize,
+    /// Mean of each column (NaN when no run had a value).
+    pub means: Vec<f64>,
 }
 
 fn input(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -73,7 +83,7 @@ pub fn average(dir: &Path) -> Result<MatrixTable, Error> {
                     }
                 })
                 .collect();
-            (key, rs.len(), means)
+            MatrixRow { key, runs: rs.len(), means }
         })
         .collect();
     Ok(MatrixTable { axes, columns: columns.iter().map(|&c| header[c].clone()).collect(), rows })
@@ -87,10 +97,10 @@ pub fn write(dir: &OutDir, name: &str, t: &MatrixTable) -> Result<(), Error> {
         s.push_str(&format!(",mean {c}"));
     }
     s.push('\n');
-    for (key, n, means) in &t.rows {
-        s.push_str(&key.join(","));
-        s.push_str(&format!(",{n}"));
-        for m in means {
+    for row in &t.rows {
+        s.push_str(&row.key.join(","));
+        s.push_str(&format!(",{}", row.runs));
+        for m in &row.means {
             s.push_str(&format!(",{m}"));
         }
         s.push('\n');
@@ -100,13 +110,13 @@ pub fn write(dir: &OutDir, name: &str, t: &MatrixTable) -> Result<(), Error> {
         return Ok(());
     }
     let mut xs: Vec<String> = Vec::new();
-    for (key, _, _) in &t.rows {
+    for MatrixRow { key, .. } in &t.rows {
         if !xs.contains(&key[0]) {
             xs.push(key[0].clone());
         }
     }
     let mut lines: Vec<Vec<String>> = Vec::new();
-    for (key, _, _) in &t.rows {
+    for MatrixRow { key, .. } in &t.rows {
         let rest = key[1..].to_vec();
         if !lines.contains(&rest) {
             lines.push(rest);
@@ -124,8 +134,8 @@ pub fn write(dir: &OutDir, name: &str, t: &MatrixTable) -> Result<(), Error> {
             let pts: Vec<(f64, f64)> = t
                 .rows
                 .iter()
-                .filter(|(k, _, _)| k[1..] == l[..])
-                .filter_map(|(k, _, m)| xs.iter().position(|x| *x == k[0]).map(|i| (i as f64, m[ci])))
+                .filter(|r| r.key[1..] == l[..])
+                .filter_map(|r| xs.iter().position(|x| *x == r.key[0]).map(|i| (i as f64, r.means[ci])))
                 .collect();
             let label = t.axes[1..].iter().zip(l).map(|(a, v)| format!("{a} = {v}")).collect::<Vec<_>>().join(", ");
             c.series.push(Series::styled(label, pts, Style::LinePoints));
@@ -154,10 +164,13 @@ mod tests {
         let t = average(&dir).unwrap();
         assert_eq!(t.axes, vec!["mac.kind", "rbf"]);
         assert_eq!(t.columns, vec!["loss"]);
-        assert_eq!(t.rows[0], (vec!["aloha".to_string(), "true".to_string()], 2, vec![2.0]));
-        assert_eq!(t.rows[1].1, 1);
-        assert!(t.rows[1].2[0].is_nan());
-        assert_eq!(t.rows[2].2, vec![0.5]);
+        assert_eq!(
+            t.rows[0],
+            MatrixRow { key: vec!["aloha".to_string(), "true".to_string()], runs: 2, means: vec![2.0] }
+        );
+        assert_eq!(t.rows[1].runs, 1);
+        assert!(t.rows[1].means[0].is_nan());
+        assert_eq!(t.rows[2].means, vec![0.5]);
         let od = dir.join("m");
         let o =
             super::super::dir::OutDir::open(&od, super::super::dir::DirKind::Sweep, super::super::dir::Reuse::Replace)

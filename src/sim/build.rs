@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 
 use rand::RngExt;
 
-use super::network::{Arrivals, DestRule, Kinematics, NetworkSetup, TrafficSource};
+use super::network::{Arrivals, DestRule, Kinematics, NetworkSetup, ReplayOffer, TrafficSource};
 use crate::kernel::{stream_rng, NodeId, Purpose, SimDuration, SimTime};
 use crate::learning::qlearn::{PowerLearner, PowerPolicy};
 use crate::mac::{self, Frame, FrameKind};
@@ -46,18 +46,18 @@ fn data_airtime(scn: &Scenario, payload_bits: u32) -> SimDuration {
 /// One traffic source per sending node of a replay, in ascending node
 /// order, each with its packets in time order (equal times in file order).
 fn replay_sources(scn: &Scenario, packets: &[ReplayPacket]) -> Vec<TrafficSource> {
-    let mut by_node: BTreeMap<u32, Vec<(SimTime, NodeId, u32)>> = BTreeMap::new();
+    let mut by_node: BTreeMap<u32, Vec<ReplayOffer>> = BTreeMap::new();
     for p in packets {
-        by_node.entry(p.src).or_default().push((p.time, p.dst as NodeId, p.bits));
+        by_node.entry(p.src).or_default().push(ReplayOffer { at: p.time, dst: p.dst as NodeId, payload_bits: p.bits });
     }
     by_node
         .into_iter()
         .map(|(node, mut rows)| {
-            rows.sort_by_key(|r| r.0);
+            rows.sort_by_key(|r| r.at);
             TrafficSource {
                 node,
-                dest: DestRule::Node(rows[0].1),
-                payload_bits: rows[0].2,
+                dest: DestRule::Node(rows[0].dst),
+                payload_bits: rows[0].payload_bits,
                 arrivals: Arrivals::Replay { rows: rows.into(), next: 0 },
                 rng: stream_rng(scn.seed, node as u64, Purpose::Traffic),
             }

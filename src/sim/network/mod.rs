@@ -35,7 +35,9 @@ mod types;
 pub use ledger::{Fate, Ledger, Totals};
 pub use power::PowerCtl;
 pub use stats::template_frame_bits;
-pub use types::{Arrivals, DestRule, Heard, Kinematics, NetEvent, NetworkSetup, NodeTimer, Observation, TrafficSource};
+pub use types::{
+    Arrivals, DestRule, Heard, Kinematics, NetEvent, NetworkSetup, NodeTimer, Observation, ReplayOffer, TrafficSource,
+};
 
 use rand::RngExt;
 
@@ -101,6 +103,16 @@ struct NetNode {
     train_order: Vec<u32>,
 }
 
+/// A link's propagation delay and channel gain ([`LinkMemo::delay_gain`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DelayGain {
+    /// Propagation delay, rounded to the nanosecond.
+    delay: SimDuration,
+    /// Channel gain `10^(−TL/10)`: received over source power, linear
+    /// (dimensionless).
+    gain: f64,
+}
+
 /// Memoised figures of one link, pure functions of their keys: the delay
 /// rounded to the nanosecond and the channel gain `10^(−loss/10)` of a
 /// delay `tau` (bits of the `f64`, s; the distance is `c·tau`), and the
@@ -129,13 +141,13 @@ impl LinkMemo {
 
     /// Delay and gain over `d = c·tau_s` metres.
     #[inline]
-    fn delay_gain(&mut self, tau_s: f64, d: f64, channel: &ChannelModel, carrier_khz: f64) -> (SimDuration, f64) {
+    fn delay_gain(&mut self, tau_s: f64, d: f64, channel: &ChannelModel, carrier_khz: f64) -> DelayGain {
         if self.tau_bits != tau_s.to_bits() {
             self.tau_bits = tau_s.to_bits();
             self.delay = SimDuration::from_secs_f64_trusted(tau_s);
             self.gain = crate::acoustic::from_db(-channel.path_loss_db(d, carrier_khz));
         }
-        (self.delay, self.gain)
+        DelayGain { delay: self.delay, gain: self.gain }
     }
 
     /// Noise-only packet error of a `bits`-bit frame received at power
@@ -358,7 +370,7 @@ impl Network {
                     setup.traffic_start + SimDuration::from_nanos(phase)
                 }
                 Arrivals::Saturated => setup.traffic_start,
-                Arrivals::Replay { rows, .. } => rows[0].0,
+                Arrivals::Replay { rows, .. } => rows[0].at,
             };
             net.queue.schedule(first, NetEvent::Traffic { source: i as u32 }.into());
         }

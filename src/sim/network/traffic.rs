@@ -4,7 +4,7 @@
 use rand::RngExt;
 
 use super::relays::Tally;
-use super::{distance, exp_interval, Arrivals, DestRule, NetEvent, Network};
+use super::{distance, exp_interval, Arrivals, DestRule, NetEvent, Network, ReplayOffer};
 use crate::kernel::{NodeId, SimTime};
 use crate::mac::{MacInput, MacKind, Packet, PacketFate, BROADCAST};
 use crate::net::topology::rank_relays;
@@ -12,9 +12,9 @@ use crate::net::topology::rank_relays;
 impl Network {
     pub(super) fn traffic(&mut self, now: SimTime, source: u32) {
         if let Arrivals::Replay { rows, next } = &mut self.sources[source as usize].arrivals {
-            let (_, dst, bits) = rows[*next];
+            let ReplayOffer { dst, payload_bits: bits, .. } = rows[*next];
             *next += 1;
-            let following = rows.get(*next).map(|r| r.0);
+            let following = rows.get(*next).map(|r| r.at);
             let node = self.sources[source as usize].node;
             if let Some(t) = following.filter(|&t| t <= self.end) {
                 self.queue.schedule(t, NetEvent::Traffic { source }.into());

@@ -5,7 +5,7 @@
 use rand::RngExt;
 
 use super::power::FrameLevel;
-use super::{call_mac, distance, Heard, Kinematics, LinkMemo, NetEvent, Network, Observation, TxSlot};
+use super::{call_mac, distance, DelayGain, Heard, Kinematics, LinkMemo, NetEvent, Network, Observation, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
@@ -171,7 +171,7 @@ impl Network {
         if memo.len() <= k {
             memo.resize(k + 1, LinkMemo::EMPTY);
         }
-        let (delay, gain) = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
+        let DelayGain { delay, gain } = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
         let signal = self.budget.rx_power_gain(on_air.level, gain);
         let start = now + delay;
         let t_end = now + on_air.airtime;

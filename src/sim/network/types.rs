@@ -68,14 +68,25 @@ pub enum Arrivals {
     Periodic(SimDuration),
     /// A new packet whenever the previous is done.
     Saturated,
-    /// Replayed from a trace: `(time, destination, payload bits)` in time
-    /// order; `next` is the one still to come.
+    /// Replayed from a trace, in time order; `next` is the one still to
+    /// come.
     Replay {
         /// The packets.
-        rows: std::sync::Arc<[(SimTime, NodeId, u32)]>,
+        rows: std::sync::Arc<[ReplayOffer]>,
         /// Index of the next packet.
         next: usize,
     },
+}
+
+/// One packet of a replayed source: when it is offered, to whom, its size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReplayOffer {
+    /// Offer time.
+    pub at: SimTime,
+    /// Destination node.
+    pub dst: NodeId,
+    /// Payload, bits.
+    pub payload_bits: u32,
 }
 
 /// Where a source's packets go.

@@ -19,7 +19,7 @@ use nalgebra::Vector3;
 
 use crate::formation::ShapeKind;
 use crate::kernel::{SimDuration, SimTime};
-use crate::output::formation::{FormationSeries, LocRow, TeamResults, WallProfile};
+use crate::output::formation::{FormationSeries, LocPoint, LocRow, TeamResults, WallProfile, WidthPoint};
 use crate::output::summary::{FormationSummary, LocalizationSummary, VehicleFormationSummary};
 
 /// What [`Metrics::finish`] takes from the rest of the team.
@@ -92,9 +92,9 @@ pub(super) struct Metrics {
     sample_sum: f64,
     sample_raw: f64,
     sample_n: u64,
-    loc_series: Vec<(f64, f64, f64)>,
+    loc_series: Vec<LocPoint>,
     loc_rows: Vec<LocRow>,
-    width_series: Vec<(f64, f64, ShapeKind)>,
+    width_series: Vec<WidthPoint>,
     pub(super) along_path: Vec<Vec<(f64, f64)>>,
     last_t_s: f64,
 }
@@ -146,7 +146,7 @@ impl Metrics {
     }
 
     pub(super) fn record_width(&mut self, t_s: f64, width_m: f64, shape: ShapeKind) {
-        self.width_series.push((t_s, width_m, shape));
+        self.width_series.push(WidthPoint { t_s, width_m, shape });
     }
 
     pub(super) fn formation(
@@ -206,7 +206,7 @@ impl Metrics {
     pub(super) fn close_localization_sample(&mut self, t_s: f64) {
         if self.sample_n > 0 {
             let n = self.sample_n as f64;
-            self.loc_series.push((t_s, self.sample_sum / n, self.sample_raw / n));
+            self.loc_series.push(LocPoint { t_s, used_error_m: self.sample_sum / n, raw_error_m: self.sample_raw / n });
         }
         self.sample_sum = 0.0;
         self.sample_raw = 0.0;
