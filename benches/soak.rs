@@ -11,6 +11,8 @@
 use std::path::Path;
 use std::time::Instant;
 
+use mauv::output::summary::ratios_outside_unit_interval;
+
 fn finite(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
     match v {
         serde_json::Value::Number(n) if !n.as_f64().is_some_and(f64::is_finite) => bad.push(path.to_string()),
@@ -20,22 +22,6 @@ fn finite(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
             }
         }
         _ => {}
-    }
-}
-
-/// Every `*_ratio`, `*_fraction` and `normalized_throughput` in [0, 1].
-fn ratios(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
-    if let serde_json::Value::Object(m) = v {
-        for (k, x) in m {
-            let p = format!("{path}.{k}");
-            let ratio = k.ends_with("_ratio") || k.ends_with("_fraction") || k == "normalized_throughput";
-            if let (true, Some(f)) = (ratio, x.as_f64()) {
-                if !(0.0..=1.0).contains(&f) {
-                    bad.push(format!("{p} = {f}"));
-                }
-            }
-            ratios(x, &p, bad);
-        }
     }
 }
 
@@ -107,8 +93,7 @@ fn main() {
                     n.packets_generated, n.data_delivered, n.drops, n.packets_in_flight
                 ));
             }
-            let mut bad = Vec::new();
-            ratios(&serde_json::to_value(&s).unwrap(), "summary", &mut bad);
+            let bad = ratios_outside_unit_interval(&serde_json::to_value(&s).unwrap(), "summary");
             if !bad.is_empty() {
                 failures.push(format!("{file} {sets:?} seed {seed}: ratios outside [0, 1] {bad:?}"));
             }

@@ -380,3 +380,33 @@ impl Summary {
         s
     }
 }
+
+/// Every `*_ratio`, `*_fraction` and `normalized_throughput` of a summary
+/// (objects and arrays walked alike) that lies outside [0, 1], as
+/// `path = value` under `path`: an invariant of every `summary.json`,
+/// which the golden, packet-fate and soak runs check.
+pub fn ratios_outside_unit_interval(v: &serde_json::Value, path: &str) -> Vec<String> {
+    fn walk(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Object(m) => {
+                for (k, x) in m {
+                    let p = format!("{path}.{k}");
+                    let ratio = k.ends_with("_ratio") || k.ends_with("_fraction") || k == "normalized_throughput";
+                    if let (true, Some(f)) = (ratio, x.as_f64()) {
+                        if !(0.0..=1.0).contains(&f) {
+                            bad.push(format!("{p} = {f}"));
+                        }
+                    }
+                    walk(x, &p, bad);
+                }
+            }
+            serde_json::Value::Array(a) => {
+                a.iter().enumerate().for_each(|(i, x)| walk(x, &format!("{path}[{i}]"), bad))
+            }
+            _ => {}
+        }
+    }
+    let mut bad = Vec::new();
+    walk(v, path, &mut bad);
+    bad
+}

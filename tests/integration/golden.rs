@@ -29,6 +29,7 @@ use std::fs;
 
 use std::path::PathBuf;
 
+use mauv::output::summary::ratios_outside_unit_interval;
 use mauv::verify::{self, figure_text, GoldenEntry, VerifyOptions};
 
 fn skipped() -> Vec<String> {
@@ -147,7 +148,7 @@ fn golden_digests() {
         if n.packets_generated != n.data_delivered + n.drops.total() + n.packets_in_flight {
             bad.push(format!("{}: packet ledger does not close: {n:?}", e.name));
         }
-        bad.extend(common::ratios_outside_unit_interval(&serde_json::to_value(s.as_ref()).unwrap(), &e.name));
+        bad.extend(ratios_outside_unit_interval(&serde_json::to_value(s.as_ref()).unwrap(), &e.name));
     }
     assert!(bad.is_empty(), "{}", bad.join("\n"));
     // The readable snapshots: rewritten on bless, else compared.

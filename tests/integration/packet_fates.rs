@@ -9,7 +9,7 @@ use crate::common;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 
-use mauv::output::summary::Summary;
+use mauv::output::summary::{ratios_outside_unit_interval, Summary};
 
 /// `generated = delivered + drops + in flight`, and the ratios.
 fn identity(s: &Summary, what: &str) {
@@ -30,7 +30,7 @@ fn identity(s: &Summary, what: &str) {
 
 /// Every `*_ratio`, `*_fraction` and `normalized_throughput` in [0, 1].
 pub fn ratios_in_unit_interval(v: &serde_json::Value, what: &str) {
-    let bad = common::ratios_outside_unit_interval(v, "summary");
+    let bad = ratios_outside_unit_interval(v, "summary");
     assert!(bad.is_empty(), "{what}: ratios outside [0, 1]: {bad:?}");
 }
 
