@@ -76,12 +76,7 @@ fn two_node_exchange_on_the_slot_grid() {
 fn lost_cts_times_out_at_the_data_slot() {
     let d = 750.0;
     let mut net = Net::on_line(MacKind::Contending, RATE, RANGE, 0.0, &[0.0, d], 4);
-    let mut dropped = false;
-    net.lose(move |f, rx, _| {
-        let hit = !dropped && f.kind == Cts && rx == 0;
-        dropped |= hit;
-        hit
-    });
+    net.lose_first(Cts, Some(0));
     net.packet(0, 0, 1, 1024, &[]);
     net.run_until(ns(60.0));
     let x = x(RATE, 1024, d, 0.0);
@@ -105,12 +100,7 @@ fn lost_cts_times_out_at_the_data_slot() {
 fn lost_data_times_out_at_the_ack_slot_and_the_reservation_end() {
     let d = 500.0;
     let mut net = Net::on_line(MacKind::Contending, RATE, RANGE, 0.0, &[0.0, d], 4);
-    let mut dropped = false;
-    net.lose(move |f, _, _| {
-        let hit = !dropped && f.kind == Data;
-        dropped |= hit;
-        hit
-    });
+    net.lose_first(Data, None);
     net.packet(0, 0, 1, 1024, &[]);
     net.run_until(ns(60.0));
     let x = x(RATE, 1024, d, 0.0);
@@ -126,12 +116,7 @@ fn lost_data_times_out_at_the_ack_slot_and_the_reservation_end() {
 fn lost_ack_retries_and_the_duplicate_is_filtered() {
     let d = 1200.0;
     let mut net = Net::on_line(MacKind::Contending, RATE, RANGE, 0.0, &[0.0, d], 9);
-    let mut dropped = false;
-    net.lose(move |f, _, _| {
-        let hit = !dropped && f.kind == Ack;
-        dropped |= hit;
-        hit
-    });
+    net.lose_first(Ack, None);
     net.packet(0, 0, 1, 1024, &[]);
     net.run_until(ns(60.0));
     let x = x(RATE, 1024, d, 0.0);

@@ -179,6 +179,17 @@ impl Net {
         self.lose = Box::new(rule);
     }
 
+    /// Drop the first reception of a `kind` frame (at node `at`, or at any
+    /// node), and nothing else.
+    pub fn lose_first(&mut self, kind: FrameKind, at: Option<NodeId>) {
+        let mut dropped = false;
+        self.lose(move |f, rx, _| {
+            let hit = !dropped && f.kind == kind && at.is_none_or(|a| a == rx);
+            dropped |= hit;
+            hit
+        });
+    }
+
     fn schedule(&mut self, at: u64, ev: Ev) -> u64 {
         self.seq += 1;
         self.queue.insert((at, self.seq), ev);

@@ -133,19 +133,10 @@ fn without_relays_it_is_the_contending_exchange() {
     assert_eq!(c.sent(None), net.sent(None));
 }
 
-fn drop_first(net: &mut Net, kind: mauv::mac::FrameKind, at: NodeId) {
-    let mut dropped = false;
-    net.lose(move |f, rx, _| {
-        let hit = !dropped && f.kind == kind && rx == at;
-        dropped |= hit;
-        hit
-    });
-}
-
 #[test]
 fn lost_cts_at_the_relay_sends_an_overtime_cts_and_the_source_retries() {
     let mut net = line(2150.0, 0.0, 3);
-    drop_first(&mut net, Cts, R);
+    net.lose_first(Cts, Some(R));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     let x = x(RATE, 1024, 0.0);
@@ -196,7 +187,7 @@ fn a_silent_relay_is_replaced_by_the_next_candidate() {
 #[test]
 fn lost_data_at_the_relay_times_out_silently_and_the_source_resends() {
     let mut net = line(2150.0, 0.0, 2);
-    drop_first(&mut net, Data, R);
+    net.lose_first(Data, Some(R));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     let x = x(RATE, 1024, 0.0);
@@ -214,7 +205,7 @@ fn lost_data_at_the_relay_times_out_silently_and_the_source_resends() {
 #[test]
 fn lost_data_at_the_destination_makes_the_relay_report_overtime() {
     let mut net = line(2150.0, 0.0, 2);
-    drop_first(&mut net, Data, D);
+    net.lose_first(Data, Some(D));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     let x = x(RATE, 1024, 0.0);
@@ -233,7 +224,7 @@ fn lost_data_at_the_destination_makes_the_relay_report_overtime() {
 #[test]
 fn lost_ack_at_the_relay_then_the_duplicate_is_filtered() {
     let mut net = line(2150.0, 0.0, 6);
-    drop_first(&mut net, Ack, R);
+    net.lose_first(Ack, Some(R));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     let x = x(RATE, 1024, 0.0);
@@ -247,7 +238,7 @@ fn lost_ack_at_the_relay_then_the_duplicate_is_filtered() {
 #[test]
 fn lost_ack_at_the_source_times_out_at_the_reservation_end() {
     let mut net = line(2150.0, 0.0, 6);
-    drop_first(&mut net, Ack, S);
+    net.lose_first(Ack, Some(S));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     let x = x(RATE, 1024, 0.0);
@@ -366,7 +357,7 @@ fn saturated_cycle_matches_the_closed_form() {
 #[test]
 fn lost_aggregated_cts_at_the_source_times_out_and_the_relay_is_superseded() {
     let mut net = line(2150.0, 0.0, 12);
-    drop_first(&mut net, Cts, S);
+    net.lose_first(Cts, Some(S));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     let x = x(RATE, 1024, 0.0);
@@ -404,7 +395,7 @@ fn hop_outcomes_are_told_per_hop() {
     // the source's did not (the relay got its DATA and says so in an
     // overtime ACK); the retry then gets through on both hops.
     let mut net = line(2150.0, 0.0, 2);
-    drop_first(&mut net, Data, D);
+    net.lose_first(Data, Some(D));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     let s = grid(&x, 0);
@@ -416,7 +407,7 @@ fn hop_outcomes_are_told_per_hop() {
     // deadline; the source hears the overtime CTS, which ends its attempt
     // without a verdict (no DATA went out on it).
     let mut net = line(2150.0, 0.0, 3);
-    drop_first(&mut net, Rts, D);
+    net.lose_first(Rts, Some(D));
     net.packet(0, S, D, 1024, &[R]);
     net.run_until(ns(80.0));
     assert_eq!(net.hops[0], (s[3] + 1, R, D, false));

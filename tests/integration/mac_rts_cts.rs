@@ -75,12 +75,7 @@ fn frames_say_who_and_what() {
 fn lost_cts_times_out_and_retries_after_a_slotted_backoff() {
     let (d, ta) = (750.0, 0.002);
     let mut net = Net::on_line(MacKind::RtsCts, RATE, RANGE, ta, &[0.0, d], 7);
-    let mut dropped = false;
-    net.lose(move |f, rx, _| {
-        let hit = !dropped && f.kind == Cts && rx == 0;
-        dropped |= hit;
-        hit
-    });
+    net.lose_first(Cts, Some(0));
     net.packet(0, 0, 1, 1024, &[]);
     net.run_until(ns(60.0));
     let x = x(RATE, 1024, d, ta);
@@ -105,12 +100,7 @@ fn lost_cts_times_out_and_retries_after_a_slotted_backoff() {
 fn lost_data_times_out_at_both_ends() {
     let d = 900.0;
     let mut net = Net::on_line(MacKind::RtsCts, RATE, RANGE, 0.0, &[0.0, d], 3);
-    let mut dropped = false;
-    net.lose(move |f, _, _| {
-        let hit = !dropped && f.kind == Data;
-        dropped |= hit;
-        hit
-    });
+    net.lose_first(Data, None);
     net.packet(0, 0, 1, 1024, &[]);
     net.run_until(ns(60.0));
     let x = x(RATE, 1024, d, 0.0);
@@ -129,12 +119,7 @@ fn lost_data_times_out_at_both_ends() {
 fn lost_ack_retries_and_the_duplicate_is_not_delivered_twice() {
     let d = 600.0;
     let mut net = Net::on_line(MacKind::RtsCts, RATE, RANGE, 0.0, &[0.0, d], 5);
-    let mut dropped = false;
-    net.lose(move |f, _, _| {
-        let hit = !dropped && f.kind == Ack;
-        dropped |= hit;
-        hit
-    });
+    net.lose_first(Ack, None);
     net.packet(0, 0, 1, 512, &[]);
     net.packet(ns(40.0), 0, 1, 512, &[]);
     net.run_until(ns(80.0));

@@ -70,27 +70,7 @@ fn delay_runs_to_the_receivers_position_at_arrival() {
         Kinematics { pos: [0.0, 0.0, 10.0], vel: [0.0; 3], t_ref: SimTime::ZERO },
         Kinematics { pos: [1500.0, 0.0, 10.0], vel: [2.0, 0.0, 0.0], t_ref: SimTime::ZERO },
     ];
-    let setup = NetworkSetup {
-        modem: &modem,
-        channel: &channel,
-        collision: CollisionModel::Sinr,
-        ns3_uan: None,
-        nodes,
-        macs: (0..2).map(|i| crate::mac::build(&cfg, i)).collect(),
-        mac_rngs: (0..2).map(|i| stream_rng(1, i, Purpose::MacBackoff)).collect(),
-        decode_rngs: (0..2).map(|i| stream_rng(1, i, Purpose::Decode)).collect(),
-        power: (0..2).map(|_| crate::learning::qlearn::PowerPolicy::fixed_max(1)).collect(),
-        power_rngs: (0..2).map(|i| stream_rng(1, i, Purpose::PowerLearner)).collect(),
-        mac_kind: MacKind::Aloha,
-        topology: None,
-        sources: vec![],
-        traffic_start: SimTime::ZERO,
-        bin: SimDuration::from_secs_f64(1.0),
-        end: SimTime::from_secs_f64(10.0),
-        force_grid: false,
-    };
-    let buf = Arc::new(Mutex::new(Vec::new()));
-    let mut net = Network::new(setup, Recorder::new(Some(Box::new(Shared(buf.clone())))));
+    let (mut net, buf) = traced_net_of(&modem, &channel, nodes, &cfg, SimTime::from_secs_f64(10.0));
     let p = Packet { uid: 0, origin: 0, dst: 1, created: SimTime::ZERO, payload_bits: 1000, relays: vec![] };
     net.mac_input(SimTime::ZERO, 0, MacInput::Packet(p));
     run_alone(&mut net, SimTime::from_secs_f64(10.0), |_, _| {});
@@ -136,27 +116,8 @@ fn a_silenced_relay_makes_the_source_go_direct() {
         relay_attempts: 2,
     };
     let at = |x: f64| Kinematics { pos: [x, 0.0, 10.0], vel: [0.0; 3], t_ref: SimTime::ZERO };
-    let setup = NetworkSetup {
-        modem: &modem,
-        channel: &channel,
-        collision: CollisionModel::Sinr,
-        nodes: vec![at(0.0), at(1500.0), at(3000.0)],
-        macs: (0..3).map(|i| crate::mac::build(&cfg, i)).collect(),
-        mac_rngs: (0..3).map(|i| stream_rng(1, i, Purpose::MacBackoff)).collect(),
-        decode_rngs: (0..3).map(|i| stream_rng(1, i, Purpose::Decode)).collect(),
-        power: (0..3).map(|_| crate::learning::qlearn::PowerPolicy::fixed_max(1)).collect(),
-        power_rngs: (0..3).map(|i| stream_rng(1, i, Purpose::PowerLearner)).collect(),
-        mac_kind: MacKind::Linear,
-        topology: None,
-        sources: vec![],
-        traffic_start: SimTime::ZERO,
-        bin: SimDuration::from_secs_f64(10.0),
-        end: SimTime::from_secs_f64(500.0),
-        force_grid: false,
-        ns3_uan: None,
-    };
-    let buf = Arc::new(Mutex::new(Vec::new()));
-    let mut net = Network::new(setup, Recorder::new(Some(Box::new(Shared(buf.clone())))));
+    let nodes = vec![at(0.0), at(1500.0), at(3000.0)];
+    let (mut net, buf) = traced_net_of(&modem, &channel, nodes, &cfg, SimTime::from_secs_f64(500.0));
     net.silence(1, SimTime::ZERO);
     let uid = net.generate_packet(SimTime::ZERO, 0, 2, 1000, Some(vec![1]));
     assert_eq!(net.fate(uid, 2), Some(Fate::InFlight));
@@ -182,9 +143,17 @@ fn three_nodes(mac: MacConfig, xs: [f64; 3], power_w: f64) -> (ModemParams, Chan
     (m, ChannelModel::default(), nodes, mac)
 }
 
-fn net_of<'a>(modem: &'a ModemParams, channel: &'a ChannelModel, nodes: Vec<Kinematics>, cfg: &MacConfig) -> Network {
+/// A network of `nodes`, each with a MAC of `cfg` at full power, running
+/// to `end`, no traffic sources.
+fn setup_of<'a>(
+    modem: &'a ModemParams,
+    channel: &'a ChannelModel,
+    nodes: Vec<Kinematics>,
+    cfg: &MacConfig,
+    end: SimTime,
+) -> NetworkSetup<'a> {
     let n = nodes.len() as u32;
-    let setup = NetworkSetup {
+    NetworkSetup {
         modem,
         channel,
         collision: CollisionModel::Sinr,
@@ -199,11 +168,29 @@ fn net_of<'a>(modem: &'a ModemParams, channel: &'a ChannelModel, nodes: Vec<Kine
         sources: vec![],
         traffic_start: SimTime::ZERO,
         bin: SimDuration::from_secs_f64(1.0),
-        end: SimTime::from_secs_f64(100.0),
+        end,
         force_grid: false,
         ns3_uan: None,
-    };
-    Network::new(setup, Recorder::new(None))
+    }
+}
+
+fn net_of(modem: &ModemParams, channel: &ChannelModel, nodes: Vec<Kinematics>, cfg: &MacConfig) -> Network {
+    Network::new(setup_of(modem, channel, nodes, cfg, SimTime::from_secs_f64(100.0)), Recorder::new(None))
+}
+
+/// [`net_of`] running to `end`, with its trace written to the buffer
+/// returned.
+fn traced_net_of(
+    modem: &ModemParams,
+    channel: &ChannelModel,
+    nodes: Vec<Kinematics>,
+    cfg: &MacConfig,
+    end: SimTime,
+) -> (Network, Arc<Mutex<Vec<u8>>>) {
+    let buf = Arc::new(Mutex::new(Vec::new()));
+    let net =
+        Network::new(setup_of(modem, channel, nodes, cfg, end), Recorder::new(Some(Box::new(Shared(buf.clone())))));
+    (net, buf)
 }
 
 fn aloha(ack: bool) -> MacConfig {
