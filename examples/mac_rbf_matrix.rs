@@ -21,9 +21,9 @@ fn main() -> ExitCode {
     match result {
         Ok(t) => {
             println!("{},runs,{}", t.axes.join(","), t.columns.join(","));
-            for (k, n, m) in &t.rows {
-                let v: Vec<String> = m.iter().map(|x| format!("{x:.4}")).collect();
-                println!("{},{n},{}", k.join(","), v.join(","));
+            for row in &t.rows {
+                let v: Vec<String> = row.means.iter().map(|x| format!("{x:.4}")).collect();
+                println!("{},{},{}", row.key.join(","), row.runs, v.join(","));
             }
             println!("wrote {}", dir.join("matrix.csv").display());
             ExitCode::SUCCESS
