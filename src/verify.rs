@@ -41,7 +41,7 @@ use crate::scenario::{self, Scenario, Source};
 use crate::Error;
 
 /// Figures an entry gets when it names none (null ones are left out).
-pub const DEFAULT_FIGURES: [&str; 8] = [
+const DEFAULT_FIGURES: [&str; 8] = [
     "events",
     "network.frames_sent",
     "network.data_delivered",
@@ -86,7 +86,7 @@ pub struct GoldenEntry {
 
 impl GoldenEntry {
     /// The name reports use.
-    pub fn display_name(&self) -> String {
+    fn display_name(&self) -> String {
         if let Some(n) = &self.name {
             return n.clone();
         }
@@ -120,9 +120,8 @@ pub struct EntryResult {
     pub old_digest: String,
     /// Digest of the run (empty if it failed).
     pub new_digest: String,
-    /// `(figure, old, new)` for every figure that differs (`None`: absent
-    /// or null).
-    pub figure_changes: Vec<(String, Option<String>, Option<String>)>,
+    /// Every figure that differs.
+    pub figure_changes: Vec<FigureChange>,
     /// The figures as blessing would store them.
     pub new_figures: BTreeMap<String, f64>,
     /// Why the run failed, if it did.
@@ -155,11 +154,23 @@ impl EntryResult {
         } else {
             parts.push(format!("digest {} (same)", short(&self.new_digest)));
         }
-        for (k, a, b) in &self.figure_changes {
-            parts.push(format!("{k} {} -> {}", a.as_deref().unwrap_or("none"), b.as_deref().unwrap_or("none")));
+        for FigureChange { name, old, new } in &self.figure_changes {
+            parts.push(format!("{name} {} -> {}", old.as_deref().unwrap_or("none"), new.as_deref().unwrap_or("none")));
         }
         format!("CHANGED  {} (seed {}): {}", self.name, self.seed, parts.join("; "))
     }
+}
+
+/// A figure of an entry whose stored and new values differ, each as
+/// [`figure_text`] writes it (`None`: absent or null).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FigureChange {
+    /// The figure's summary path.
+    pub name: String,
+    /// Stored value.
+    pub old: Option<String>,
+    /// Value of the run.
+    pub new: Option<String>,
 }
 
 /// The outcome of `verify`.
@@ -271,7 +282,7 @@ fn check(entry: &GoldenEntry, scn: &Scenario) -> EntryResult {
         }
         let (a, b) = (old.map(figure_text), new.map(figure_text));
         if a != b {
-            r.figure_changes.push((k, a, b));
+            r.figure_changes.push(FigureChange { name: k, old: a, new: b });
         }
     }
     r.summary = Some(Box::new(summary));
@@ -330,7 +341,7 @@ fn ron_str(s: &str) -> String {
 
 /// The golden file rewritten with the results: the original's leading
 /// comment lines, then every entry.
-pub fn render(original: &str, g: &GoldenFile, results: &[EntryResult]) -> String {
+fn render(original: &str, g: &GoldenFile, results: &[EntryResult]) -> String {
     let mut out = String::new();
     for line in original.lines() {
         let l = line.trim_start();
