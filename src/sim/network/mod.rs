@@ -640,8 +640,8 @@ impl Network {
         let (mut t, mut rx) = (t, rx);
         loop {
             // The slot stays live until its last arrival has been decided.
-            let (k, next) = self.advance_train(tx);
-            self.arrival_end(t, rx, tx, k);
+            let (per_noise, next) = self.advance_train(tx);
+            self.arrival_end(t, rx, tx, per_noise);
             let Some(next) = next else { return };
             if next.end <= end && self.error.is_none() && self.queue.advance_if_earliest(next.end, next.seq) {
                 (t, rx) = (next.end, next.rx);

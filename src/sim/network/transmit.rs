@@ -68,6 +68,7 @@ impl Network {
             first_bit_at: kin.pos_at(now),
             last_bit_at: kin.pos_at(now + airtime),
             moves: kin.vel != [0.0; 3],
+            bits,
         };
         let mut train = self.train_pool.pop().unwrap_or_default();
         train.clear();
@@ -163,6 +164,15 @@ impl Network {
         }
         let DelayGain { delay, gain } = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
         let signal = self.budget.rx_power_gain(on_air.level, gain);
+        // What `decide_with` asks of its `per_noise` for a detected frame
+        // (the same SNR and threshold test), ahead of time: the memo is a
+        // pure cache, so when it is filled changes nothing.
+        let snr = signal / self.budget.noise_power;
+        let per_noise = if self.ns3.is_none() && snr >= self.budget.detect_snr {
+            memo[k].noise_per(signal, snr, on_air.bits, &self.budget)
+        } else {
+            f64::NAN
+        };
         let start = now + delay;
         let t_end = now + on_air.airtime;
         let end = if on_air.moves || rk.vel != [0.0; 3] {
@@ -182,7 +192,7 @@ impl Network {
         };
         self.stats.audience += 1;
         self.stats.in_flight += 1;
-        Some(TrainEntry { end, offset: k as u64, rx: r })
+        Some(TrainEntry { end, offset: k as u64, rx: r, per_noise })
     }
 
     /// The addressed receiver of `f` is beyond range: its loss is recorded.
@@ -208,25 +218,26 @@ impl Network {
     }
 
     /// The arrival end of `tx` at the head of its train has been popped:
-    /// returns its audience position, and the next arrival, which now
+    /// returns its noise-only packet error (see [`TrainEntry`]), and the next arrival, which now
     /// heads the train. The caller runs it at once or puts it on the queue.
-    pub(super) fn advance_train(&mut self, tx: u32) -> (u32, Option<NextArrival>) {
+    pub(super) fn advance_train(&mut self, tx: u32) -> (f64, Option<NextArrival>) {
         let slot = self.txs[tx as usize].as_mut().expect("live tx");
-        let k = slot.train[slot.next as usize].offset as u32;
+        let per_noise = slot.train[slot.next as usize].per_noise;
         slot.next += 1;
         let next = slot.train.get(slot.next as usize).map(|e| NextArrival {
             end: e.end,
             seq: slot.seq_base + e.offset,
             rx: e.rx,
         });
-        (k, next)
+        (per_noise, next)
     }
 
-    /// Decide the arrival of `tx` at `rx` that ends `now`, at position `k`
-    /// of the sender's audience. The caller has advanced the train first
-    /// (see [`Network::advance_train`], which gave `k`): deciding the last
-    /// pending arrival may free the slot.
-    pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32, k: u32) {
+    /// Decide the arrival of `tx` at `rx` that ends `now`, whose
+    /// noise-only packet error is `per_noise` (see [`TrainEntry`]). The
+    /// caller has advanced the train first (see
+    /// [`Network::advance_train`], which gave `per_noise`): deciding the
+    /// last pending arrival may free the slot.
+    pub(super) fn arrival_end(&mut self, now: SimTime, rx: NodeId, tx: u32, per_noise: f64) {
         self.stats.in_flight -= 1;
         let silent = self.place[rx as usize].silent(now);
         let node = &mut self.recv[rx as usize];
@@ -261,7 +272,6 @@ impl Network {
             outcome
         } else {
             let budget = &self.budget;
-            let memo = &mut self.link_memo[slot.frame.src as usize][k as usize];
             let brackets = match self.per_brackets.iter().position(|b| b.bits() == bits) {
                 Some(i) => &self.per_brackets[i],
                 None => {
@@ -270,7 +280,7 @@ impl Network {
                 }
             };
             let lost = |sinr: f64, u: f64| brackets.lost(budget, sinr, u);
-            decide_with(&rec, budget, self.collision, u, |snr| memo.noise_per(rec.signal, snr, bits, budget), lost)
+            decide_with(&rec, budget, self.collision, u, |_| per_noise, lost)
         };
         self.rec.rx(now, rx, slot.uid, &slot.frame, bits, outcome);
         match outcome {
@@ -353,10 +363,12 @@ struct OnAir {
     last_bit_at: [f64; 3],
     /// Does the sender move?
     moves: bool,
+    /// Bits on the air.
+    bits: u32,
 }
 
 /// One arrival of a transmission's train.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct TrainEntry {
     /// When the arrival ends.
     pub end: SimTime,
@@ -365,6 +377,11 @@ pub(super) struct TrainEntry {
     pub offset: u64,
     /// The receiver.
     pub rx: NodeId,
+    /// The noise-only packet error of the arrival (when it is detected and
+    /// the SINR rule decides it; otherwise unread), looked up in the link
+    /// memo at sending, when the sender's entries are read in order, rather
+    /// than at the arrival's end, when they are far from any cache.
+    pub per_noise: f64,
 }
 
 /// The next arrival end of a train, with its reserved sequence number.
@@ -403,7 +420,7 @@ mod tests {
     use super::*;
 
     fn entry(end: u64, k: u64) -> TrainEntry {
-        TrainEntry { end: SimTime(end), offset: k, rx: k as NodeId + 10 }
+        TrainEntry { end: SimTime(end), offset: k, rx: k as NodeId + 10, per_noise: k as f64 / 10.0 }
     }
 
     #[test]
