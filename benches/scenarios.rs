@@ -8,7 +8,7 @@ use std::path::Path;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
 fn run(name: &str, sets: &[String]) -> u64 {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments").join(name);
     let (scn, _) = mauv::scenario::load(&path, sets, None).expect("loads");
     match mauv::sim::simulate(&scn, None, None) {
         Ok(o) => o.summary.events,

@@ -4,8 +4,8 @@
 //! range received, lost with a reason, or still in the water at the end)
 //! and its packet ledger (`packets_generated = data_delivered + Σ drops +
 //! packets_in_flight`), keep every ratio in [0, 1] and every number in
-//! its summary finite. Not a criterion bench: a
-//! plain program, run with `cargo bench --bench soak` (about a minute);
+//! its summary finite. Not a criterion bench: a plain program, run with
+//! `cargo bench -p mauv-bench --bench soak` (about a minute);
 //! `MAUV_SOAK_SEEDS=N` sets the seeds per case (default 20).
 
 use std::path::Path;
@@ -42,7 +42,7 @@ fn ratios(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
 fn main() {
     // `cargo bench` passes harness flags such as --bench; ignore them.
     let seeds: u64 = std::env::var("MAUV_SOAK_SEEDS").ok().and_then(|s| s.parse().ok()).unwrap_or(20);
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments");
     let mut cases: Vec<(&str, Vec<String>)> = Vec::new();
     for mac in ["aloha", "rts_cts", "contending", "linear"] {
         for power in ["fixed_max", "q_learning"] {

@@ -2,7 +2,7 @@
 //! 100 (target < 2 µs), the derivative alone, one semi-implicit Euler step,
 //! and 1000 simulated seconds of 10 vehicles at dt = 0.02 s.
 //!
-//! `cargo bench --bench vehicle`
+//! `cargo bench -p mauv-bench --bench vehicle`
 
 use std::hint::black_box;
 use std::path::Path;
@@ -13,7 +13,7 @@ use mauv::vehicle::{derivative, step, Command, Current, Integrator, VehicleModel
 use nalgebra::Vector6;
 
 fn remus() -> VehicleModel {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/remus100.ron");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/remus100.ron");
     mauv::scenario::load_vehicle(&path).unwrap().1
 }
 

@@ -22,7 +22,7 @@
 //!
 //! # Why not a binary heap and the `priority-queue` crate
 //!
-//! Measured with `cargo bench --bench kernel -- --measurement-time 3`
+//! Measured with `cargo bench -p mauv-bench --bench kernel -- --measurement-time 3`
 //! (10⁶ operations at 10⁴ pending, 2-core VM shared with other builds;
 //! each column is one run, so ratios within a column hold, absolute
 //! figures scale with the load; the load-2 run predates the 24-byte
