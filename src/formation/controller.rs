@@ -358,8 +358,14 @@ const REMUS100_FILE: &str = include_str!("../../models/formation_controller_remu
 impl Default for ControllerParams {
     /// `models/formation_controller_remus100.ron`, read strictly (below).
     fn default() -> Self {
-        let mut de = ron::Deserializer::from_str(REMUS100_FILE).expect("the shipped controller file is RON");
-        ShippedControllerParams::deserialize(&mut de).expect("the shipped controller file states every field")
+        // Through the same deserializer type as scenario files (with
+        // RON's default options here: no implicit `Some`), so that the
+        // parameter structs inside are compiled for one deserializer only.
+        let mut de = ron::Deserializer::from_str_with_options(REMUS100_FILE, &ron::Options::default())
+            .expect("the shipped controller file is RON");
+        let mut track = serde_path_to_error::Track::new();
+        ShippedControllerParams::deserialize(serde_path_to_error::Deserializer::new(&mut de, &mut track))
+            .unwrap_or_else(|e| panic!("the shipped controller file states every field: {e} at `{}`", track.path()))
     }
 }
 

@@ -634,8 +634,8 @@ impl Scenario {
         let Some(c) = &self.compare else { return Ok(None) };
         let mut base = self.clone();
         base.compare = None;
-        let text = ron::ser::to_string(&base)
-            .map_err(|e| FieldError::new("compare", format!("cannot restate the scenario: {e}")))?;
+        let text =
+            base.to_ron_text().map_err(|e| FieldError::new("compare", format!("cannot restate the scenario: {e}")))?;
         let mut src = Source::from_text("compared scenario", &text)
             .map_err(|e| FieldError::new("compare", format!("cannot restate the scenario: {e}")))?;
         for (i, s) in c.set.iter().enumerate() {

@@ -419,6 +419,26 @@ impl Default for OutputConfig {
 }
 
 impl Scenario {
+    /// The scenario restated as RON text (what a run's identity hashes,
+    /// and what `compare` re-reads with its overrides applied).
+    pub fn to_ron_text(&self) -> Result<String, ron::Error> {
+        ron::ser::to_string(self.erased())
+    }
+
+    /// The scenario as a JSON value (a sweep manifest's `base`).
+    pub fn to_json_value(&self) -> serde_json::Value {
+        serde_json::to_value(self.erased()).expect("a scenario serializes")
+    }
+
+    /// Serialized through a trait object: the serializer's generic code is
+    /// compiled once for `dyn erased_serde::Serialize` instead of once for
+    /// each of the scenario's field types (the bytes written are the
+    /// same; only compile time differs, and no result path serializes a
+    /// scenario in a loop).
+    fn erased(&self) -> &dyn erased_serde::Serialize {
+        self
+    }
+
     /// Number of static nodes after layouts are expanded.
     pub fn static_node_count(&self) -> usize {
         self.nodes

@@ -152,7 +152,7 @@ fn hex16(h: blake3::Hash) -> String {
 pub fn run_hash(scn: &Scenario) -> String {
     let mut s = scn.clone();
     s.description.clear();
-    let text = ron::ser::to_string(&s).expect("a scenario serializes");
+    let text = s.to_ron_text().expect("a scenario serializes");
     let mut h = blake3::Hasher::new();
     h.update(b"mauv ");
     h.update(MAUV_VERSION.as_bytes());
@@ -315,7 +315,7 @@ fn resolve(path: &Path, l: &Loaded) -> Result<(Manifest, Vec<String>), Error> {
         mauv_version: MAUV_VERSION.to_string(),
         identity: String::new(),
         set: spec.set.clone(),
-        base: serde_json::to_value(&resolved_base).expect("a scenario serializes"),
+        base: resolved_base.to_json_value(),
         axes: spec.grid.iter().map(|a| a.path.clone()).collect(),
         columns: columns_of(spec),
         runs,

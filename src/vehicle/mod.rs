@@ -47,14 +47,26 @@ pub use params::{
     VehicleParams, WaterParams,
 };
 
-/// The shipped REMUS 100 model, for unit tests.
+/// The shipped vehicle models, for unit tests. They are read as `mauv`
+/// reads a model file ([`crate::scenario::Source`]), so the tests exercise
+/// the same reader and the crate compiles one deserialiser per type.
 #[cfg(test)]
 pub(crate) mod test_models {
     use super::{VehicleModel, VehicleParams};
+    use crate::scenario::Source;
+
+    fn read(name: &str, text: &str) -> VehicleParams {
+        Source::from_text(name, text).and_then(|s| s.deserialize()).unwrap()
+    }
 
     /// Parameters of `models/remus100.ron`.
     pub fn remus_params() -> VehicleParams {
-        ron::from_str(include_str!("../../models/remus100.ron")).unwrap()
+        read("models/remus100.ron", include_str!("../../models/remus100.ron"))
+    }
+
+    /// Parameters of `models/heavy_auv.ron`.
+    pub fn heavy_params() -> VehicleParams {
+        read("models/heavy_auv.ron", include_str!("../../models/heavy_auv.ron"))
     }
 
     /// The model built from them.

@@ -399,13 +399,12 @@ impl StateLimits {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vehicle::test_models::remus_params as remus;
+    use crate::vehicle::test_models::{heavy_params, remus_params as remus};
 
     #[test]
     fn shipped_models_validate() {
         remus().validate().unwrap();
-        let heavy: VehicleParams = ron::from_str(include_str!("../../models/heavy_auv.ron")).unwrap();
-        heavy.validate().unwrap();
+        heavy_params().validate().unwrap();
     }
 
     #[test]

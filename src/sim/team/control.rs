@@ -325,9 +325,8 @@ mod tests {
     /// The slot of a heavier vehicle's controller scales with its inertia.
     #[test]
     fn controller_scales_with_inertia() {
-        let remus: crate::vehicle::VehicleParams = ron::from_str(include_str!("../../../models/remus100.ron")).unwrap();
-        let heavy: crate::vehicle::VehicleParams =
-            ron::from_str(include_str!("../../../models/heavy_auv.ron")).unwrap();
+        let remus = crate::vehicle::test_models::remus_params();
+        let heavy = crate::vehicle::test_models::heavy_params();
         let base = ControllerParams::default();
         let r = scaled_controller(&base, &VehicleModel::new(&remus).unwrap());
         let h = scaled_controller(&base, &VehicleModel::new(&heavy).unwrap());
