@@ -131,7 +131,8 @@ impl LinkBudget {
         self.source_power[level] * gain
     }
 
-    /// SNR in dB of a received power.
+    /// SNR in dB of a received power (the reception path compares linear
+    /// powers; the modem-model tests check the range budget through it).
     pub fn snr_db(&self, rx_power: f64) -> f64 {
         db(rx_power / self.noise_power)
     }
