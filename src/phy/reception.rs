@@ -202,13 +202,13 @@ impl RxState {
         let mut ov = std::mem::take(&mut self.scratch);
         ov.clear();
         let mut horizon = now;
+        // Non-short-circuit tests and a min: fewer branches to mispredict
+        // on the arrivals' data.
         for (i, a) in self.arrivals.iter().enumerate() {
-            if i != j && a.start < e && s < a.end {
+            if (i != j) & (a.start < e) & (s < a.end) {
                 ov.push((a.start, a.end, a.signal));
             }
-            if !a.decided && a.start < horizon {
-                horizon = a.start;
-            }
+            horizon = horizon.min(if a.decided { horizon } else { a.start });
         }
         // Drop what can no longer overlap an undecided or future arrival:
         // decided arrivals over by the horizon (an arrival announced later
@@ -216,7 +216,7 @@ impl RxState {
         let mut i = 0;
         while i < self.arrivals.len() {
             let a = &self.arrivals[i];
-            if a.decided && a.end <= horizon {
+            if a.decided & (a.end <= horizon) {
                 self.arrivals.swap_remove(i);
             } else {
                 i += 1;
