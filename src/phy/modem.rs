@@ -131,6 +131,13 @@ impl LinkBudget {
         self.source_power[level] * gain
     }
 
+    /// Is a frame received at linear `snr` (signal over noise) detected,
+    /// at or above the detection threshold? The one test the reception
+    /// decision, its draw and the network's look-ups ahead of it share.
+    pub fn detects(&self, snr: f64) -> bool {
+        snr >= self.detect_snr
+    }
+
     /// SNR in dB of a received power (the reception path compares linear
     /// powers; the modem-model tests check the range budget through it).
     pub fn snr_db(&self, rx_power: f64) -> f64 {

@@ -283,7 +283,7 @@ pub fn decide_with(
         return RxOutcome::Lost(LossReason::HalfDuplex);
     }
     let snr = r.signal / budget.noise_power;
-    if snr < budget.detect_snr {
+    if !budget.detects(snr) {
         return RxOutcome::Lost(LossReason::BelowThreshold);
     }
     let per_noise = per_noise(snr);
@@ -317,7 +317,7 @@ pub fn decide_with(
 /// Whether [`decide`] needs a random draw for this reception (it does
 /// unless the outcome is already fixed by half-duplex or the threshold).
 pub fn needs_draw(r: &Reception, budget: &LinkBudget) -> bool {
-    !r.half_duplex && r.signal / budget.noise_power >= budget.detect_snr
+    !r.half_duplex && budget.detects(r.signal / budget.noise_power)
 }
 
 /// Whether a receiver that decodes one frame at a time (a lock-on

@@ -135,7 +135,7 @@ impl Network {
         }
         let loss = self.channel.path_loss_db(distance_m.max(1e-3), self.modem.carrier_khz);
         let snr = self.budget.rx_power(self.modem.max_level(), loss) / self.budget.noise_power;
-        if snr < self.budget.detect_snr {
+        if !self.budget.detects(snr) {
             return 0.0;
         }
         1.0 - self.budget.packet_error(snr, self.data_header_bits + payload_bits)

@@ -168,7 +168,7 @@ impl Network {
         // (the same SNR and threshold test), ahead of time: the memo is a
         // pure cache, so when it is filled changes nothing.
         let snr = signal / self.budget.noise_power;
-        let per_noise = if self.ns3.is_none() && snr >= self.budget.detect_snr {
+        let per_noise = if self.ns3.is_none() && self.budget.detects(snr) {
             memo[k].noise_per(signal, snr, on_air.bits, &self.budget)
         } else {
             f64::NAN
