@@ -231,29 +231,18 @@ fn the_source_resets_its_own_bts_and_requests_the_channel_at_once() {
 
 #[test]
 fn saturated_cycle_matches_the_closed_form() {
-    for &(rate, d, ta, payload) in &[
-        (4096.0, 750.0, 0.0, 1024),
-        (4096.0, 1500.0, 0.0, 1024),
-        (9600.0, 300.0, 0.0, 4096),
-        (1200.0, 1000.0, 0.005, 512),
-        (4096.0, 1.0, 0.0, 2048),
-    ] {
-        let mut net = Net::on_line(MacKind::Contending, rate, RANGE, ta, &[0.0, d], 2);
-        net.saturate(0, 1, payload, &[]);
-        net.run_until(ns(200.0));
+    let hand = |rate, d, ta, payload| {
         let x = x(rate, payload, d, ta);
-        let by_hand = x.rts + x.cts + x.bts + x.data + x.ack + 3 * x.g + x.tau;
-        let closed = contending::saturated_cycle(&net.timing, payload, d).as_nanos();
-        assert_eq!(closed, by_hand);
-        let rts = net.times(0, Rts);
-        assert!(rts.len() > 10);
-        assert!(rts.windows(2).all(|w| w[1] - w[0] == by_hand), "d = {d}");
-        let k = (rts.len() - 1) as f64;
-        let u = k * x.data as f64 / (rts[rts.len() - 1] - rts[0]) as f64;
-        let want = contending::saturated_utilization(&net.timing, payload, d);
-        assert!((u - want).abs() < 1e-12);
-        assert!(net.done.iter().all(|d| d.3 == PacketFate::Acked));
-    }
+        (x.rts + x.cts + x.bts + x.data + x.ack + 3 * x.g + x.tau, x.data)
+    };
+    check_saturated_cycle(
+        MacKind::Contending,
+        RANGE,
+        200.0,
+        hand,
+        contending::saturated_cycle,
+        contending::saturated_utilization,
+    );
 }
 
 #[test]

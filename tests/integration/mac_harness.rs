@@ -27,6 +27,48 @@ pub fn ns(secs: f64) -> u64 {
     (secs * 1e9).round() as u64
 }
 
+/// The links on which the handshakes' saturated cycles are checked: bit
+/// rate (bit/s), distance (m), turnaround (s), payload (bits).
+const SATURATED_LINKS: [(f64, f64, f64, u32); 5] = [
+    (4096.0, 750.0, 0.0, 1024),
+    (4096.0, 1500.0, 0.0, 1024),
+    (9600.0, 300.0, 0.0, 4096),
+    (1200.0, 1000.0, 0.005, 512),
+    (4096.0, 1.0, 0.0, 2048),
+];
+
+/// On each of [`SATURATED_LINKS`], node 0 saturates node 1 with `kind`
+/// for `run_s` s: `hand(rate, d, ta, payload)` gives the cycle and the
+/// DATA airtime in it, worked out by hand (ns). The RTS must come exactly
+/// one hand cycle apart, the protocol's closed form `cycle` must equal
+/// it, the measured DATA share must be its `utilization`, and every
+/// packet must be acknowledged.
+pub fn check_saturated_cycle(
+    kind: MacKind,
+    range_m: f64,
+    run_s: f64,
+    hand: impl Fn(f64, f64, f64, u32) -> (u64, u64),
+    cycle: fn(&MacTiming, u32, f64) -> mauv::kernel::SimDuration,
+    utilization: fn(&MacTiming, u32, f64) -> f64,
+) {
+    for &(rate, d, ta, payload) in &SATURATED_LINKS {
+        let mut net = Net::on_line(kind, rate, range_m, ta, &[0.0, d], 2);
+        net.saturate(0, 1, payload, &[]);
+        net.run_until(ns(run_s));
+        let (by_hand, data) = hand(rate, d, ta, payload);
+        assert_eq!(cycle(&net.timing, payload, d).as_nanos(), by_hand);
+        let rts = net.times(0, FrameKind::Rts);
+        assert!(rts.len() > 10);
+        assert!(rts.windows(2).all(|w| w[1] - w[0] == by_hand), "d = {d}");
+        // Delivered DATA airtime over k whole cycles.
+        let k = (rts.len() - 1) as f64;
+        let u = k * data as f64 / (rts[rts.len() - 1] - rts[0]) as f64;
+        let want = utilization(&net.timing, payload, d);
+        assert!((u - want).abs() < 1e-12, "{u} vs {want}");
+        assert!(net.done.iter().all(|d| d.3 == PacketFate::Acked));
+    }
+}
+
 /// Bits of a frame of `kind` with `hops` hop records and `payload` bits.
 pub fn bits(kind: FrameKind, hops: usize, payload: u32) -> u32 {
     let mut f = Frame::new(kind, 0, 1);

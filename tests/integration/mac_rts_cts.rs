@@ -227,30 +227,18 @@ fn overheard_cts_defers_until_data_and_ack_and_blocks_answers() {
 
 #[test]
 fn saturated_cycle_matches_the_closed_form() {
-    for &(rate, d, ta, payload) in &[
-        (4096.0, 750.0, 0.0, 1024),
-        (4096.0, 1500.0, 0.0, 1024),
-        (9600.0, 300.0, 0.0, 4096),
-        (1200.0, 1000.0, 0.005, 512),
-        (4096.0, 1.0, 0.0, 2048),
-    ] {
-        let mut net = Net::on_line(MacKind::RtsCts, rate, RANGE, ta, &[0.0, d], 2);
-        net.saturate(0, 1, payload, &[]);
-        net.run_until(ns(120.0));
+    let hand = |rate, d, ta, payload| {
         let x = x(rate, payload, d, ta);
-        let by_hand = x.rts + x.cts + x.data + x.ack + 4 * x.tau + 3 * x.ta;
-        let closed = rts_cts::saturated_cycle(&net.timing, payload, d).as_nanos();
-        assert_eq!(closed, by_hand);
-        let rts = net.times(0, Rts);
-        assert!(rts.len() > 10);
-        assert!(rts.windows(2).all(|w| w[1] - w[0] == by_hand), "d = {d}");
-        // Delivered DATA airtime over k whole cycles.
-        let k = (rts.len() - 1) as f64;
-        let u = k * x.data as f64 / (rts[rts.len() - 1] - rts[0]) as f64;
-        let want = rts_cts::saturated_utilization(&net.timing, payload, d);
-        assert!((u - want).abs() < 1e-12, "{u} vs {want}");
-        assert!(net.done.iter().all(|d| d.3 == PacketFate::Acked));
-    }
+        (x.rts + x.cts + x.data + x.ack + 4 * x.tau + 3 * x.ta, x.data)
+    };
+    check_saturated_cycle(
+        MacKind::RtsCts,
+        RANGE,
+        120.0,
+        hand,
+        rts_cts::saturated_cycle,
+        rts_cts::saturated_utilization,
+    );
 }
 
 #[test]
