@@ -36,7 +36,7 @@ impl FieldError {
     /// The same error, comparing `path` with the field at `related`, a
     /// path from the file's root (`physics.dt_s` for a multiple of the tick
     /// deep inside `team`).
-    pub fn related_root(mut self, related: &str) -> Self {
+    pub(crate) fn related_root(mut self, related: &str) -> Self {
         self.related = Some(format!("/{related}"));
         self
     }
@@ -47,7 +47,7 @@ impl FieldError {
     }
 
     /// The same error seen from one level up: `prefix.path`.
-    pub fn prefixed(mut self, prefix: &str) -> Self {
+    pub(crate) fn prefixed(mut self, prefix: &str) -> Self {
         self.path = join_path(prefix, &self.path);
         self.related = self.related.map(|r| if r.starts_with('/') { r } else { join_path(prefix, &r) });
         self
@@ -123,7 +123,7 @@ pub mod check {
     }
 
     /// `value` must be finite and strictly positive.
-    pub fn positive(path: &str, value: f64) -> Result<(), FieldError> {
+    pub(crate) fn positive(path: &str, value: f64) -> Result<(), FieldError> {
         if value.is_finite() && value > 0.0 {
             Ok(())
         } else {
@@ -132,7 +132,7 @@ pub mod check {
     }
 
     /// `value` must be finite and ≥ 0.
-    pub fn non_negative(path: &str, value: f64) -> Result<(), FieldError> {
+    pub(crate) fn non_negative(path: &str, value: f64) -> Result<(), FieldError> {
         if value.is_finite() && value >= 0.0 {
             Ok(())
         } else {
@@ -150,7 +150,7 @@ pub mod check {
     }
 
     /// `value` must lie in `[lo, hi]`.
-    pub fn in_range(path: &str, value: f64, lo: f64, hi: f64) -> Result<(), FieldError> {
+    pub(crate) fn in_range(path: &str, value: f64, lo: f64, hi: f64) -> Result<(), FieldError> {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(())
         } else {
@@ -200,7 +200,7 @@ pub mod check {
     }
 
     /// A count, at most `max`.
-    pub fn at_most(path: &str, value: u64, max: u64) -> Result<(), FieldError> {
+    pub(crate) fn at_most(path: &str, value: u64, max: u64) -> Result<(), FieldError> {
         if value <= max {
             Ok(())
         } else {

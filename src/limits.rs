@@ -17,43 +17,43 @@
 /// Largest time or duration anywhere in a scenario, s (≈ 31.7 years).
 /// Simulated time is integer nanoseconds in a `u64` (584 years), so every
 /// time, and every sum of a time and a duration, stays representable.
-pub const MAX_TIME_S: f64 = 1e9;
+pub(crate) const MAX_TIME_S: f64 = 1e9;
 
 /// Smallest nonzero period or step, s: the clock's resolution of one
 /// nanosecond. A shorter period would round to zero and never advance.
-pub const MIN_PERIOD_S: f64 = 1e-9;
+pub(crate) const MIN_PERIOD_S: f64 = 1e-9;
 
 /// Most network nodes of a run (vehicles and static nodes): addresses are
 /// 16 bits, one of them reserved for broadcast.
-pub const MAX_NODES: usize = 65_534;
+pub(crate) const MAX_NODES: usize = 65_534;
 
 /// Largest coordinate or distance, m (10 000 km, more than any ocean
 /// basin): keeps every propagation delay a representable time.
-pub const MAX_DISTANCE_M: f64 = 1e7;
+pub(crate) const MAX_DISTANCE_M: f64 = 1e7;
 
 /// Largest modem bit rate, bit/s (acoustic modems reach tens of kbit/s).
-pub const MAX_BIT_RATE_BPS: f64 = 1e9;
+pub(crate) const MAX_BIT_RATE_BPS: f64 = 1e9;
 
 /// Most events one run may be expected to process (vehicle ticks, frames
 /// and their receptions, see [`crate::scenario::Scenario::work`]): about an
 /// hour of wall time, whatever the mix.
-pub const MAX_EVENTS: f64 = 2e9;
+pub(crate) const MAX_EVENTS: f64 = 2e9;
 
 /// A run that processes this many events stops with exit code 1 even if
 /// the estimate at validation was lower (a guarantee that every accepted
 /// run ends).
-pub const MAX_RUN_EVENTS: u64 = 20_000_000_000;
+pub(crate) const MAX_RUN_EVENTS: u64 = 20_000_000_000;
 
 /// Most time bins of the network time series (`duration_s / output.bin_s`).
-pub const MAX_BINS: f64 = 1e6;
+pub(crate) const MAX_BINS: f64 = 1e6;
 
 /// Most rows any in-memory time series of a run may reach (vehicle samples
 /// of `timeseries.csv`, localization samples, formation metrics): about a
 /// few hundred bytes each.
-pub const MAX_SAMPLES: f64 = 1e7;
+pub(crate) const MAX_SAMPLES: f64 = 1e7;
 
 /// Most runs of a sweep (grid points × seeds).
-pub const MAX_RUNS: usize = 100_000;
+pub(crate) const MAX_RUNS: usize = 100_000;
 
 /// Most worker threads of a sweep (`--jobs` is also capped at the number
 /// of runs left to do).
@@ -64,14 +64,14 @@ pub const MAX_JOBS: usize = 256;
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
 /// Largest scenario text after every include is expanded, bytes.
-pub const MAX_TEXT_BYTES: usize = 64 << 20;
+pub(crate) const MAX_TEXT_BYTES: usize = 64 << 20;
 
 /// Deepest nesting of brackets in a RON file.
-pub const MAX_NESTING: usize = 64;
+pub(crate) const MAX_NESTING: usize = 64;
 
 /// Deepest chain of `include(...)`.
-pub const MAX_INCLUDE_DEPTH: usize = 8;
+pub(crate) const MAX_INCLUDE_DEPTH: usize = 8;
 
 /// Longest scenario or sweep `name`, bytes (a file name on every common
 /// file system).
-pub const MAX_NAME_BYTES: usize = 255;
+pub(crate) const MAX_NAME_BYTES: usize = 255;

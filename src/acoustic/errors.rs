@@ -16,7 +16,7 @@ pub enum Modulation {
 }
 
 /// Gaussian tail `Q(x) = ½ erfc(x / √2)`.
-pub fn q_function(x: f64) -> f64 {
+fn q_function(x: f64) -> f64 {
     0.5 * libm::erfc(x / core::f64::consts::SQRT_2)
 }
 

@@ -11,13 +11,13 @@ mod noise;
 mod propagation;
 
 pub use channel::{AbsorptionModel, ChannelModel, SoundSpeedModel};
-pub use errors::{ber, packet_error, q_function, Modulation};
-pub use noise::{
-    noise_psd_db, shipping_noise_db, thermal_noise_db, total_noise_psd_db, turbulence_noise_db, wind_noise_db,
-};
+pub use errors::{ber, packet_error, Modulation};
+pub use noise::noise_psd_db;
+use noise::total_noise_psd_db;
+use propagation::francois_garrison_db_per_km;
 pub use propagation::{
-    arrival_delays_s, capacity_bps, francois_garrison_db_per_km, mackenzie_sound_speed, path_loss_db,
-    propagation_delay_s, simpson, snr_density_linear, source_level_db, thorp_db_per_km,
+    arrival_delays_s, capacity_bps, mackenzie_sound_speed, path_loss_db, propagation_delay_s, simpson,
+    snr_density_linear, source_level_db, thorp_db_per_km,
 };
 
 /// `10 log10(x)`.
@@ -33,6 +33,6 @@ pub fn from_db(x_db: f64) -> f64 {
 }
 
 /// Sum of powers given in dB, in linear power, back to dB.
-pub fn db_sum(levels_db: &[f64]) -> f64 {
+fn db_sum(levels_db: &[f64]) -> f64 {
     db(levels_db.iter().map(|&l| from_db(l)).sum())
 }

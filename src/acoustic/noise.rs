@@ -4,22 +4,22 @@
 use super::{db_sum, from_db};
 
 /// Turbulence: `17 − 30 log f`.
-pub fn turbulence_noise_db(f_khz: f64) -> f64 {
+fn turbulence_noise_db(f_khz: f64) -> f64 {
     17.0 - 30.0 * libm::log10(f_khz)
 }
 
 /// Shipping, activity `s ∈ [0, 1]`: `40 + 20(s − 0.5) + 26 log f − 60 log(f + 0.03)`.
-pub fn shipping_noise_db(f_khz: f64, shipping: f64) -> f64 {
+fn shipping_noise_db(f_khz: f64, shipping: f64) -> f64 {
     40.0 + 20.0 * (shipping - 0.5) + 26.0 * libm::log10(f_khz) - 60.0 * libm::log10(f_khz + 0.03)
 }
 
 /// Wind-driven waves, wind speed `w` in m/s: `50 + 7.5 √w + 20 log f − 40 log(f + 0.4)`.
-pub fn wind_noise_db(f_khz: f64, wind_mps: f64) -> f64 {
+fn wind_noise_db(f_khz: f64, wind_mps: f64) -> f64 {
     50.0 + 7.5 * libm::sqrt(wind_mps) + 20.0 * libm::log10(f_khz) - 40.0 * libm::log10(f_khz + 0.4)
 }
 
 /// Thermal: `−15 + 20 log f`.
-pub fn thermal_noise_db(f_khz: f64) -> f64 {
+fn thermal_noise_db(f_khz: f64) -> f64 {
     -15.0 + 20.0 * libm::log10(f_khz)
 }
 
@@ -35,7 +35,7 @@ pub fn noise_psd_db(f_khz: f64, shipping: f64, wind_mps: f64) -> f64 {
 
 /// Ambient noise plus the paper's vehicle self-noise `N_v` (a flat level,
 /// dB re 1 µPa²/Hz), summed in linear power. `None` means no vehicle noise.
-pub fn total_noise_psd_db(f_khz: f64, shipping: f64, wind_mps: f64, vehicle_db: Option<f64>) -> f64 {
+pub(super) fn total_noise_psd_db(f_khz: f64, shipping: f64, wind_mps: f64, vehicle_db: Option<f64>) -> f64 {
     let ambient = noise_psd_db(f_khz, shipping, wind_mps);
     match vehicle_db {
         Some(v) => super::db(from_db(ambient) + from_db(v)),

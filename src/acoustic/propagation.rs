@@ -19,7 +19,7 @@ pub fn thorp_db_per_km(f_khz: f64) -> f64 {
 /// Francois–Garrison (1982) absorption in dB/km: boric acid, magnesium
 /// sulphate and pure-water terms, for temperature `t_c` (°C), salinity
 /// `s_ppt` (‰), depth `d_m` (m), acidity `ph`, f in kHz.
-pub fn francois_garrison_db_per_km(f_khz: f64, t_c: f64, s_ppt: f64, d_m: f64, ph: f64) -> f64 {
+pub(super) fn francois_garrison_db_per_km(f_khz: f64, t_c: f64, s_ppt: f64, d_m: f64, ph: f64) -> f64 {
     let c = 1412.0 + 3.21 * t_c + 1.19 * s_ppt + 0.0167 * d_m;
     let theta = 273.0 + t_c;
     let f2 = f_khz * f_khz;

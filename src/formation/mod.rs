@@ -57,7 +57,7 @@ pub fn heading_unit(psi_rad: f64) -> Vector3<f64> {
 }
 
 /// Unit vector to starboard of heading ψ (NED): `(−sin ψ, cos ψ, 0)`.
-pub fn starboard_unit(psi_rad: f64) -> Vector3<f64> {
+fn starboard_unit(psi_rad: f64) -> Vector3<f64> {
     Vector3::new(-libm::sin(psi_rad), libm::cos(psi_rad), 0.0)
 }
 

@@ -72,7 +72,7 @@ impl PotentialShape {
     }
 
     /// The slope dP/df with gain `k`.
-    pub fn slope(self, k: f64, f: f64) -> f64 {
+    pub(super) fn slope(self, k: f64, f: f64) -> f64 {
         if f <= 0.0 {
             return 0.0;
         }

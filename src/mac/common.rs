@@ -47,7 +47,7 @@ pub(crate) const EPS: SimDuration = SimDuration(1);
 /// Contention window, in slots, after `failures` timeouts of the packet:
 /// `min(cw_min_slots · 2^failures, cw_max_slots)`, at least 1. A backoff
 /// is uniform in `[0, window − 1]` slots.
-pub fn contention_window(cfg: &MacConfig, failures: u32) -> u32 {
+fn contention_window(cfg: &MacConfig, failures: u32) -> u32 {
     let w = (cfg.cw_min_slots.max(1) as u64) << failures.min(32);
     w.min(cfg.cw_max_slots as u64).max(1) as u32
 }
@@ -148,7 +148,7 @@ impl Core {
         }
     }
 
-    pub fn queued(&self) -> usize {
+    pub(super) fn queued(&self) -> usize {
         self.queue.len()
     }
 
@@ -157,7 +157,7 @@ impl Core {
     }
 
     /// Queue a packet from above, or drop it when the queue is full.
-    pub fn accept(&mut self, p: Packet, out: &mut Vec<MacAction>) {
+    pub(super) fn accept(&mut self, p: Packet, out: &mut Vec<MacAction>) {
         if self.queue.len() >= self.cfg.queue_limit {
             out.push(MacAction::Done { uid: p.uid, fate: PacketFate::Dropped(DropReason::QueueFull) });
         } else {
@@ -208,7 +208,7 @@ impl Core {
     /// May the head packet start its exchange now? Arms the deferral end
     /// or the post-deferral backoff when it may not. Call only when the
     /// node takes part in no exchange.
-    pub fn may_start(
+    pub(super) fn may_start(
         &mut self,
         ctx: &MacCtx,
         rng: &mut StreamRng,
@@ -261,7 +261,7 @@ impl Core {
 
     /// Cancel a pending backoff (it is redrawn when the node next
     /// contends).
-    pub fn suspend_backoff(&mut self, out: &mut Vec<MacAction>) {
+    pub(super) fn suspend_backoff(&mut self, out: &mut Vec<MacAction>) {
         if self.backoff_armed {
             self.backoff_armed = false;
             self.redraw = true;
@@ -269,15 +269,15 @@ impl Core {
         }
     }
 
-    pub fn deferring(&self, now: SimTime) -> bool {
+    pub(super) fn deferring(&self, now: SimTime) -> bool {
         now < self.defer_until()
     }
 
-    pub fn on_backoff_timer(&mut self) {
+    pub(super) fn on_backoff_timer(&mut self) {
         self.backoff_armed = false;
     }
 
-    pub fn on_defer_timer(&mut self) {
+    pub(super) fn on_defer_timer(&mut self) {
         self.defer_armed = None;
     }
 
@@ -298,7 +298,7 @@ impl Core {
 
     /// Transmit `f` at `at` (now if `at` has passed; after the node's own
     /// frame if it is still on the air).
-    pub fn send_at(&mut self, ctx: &MacCtx, at: SimTime, f: Frame, tag: Tx, out: &mut Vec<MacAction>) {
+    pub(super) fn send_at(&mut self, ctx: &MacCtx, at: SimTime, f: Frame, tag: Tx, out: &mut Vec<MacAction>) {
         if at <= ctx.now {
             if self.on_air.is_none() {
                 self.transmit(ctx, f, tag, out);
@@ -312,7 +312,7 @@ impl Core {
     }
 
     /// The `SendAt` timer fired.
-    pub fn on_send_timer(&mut self, ctx: &MacCtx, out: &mut Vec<MacAction>) {
+    pub(super) fn on_send_timer(&mut self, ctx: &MacCtx, out: &mut Vec<MacAction>) {
         if let Some((f, tag, false)) = self.scheduled.take() {
             if self.on_air.is_none() {
                 self.transmit(ctx, f, tag, out);
@@ -323,7 +323,7 @@ impl Core {
     }
 
     /// Forget a scheduled frame.
-    pub fn cancel_send(&mut self, out: &mut Vec<MacAction>) {
+    pub(super) fn cancel_send(&mut self, out: &mut Vec<MacAction>) {
         if let Some((_, _, waiting_timer)) = self.scheduled.take() {
             if !waiting_timer {
                 out.push(MacAction::CancelTimer(TimerKind::SendAt));
@@ -332,12 +332,12 @@ impl Core {
     }
 
     /// The node's own transmission ended: what it was.
-    pub fn tx_done(&mut self) -> Option<Tx> {
+    pub(super) fn tx_done(&mut self) -> Option<Tx> {
         self.on_air.take()
     }
 
     /// Send a frame that fell due while the node was transmitting.
-    pub fn release_held(&mut self, ctx: &MacCtx, out: &mut Vec<MacAction>) {
+    pub(super) fn release_held(&mut self, ctx: &MacCtx, out: &mut Vec<MacAction>) {
         if self.on_air.is_none() && matches!(self.scheduled, Some((_, _, true))) {
             let (f, tag, _) = self.scheduled.take().expect("held frame");
             self.transmit(ctx, f, tag, out);

@@ -15,7 +15,6 @@ pub mod linear;
 pub mod rts_cts;
 mod timing;
 
-pub use common::contention_window;
 pub use frame::{Frame, FrameKind, HopInfo, BROADCAST};
 pub use handshake::Handshake;
 pub use timing::MacTiming;

@@ -9,7 +9,7 @@ mod types;
 mod validate;
 
 pub use replay::{load_replay, ReplayPacket, Traffic};
-pub use source::{read_input_file, read_input_text, Source};
+pub use source::{read_input_text, Source};
 pub use team::{
     CompareSpec, Coupling, CurrentEstimate, Fault, FilterSpec, LocalizationSpec, ReportPattern, ReportSpec,
     ReportVelocity, ShapeSpec, TeamSpec,

@@ -396,7 +396,7 @@ pub enum Step {
 }
 
 /// Split `a.b[2].c` (or `a.b.2.c`) into steps.
-pub fn parse_path(path: &str) -> Result<Vec<Step>, String> {
+pub(super) fn parse_path(path: &str) -> Result<Vec<Step>, String> {
     let mut steps = Vec::new();
     for part in path.split('.') {
         if part.is_empty() {

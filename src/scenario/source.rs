@@ -43,7 +43,7 @@ use crate::limits::{MAX_FILE_BYTES, MAX_INCLUDE_DEPTH, MAX_TEXT_BYTES};
 /// The bytes of an input file: a regular file (not a directory, device or
 /// FIFO, which could block or never end) of at most [`MAX_FILE_BYTES`].
 /// Symbolic links are followed. Errors are bad input naming the file.
-pub fn read_input_file(path: &Path) -> Result<Vec<u8>, Error> {
+fn read_input_file(path: &Path) -> Result<Vec<u8>, Error> {
     use std::io::Read;
     let name = path.display();
     let meta = std::fs::metadata(path).map_err(|e| Error::Input(format!("{name}: cannot read: {e}")))?;
@@ -224,7 +224,7 @@ impl Source {
 
     /// The directory of the file byte `offset` came from: a `--set`
     /// argument counts as the scenario file's (the first file).
-    pub fn dir_at(&self, offset: usize) -> Option<PathBuf> {
+    pub(super) fn dir_at(&self, offset: usize) -> Option<PathBuf> {
         let file = match self.segs.iter().find(|s| offset >= s.start && offset < s.end).map(|s| &s.origin) {
             Some(Origin::File { file, .. }) => *file,
             _ => 0,

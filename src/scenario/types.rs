@@ -456,7 +456,7 @@ impl Scenario {
 
     /// False while `traffic` is a replay whose file is not read yet
     /// (see [`super::load_replay`]).
-    pub fn traffic_loaded(&self) -> bool {
+    pub(super) fn traffic_loaded(&self) -> bool {
         !matches!(&self.traffic, Some(Traffic::Replay(r)) if r.packets.is_none())
     }
 

@@ -12,7 +12,7 @@ use crate::mac::{self, Frame, FrameKind};
 use crate::scenario::{Destination, LoadAirtime, PowerControlKind, ReplayPacket, Scenario, Traffic, TrafficPattern};
 
 /// Positions of the static nodes: explicit `nodes`, then `link`, then `disk`.
-pub fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
+pub(super) fn static_positions(scn: &Scenario) -> Vec<[f64; 3]> {
     let mut v = scn.placed_static_positions();
     if let Some(d) = &scn.disk {
         let mut rng = stream_rng(scn.seed, 0, Purpose::Placement);

@@ -65,7 +65,7 @@ struct Vehicle {
 }
 
 /// All vehicles of a run.
-pub struct Fleet {
+pub(super) struct Fleet {
     vehicles: Vec<Vehicle>,
     models: Vec<VehicleModel>,
     dt: SimDuration,
@@ -172,18 +172,8 @@ impl Fleet {
         })
     }
 
-    /// Number of vehicles.
-    pub fn len(&self) -> usize {
-        self.vehicles.len()
-    }
-
-    /// True without vehicles.
-    pub fn is_empty(&self) -> bool {
-        self.vehicles.is_empty()
-    }
-
     /// The first failure (a state that blew up), if any.
-    pub fn take_error(&mut self) -> Option<Error> {
+    pub(super) fn take_error(&mut self) -> Option<Error> {
         self.error.take()
     }
 
@@ -193,17 +183,12 @@ impl Fleet {
     }
 
     /// The team, if the scenario has one.
-    pub fn team(&self) -> Option<&Team> {
-        self.team.as_ref()
-    }
-
-    /// The team, if the scenario has one.
-    pub fn team_mut(&mut self) -> Option<&mut Team> {
+    pub(super) fn team_mut(&mut self) -> Option<&mut Team> {
         self.team.as_mut()
     }
 
     /// Take the team out at the end of the run.
-    pub fn take_team(&mut self) -> Option<Team> {
+    pub(super) fn take_team(&mut self) -> Option<Team> {
         self.team.take()
     }
 
@@ -216,7 +201,7 @@ impl Fleet {
 
     /// The network's next observation is due at `now` (`Event::Observation`):
     /// it goes to the team with the vehicles' last tick states.
-    pub fn observation(&mut self, net: &mut Network, now: SimTime) {
+    pub(super) fn observation(&mut self, net: &mut Network, now: SimTime) {
         let Some(o) = net.take_observation() else { return };
         if let Some(team) = self.team.as_mut() {
             let states: Vec<Option<(&VehicleState, SimTime)>> =

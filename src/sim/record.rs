@@ -149,7 +149,7 @@ impl Recorder {
     }
 
     /// A packet is handed to the MAC of `node`.
-    pub fn generate(&mut self, now: SimTime, node: NodeId, puid: u64, dst: NodeId, bits: u32) {
+    pub(super) fn generate(&mut self, now: SimTime, node: NodeId, puid: u64, dst: NodeId, bits: u32) {
         self.record(Tag::Generate, now).u32(node).u64(puid).u32(dst).u32(bits);
         if self.trace.is_some() {
             use std::fmt::Write as _;
@@ -207,7 +207,7 @@ impl Recorder {
     }
 
     /// Vehicle `v`'s state at its tick `now`: pose and body velocities.
-    pub fn vehicle_state(&mut self, now: SimTime, v: u32, state: &VehicleState) {
+    pub(super) fn vehicle_state(&mut self, now: SimTime, v: u32, state: &VehicleState) {
         let d = self.record(Tag::VehicleState, now).u32(v);
         for x in state.eta.iter().chain(state.nu.iter()) {
             d.f64(*x);
@@ -215,19 +215,19 @@ impl Recorder {
     }
 
     /// Vehicle `v` is lost (a fault) at `now`.
-    pub fn vehicle_lost(&mut self, now: SimTime, v: u32) {
+    pub(super) fn vehicle_lost(&mut self, now: SimTime, v: u32) {
         self.record(Tag::VehicleLost, now).u32(v);
     }
 
     /// The team switches to `shape` at `now`, the channel `width_m` wide
     /// ahead (the shape by its discriminant).
-    pub fn shape_switch(&mut self, now: SimTime, shape: ShapeKind, width_m: f64) {
+    pub(super) fn shape_switch(&mut self, now: SimTime, shape: ShapeKind, width_m: f64) {
         self.record(Tag::ShapeSwitch, now).u8(shape as u8).f64(width_m);
     }
 
     /// `node`'s hop to `peer` ended, acknowledged or not: what its power
     /// learner learns from.
-    pub fn hop_outcome(&mut self, now: SimTime, node: NodeId, peer: NodeId, acked: bool) {
+    pub(super) fn hop_outcome(&mut self, now: SimTime, node: NodeId, peer: NodeId, acked: bool) {
         self.record(Tag::HopOutcome, now).u32(node).u32(peer).u8(u8::from(acked));
     }
 

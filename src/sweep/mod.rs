@@ -18,7 +18,4 @@
 mod plots;
 mod runner;
 
-pub use runner::{
-    check_sweep, merge, run_hash, run_sweep, worker_count, Manifest, ManifestRun, RunRecord, SweepOptions,
-    SweepOutcome, MAUV_VERSION,
-};
+pub use runner::{check_sweep, merge, run_hash, run_sweep, worker_count, SweepOptions, SweepOutcome};

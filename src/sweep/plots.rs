@@ -76,7 +76,7 @@ fn csv_field(v: &str) -> std::borrow::Cow<'_, str> {
 }
 
 /// Write `summary.csv` and the charts of `m.plots` into `dir`.
-pub fn write_summary(dir: &OutDir, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
+pub(super) fn write_summary(dir: &OutDir, m: &Manifest, records: &[Option<RunRecord>]) -> Result<(), Error> {
     let points = by_point(m, records);
     let numeric: Vec<usize> = (0..m.columns.len()).filter(|&i| points.iter().any(|p| p.2[i].is_some())).collect();
     let mut csv = String::new();

@@ -47,12 +47,12 @@ const DEFAULT_COLUMNS: [&str; 12] = [
 ];
 
 /// mauv's version, part of every run's identity.
-pub const MAUV_VERSION: &str = env!("CARGO_PKG_VERSION");
+const MAUV_VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// One run of the manifest.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct ManifestRun {
+pub(super) struct ManifestRun {
     /// Run id (index in expansion order).
     pub id: usize,
     /// Hash of the resolved scenario, seed included, and mauv's version
@@ -67,7 +67,7 @@ pub struct ManifestRun {
 /// `sweep.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Manifest {
+pub(super) struct Manifest {
     /// Sweep name.
     pub name: String,
     /// The mauv that wrote it.
@@ -94,7 +94,7 @@ pub struct Manifest {
 /// `runs/<id>-<hash>.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct RunRecord {
+pub(super) struct RunRecord {
     /// Run id.
     pub id: usize,
     /// Its hash.

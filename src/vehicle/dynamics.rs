@@ -178,7 +178,7 @@ impl Attitude {
     }
 
     /// J(η) ν = \[R(Θ) ν₁ ; T(Θ) ν₂\].
-    pub fn eta_dot(&self, nu: &Vector6<f64>) -> Vector6<f64> {
+    pub(super) fn eta_dot(&self, nu: &Vector6<f64>) -> Vector6<f64> {
         let v = self.rotation() * Vector3::new(nu[0], nu[1], nu[2]);
         let w = self.euler_rate_matrix() * Vector3::new(nu[3], nu[4], nu[5]);
         Vector6::new(v.x, v.y, v.z, w.x, w.y, w.z)
@@ -186,7 +186,7 @@ impl Attitude {
 }
 
 /// η̇ = J(η) ν: NED velocity \[m/s\] and Euler-angle rates \[rad/s\].
-pub fn eta_dot(eta: &Vector6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
+pub(super) fn eta_dot(eta: &Vector6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     Attitude::of(eta).eta_dot(nu)
 }
 
@@ -237,7 +237,7 @@ fn lag_target(model: &VehicleModel, c: &Command) -> Command {
 /// τ, the control and environmental forces other than those in C, D and g:
 /// propeller, fins, hull lift/drag, cross-flow drag, at the actual actuator
 /// state `act` and relative velocity `nu_r`.
-pub fn external_forces(model: &VehicleModel, nu_r: &Vector6<f64>, act: &Actuators) -> Vector6<f64> {
+pub(super) fn external_forces(model: &VehicleModel, nu_r: &Vector6<f64>, act: &Actuators) -> Vector6<f64> {
     let p = &model.params.propeller;
     let u_r = libm::sqrt(nu_r[0] * nu_r[0] + nu_r[1] * nu_r[1] + nu_r[2] * nu_r[2]);
     // Advance speed V_a = (1 − w) U_r, through the water.

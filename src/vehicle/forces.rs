@@ -45,7 +45,7 @@ fn added_mass_coriolis(model: &VehicleModel, nu_r: &Vector6<f64>) -> Matrix6<f64
 /// with t = M ν = (t₁, t₂), C(ν) ν = \[ν₂ × t₁ ; ν₁ × t₁ + ν₂ × t₂\]
 /// (since −S(a) b = b × a). The hot-path form of `coriolis_matrix` (which
 /// the tests keep as the reference).
-pub fn coriolis_force(m_sym: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
+pub(super) fn coriolis_force(m_sym: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
     let t = m_sym * nu;
     let t1 = Vector3::new(t[0], t[1], t[2]);
     let t2 = Vector3::new(t[3], t[4], t[5]);
@@ -61,7 +61,7 @@ pub fn coriolis_force(m_sym: &Matrix6<f64>, nu: &Vector6<f64>) -> Vector6<f64> {
 /// entries' contributions, which with t₁ = (M_A ν_r)₁ are
 /// C₀₄ = t₁z, C₀₅ = −t₁y, C₁₅ = t₁x, C₂₄ = −t₁x, C₄₀ = −t₁z, C₄₂ = t₁x,
 /// C₅₀ = t₁y, C₅₁ = −t₁x.
-pub fn added_mass_coriolis_force(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
+pub(super) fn added_mass_coriolis_force(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
     let n = nu_r;
     let t = model.m_a * n;
     let (tx, ty, tz) = (t[0], t[1], t[2]);
@@ -76,7 +76,7 @@ pub fn added_mass_coriolis_force(model: &VehicleModel, nu_r: &Vector6<f64>) -> V
 
 /// D(ν_r) ν_r for the linear damping of [`DampingParams`](super::DampingParams),
 /// the surge and sway terms reduced by exp(−k_U U_r).
-pub fn linear_damping(model: &VehicleModel, nu_r: &Vector6<f64>, u_r_mps: f64) -> Vector6<f64> {
+pub(super) fn linear_damping(model: &VehicleModel, nu_r: &Vector6<f64>, u_r_mps: f64) -> Vector6<f64> {
     let decay = libm::exp(-model.params.damping.speed_decay_s_per_m * u_r_mps);
     let d = &model.d_lin;
     Vector6::new(
@@ -100,7 +100,7 @@ pub fn linear_damping(model: &VehicleModel, nu_r: &Vector6<f64>, u_r_mps: f64) -
 /// (`total`: u_r² + v_r² + w_r² as in the reference; `vertical_plane`:
 /// u_r² + w_r²). Drag is along −(u_r, w_r) and lift normal to it, so the
 /// force never does positive work.
-pub fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
+pub(super) fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
     let (u, v, w) = (nu_r[0], nu_r[1], nu_r[2]);
     let h2 = u * u + w * w;
     if h2 == 0.0 {
@@ -137,7 +137,7 @@ pub fn hull_lift_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64>
 /// the pivot point x = −v_r/r crosses the hull, which keeps RK4 at fourth
 /// order through turns) or as a weighted sum over stations (`strips`, as
 /// the reference does with 21 full-width strips, i.e. 1.05 L in sway).
-pub fn crossflow_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
+pub(super) fn crossflow_drag(model: &VehicleModel, nu_r: &Vector6<f64>) -> Vector6<f64> {
     let (v, r) = (nu_r[1], nu_r[5]);
     if v == 0.0 && r == 0.0 {
         return Vector6::zeros();
@@ -220,7 +220,7 @@ pub fn restoring(model: &VehicleModel, sphi: f64, cphi: f64, sth: f64, cth: f64)
 /// K(J) linear in J = V_a/(n D) between K(0) and K(J_max) (Allen et al.
 /// 2000; Fossen's REMUS 100). Written as ρ D⁴ (K_T0 |n| n + s_T (V_a/D) |n|)
 /// so it is finite at n = 0. In reverse (n < 0) only K_T0, K_Q0 are used.
-pub fn propeller_thrust_torque(model: &VehicleModel, n_rpm: f64, va_mps: f64) -> (f64, f64) {
+pub(super) fn propeller_thrust_torque(model: &VehicleModel, n_rpm: f64, va_mps: f64) -> (f64, f64) {
     let p = &model.params.propeller;
     let rho = model.params.water.density_kg_m3;
     let n = n_rpm / 60.0;
@@ -250,7 +250,12 @@ pub fn propeller_thrust_torque(model: &VehicleModel, n_rpm: f64, va_mps: f64) ->
 /// Signs: with the fins aft (x < 0), a positive rudder angle gives a
 /// positive yaw moment (turn to starboard, ψ increasing), a positive stern
 /// angle a negative pitch moment (nose down).
-pub fn fin_forces(model: &VehicleModel, nu_r: &Vector6<f64>, delta_r_rad: f64, delta_s_rad: f64) -> Vector6<f64> {
+pub(super) fn fin_forces(
+    model: &VehicleModel,
+    nu_r: &Vector6<f64>,
+    delta_r_rad: f64,
+    delta_s_rad: f64,
+) -> Vector6<f64> {
     let rho = model.params.water.density_kg_m3;
     let (u, v, w) = (nu_r[0], nu_r[1], nu_r[2]);
     let (r, s) = (&model.params.rudder, &model.params.stern);

@@ -37,8 +37,7 @@ pub mod params;
 
 pub use allocate::{allocate, allocate_in_current};
 pub use dynamics::{
-    derivative, eta_dot, ned_velocity_mps, top_speed_mps, Actuators, Attitude, Command, Current, StateDerivative,
-    VehicleState,
+    derivative, ned_velocity_mps, top_speed_mps, Actuators, Attitude, Command, Current, StateDerivative, VehicleState,
 };
 pub use integrate::{check_state, step, wrap_pi, Integrator, StateError};
 pub use model::{LambFactors, VehicleModel};

@@ -379,12 +379,12 @@ impl FinParams {
     }
 
     /// Lower deflection limit \[rad\].
-    pub fn angle_min_rad(&self) -> f64 {
+    pub(super) fn angle_min_rad(&self) -> f64 {
         self.angle_min_deg.to_radians()
     }
 
     /// Upper deflection limit \[rad\].
-    pub fn angle_max_rad(&self) -> f64 {
+    pub(super) fn angle_max_rad(&self) -> f64 {
         self.angle_max_deg.to_radians()
     }
 }

@@ -24,7 +24,7 @@ use crate::Error;
 /// At most this many MAC lines (sends and outcomes) of a trace go into a
 /// view; frames sent after the budget is spent are left out, and the page
 /// says up to when it shows frames. About 15 bytes of page per line.
-pub const MAX_TRACE_LINES: usize = 300_000;
+pub(super) const MAX_TRACE_LINES: usize = 300_000;
 
 /// Once the budget is spent, the trace is read on for this long (for the
 /// outcomes of the frames already in), ns: no acoustic frame is still on
@@ -119,7 +119,7 @@ pub struct LocData {
 
 /// One run as the page sees it.
 #[derive(Clone, Debug, Serialize)]
-pub struct ViewRun {
+pub(super) struct ViewRun {
     /// Label (this run, or the compared run).
     pub label: String,
     /// Directory relative to the view (`.` or `compare`).
@@ -440,7 +440,7 @@ fn present(dir: &Path, names: &[&str]) -> Option<std::path::PathBuf> {
 
 /// Read one run directory. `summary_json` stands in for `summary.json`
 /// when the run is writing its view before its summary.
-pub fn read_run(dir: &Path, rel: &str, summary_json: Option<&str>, max_lines: usize) -> Result<ViewRun, Error> {
+pub(super) fn read_run(dir: &Path, rel: &str, summary_json: Option<&str>, max_lines: usize) -> Result<ViewRun, Error> {
     let scene = Scene::read(dir)?;
     let summary_text = match summary_json {
         Some(s) => s.to_string(),

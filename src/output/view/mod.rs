@@ -23,8 +23,9 @@ use crate::output::dir::{check_own_file, DirKind, OutDir, Reuse};
 use crate::output::{atomic_write, temp_path};
 use crate::Error;
 
-pub use data::MAX_TRACE_LINES;
-pub use scene::{Scene, SceneNode, SceneTeam, SCENE_FILE};
+use data::MAX_TRACE_LINES;
+use scene::SCENE_FILE;
+pub use scene::{Scene, SceneNode, SceneTeam};
 
 /// File name of the page in a run directory.
 pub const VIEW_FILE: &str = "view.html";

@@ -16,7 +16,7 @@ use crate::output::dir::OutDir;
 use crate::Error;
 
 /// File name of the scene description in a run directory.
-pub const SCENE_FILE: &str = "scene.json";
+pub(super) const SCENE_FILE: &str = "scene.json";
 
 /// Format version of `scene.json` (bump on incompatible changes).
 pub const SCENE_VERSION: u32 = 1;

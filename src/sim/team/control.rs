@@ -64,7 +64,7 @@ impl HeadingFilter {
 }
 
 /// The controller parameters of `base` scaled to `model` (module docs).
-pub fn scaled_controller(base: &ControllerParams, model: &VehicleModel) -> ControllerParams {
+fn scaled_controller(base: &ControllerParams, model: &VehicleModel) -> ControllerParams {
     let m = model.mass_diagonal();
     let scale = |ch: &mut crate::formation::controller::ChannelParams, nominal: f64| -> f64 {
         let f = nominal / ch.lambda_init[0];

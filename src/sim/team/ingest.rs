@@ -116,7 +116,7 @@ impl Localization {
 /// `back` = `T_CTS¹ + CML + turnaround` (or the ACK's) on the linear
 /// protocol's schedule (module docs). Hop records are read only when
 /// `back` is given (CTS and ACK).
-pub fn reports_of(h: &Heard, back: Option<SimDuration>, n_vehicles: usize) -> Vec<Report> {
+fn reports_of(h: &Heard, back: Option<SimDuration>, n_vehicles: usize) -> Vec<Report> {
     let mut out =
         vec![Report { node: h.src, pos_m: v3(h.pos), vel_mps: v3(h.vel), stamp: SimTime::from_nanos(h.stamp_ns) }];
     if let Some(back) = back {

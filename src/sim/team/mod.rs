@@ -148,8 +148,7 @@ mod results;
 mod shape;
 
 pub use crate::output::formation::{LocRow, TeamResults};
-pub use control::{scaled_controller, ControlRecord};
-pub use ingest::reports_of;
+pub use control::ControlRecord;
 
 use nalgebra::Vector3;
 
