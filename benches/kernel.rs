@@ -67,29 +67,47 @@ fn timers_steady_state(d: &[u64], cancel_every: u64) -> u64 {
     sum
 }
 
+/// The `priority-queue` crate as the timers' store: key → priority.
+type CrateTimers<H> = PriorityQueue<u64, Reverse<u128>, H>;
+
+/// The crate priority of a timer due at `t` ns, as the queue stamped it:
+/// `Reverse((t << 64) | seq)`, the arming sequence breaking ties between
+/// equal times in arming order.
+#[derive(Default)]
+struct Stamp(u128);
+
+impl Stamp {
+    fn at(&mut self, t: u64) -> Reverse<u128> {
+        self.0 += 1;
+        Reverse(((t as u128) << 64) | self.0)
+    }
+}
+
+/// Keys `0..PENDING`, each armed at the delay of the same index.
+fn armed<H: BuildHasher + Default>(d: &[u64], key: &mut Stamp) -> CrateTimers<H> {
+    let mut q = CrateTimers::with_default_hasher();
+    for (i, &x) in d.iter().take(PENDING).enumerate() {
+        q.push(i as u64, key.at(x));
+    }
+    q
+}
+
 /// `timers_steady_state` on the `priority-queue` crate directly, as the
 /// queue used it (priority `Reverse((time << 64) | seq)`, fire = pop,
 /// re-arm = push).
 fn crate_pop_push<H: BuildHasher + Default>(d: &[u64], cancel_every: u64) -> u64 {
-    let mut q: PriorityQueue<u64, Reverse<u128>, H> = PriorityQueue::with_default_hasher();
-    let mut seq = 0u128;
-    let mut key = |t: u64| {
-        seq += 1;
-        Reverse(((t as u128) << 64) | seq)
-    };
-    for (i, &x) in d.iter().take(PENDING).enumerate() {
-        q.push(i as u64, key(x));
-    }
+    let mut key = Stamp::default();
+    let mut q: CrateTimers<H> = armed(d, &mut key);
     let mut sum = 0u64;
     for k in 0..OPS {
         let (id, Reverse(p)) = q.pop().unwrap();
         let t = (p >> 64) as u64;
         sum = sum.wrapping_add(id);
-        q.push(id, key(t + d[(k as usize) % d.len()]));
+        q.push(id, key.at(t + d[(k as usize) % d.len()]));
         if cancel_every > 0 && k % cancel_every == 0 {
             let other = (id + 1) % PENDING as u64;
             if q.remove(&other).is_some() {
-                q.push(other, key(t + d[(k as usize * 7) % d.len()]));
+                q.push(other, key.at(t + d[(k as usize * 7) % d.len()]));
             }
         }
     }
@@ -101,25 +119,18 @@ fn crate_pop_push<H: BuildHasher + Default>(d: &[u64], cancel_every: u64) -> u64
 /// back up (`change_priority` again), so the hash map is never written.
 fn crate_change_priority(d: &[u64], cancel_every: u64) -> u64 {
     const OFF: Reverse<u128> = Reverse(u128::MAX);
-    let mut q: PriorityQueue<u64, Reverse<u128>, FastBuild> = PriorityQueue::with_default_hasher();
-    let mut seq = 0u128;
-    let mut key = |t: u64| {
-        seq += 1;
-        Reverse(((t as u128) << 64) | seq)
-    };
-    for (i, &x) in d.iter().take(PENDING).enumerate() {
-        q.push(i as u64, key(x));
-    }
+    let mut key = Stamp::default();
+    let mut q: CrateTimers<FastBuild> = armed(d, &mut key);
     let mut sum = 0u64;
     for k in 0..OPS {
         let (&id, &Reverse(p)) = q.peek().unwrap();
         let t = (p >> 64) as u64;
         sum = sum.wrapping_add(id);
-        q.change_priority(&id, key(t + d[(k as usize) % d.len()]));
+        q.change_priority(&id, key.at(t + d[(k as usize) % d.len()]));
         if cancel_every > 0 && k % cancel_every == 0 {
             let other = (id + 1) % PENDING as u64;
             if q.change_priority(&other, OFF).is_some_and(|p| p != OFF) {
-                q.change_priority(&other, key(t + d[(k as usize * 7) % d.len()]));
+                q.change_priority(&other, key.at(t + d[(k as usize * 7) % d.len()]));
             }
         }
     }

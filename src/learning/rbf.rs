@@ -891,7 +891,10 @@ mod tests {
         };
         let tau = 0.05;
         let eta_max = 1.0;
-        let run = |tau: f64, signal: ErrorSignal, n: usize| {
+        // n uniform samples with errors uniform in ±eta_max on every axis,
+        // always the same stream: the trained network and the largest
+        // column norm it passed through.
+        let train = |tau: f64, signal: ErrorSignal, n: usize| {
             let mut net = RbfNetwork::new(b(), Vector3::repeat(0.5), tau, signal);
             let mut rng = stream_rng(3, 0, Purpose::Noise);
             let mut peak: f64 = 0.0;
@@ -905,35 +908,22 @@ mod tests {
                 net.update(&z, e, 1.0);
                 peak = peak.max(net.max_column_norm());
             }
-            (net.max_column_norm(), peak)
+            (net, peak)
         };
         let bound = max_sigma * eta_max / tau;
-        let (_, peak_raw) = run(tau, ErrorSignal::Raw, 100_000);
+        let (_, peak_raw) = train(tau, ErrorSignal::Raw, 100_000);
         assert!(peak_raw <= bound, "raw peak {peak_raw} > bound {bound}");
-        let (_, peak_res) = run(tau, ErrorSignal::Residual, 100_000);
+        let (_, peak_res) = train(tau, ErrorSignal::Residual, 100_000);
         assert!(peak_res <= bound);
         // Mean-reverting: the residual law's weights stay near noise level.
         assert!(peak_res < 5.0, "residual peak {peak_res}");
         // τ = 0, raw: a random walk, far beyond what τ > 0 ever reached.
-        let (end_free, _) = run(0.0, ErrorSignal::Raw, 100_000);
-        let frob = |n: usize| {
-            let mut net = RbfNetwork::new(b(), Vector3::repeat(0.5), 0.0, ErrorSignal::Raw);
-            let mut rng = stream_rng(3, 0, Purpose::Noise);
-            for _ in 0..n {
-                let z = [rng.random::<f64>()];
-                let e = Vector3::new(
-                    rng.random_range(-eta_max..eta_max),
-                    rng.random_range(-eta_max..eta_max),
-                    rng.random_range(-eta_max..eta_max),
-                );
-                net.update(&z, e, 1.0);
-            }
-            net.weight_norm()
-        };
+        let (free, _) = train(0.0, ErrorSignal::Raw, 100_000);
+        let end_free = free.max_column_norm();
         assert!(end_free > 3.0 * peak_raw.min(bound), "free {end_free} vs leaky peak {peak_raw}");
         // And it keeps growing, like √n: from 25k to 100k samples the
         // Frobenius norm (18 weights) roughly doubles.
-        let ratio = frob(100_000) / frob(25_000);
+        let ratio = free.weight_norm() / train(0.0, ErrorSignal::Raw, 25_000).0.weight_norm();
         assert!(ratio > 1.3, "ratio {ratio}");
     }
 

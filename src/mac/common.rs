@@ -62,6 +62,13 @@ pub(crate) fn frame_bits(kind: FrameKind, hops: usize, data_bits: u32) -> u32 {
     f.bits()
 }
 
+/// Normalised throughput of a saturated exchange, `U = T_DATA / C`: the
+/// share of a cycle of length `cycle` spent sending the data frame.
+pub(super) fn data_share(t: &super::MacTiming, payload_bits: u32, cycle: SimDuration) -> f64 {
+    let data = t.airtime(frame_bits(FrameKind::Data, 0, payload_bits));
+    data.as_nanos() as f64 / cycle.as_nanos() as f64
+}
+
 /// The guard between consecutive frames of a slotted exchange:
 /// `CML + turnaround` (`CML = Pmax`).
 pub(crate) fn guard(t: &super::MacTiming) -> SimDuration {

@@ -70,7 +70,7 @@
 //! The reservation itself spans `T_RTS + T_CTS + T_BTS + T_DATA + T_ACK +
 //! 4·g`; the source's next RTS starts `g − τ` before its end.
 
-use super::common::{frame_bits, guard};
+use super::common::{data_share, frame_bits, guard};
 use super::handshake::{Flavor, Handshake};
 use super::{FrameKind, MacConfig, MacTiming};
 use crate::kernel::{NodeId, SimDuration};
@@ -95,8 +95,7 @@ pub fn saturated_cycle(t: &MacTiming, payload_bits: u32, distance_m: f64) -> Sim
 
 /// Saturated single-link normalised throughput `U = T_DATA / C`.
 pub fn saturated_utilization(t: &MacTiming, payload_bits: u32, distance_m: f64) -> f64 {
-    let data = t.airtime(frame_bits(FrameKind::Data, 0, payload_bits));
-    data.as_nanos() as f64 / saturated_cycle(t, payload_bits, distance_m).as_nanos() as f64
+    data_share(t, payload_bits, saturated_cycle(t, payload_bits, distance_m))
 }
 
 #[cfg(test)]

@@ -86,7 +86,7 @@
 //! `U = T_DATA / C` (delivered DATA airtime, counted once end to end, per
 //! simulated time) — [`saturated_cycle`], [`saturated_utilization`].
 
-use super::common::{frame_bits, guard};
+use super::common::{data_share, frame_bits, guard};
 use super::handshake::{Flavor, Handshake};
 use super::{FrameKind, MacConfig, MacTiming};
 use crate::kernel::{NodeId, SimDuration};
@@ -120,8 +120,7 @@ pub fn saturated_cycle(t: &MacTiming, payload_bits: u32, relayed: bool, first_ho
 
 /// Saturated normalised throughput `U = T_DATA / C`.
 pub fn saturated_utilization(t: &MacTiming, payload_bits: u32, relayed: bool, first_hop_m: f64) -> f64 {
-    let data = t.airtime(frame_bits(FrameKind::Data, 0, payload_bits));
-    data.as_nanos() as f64 / saturated_cycle(t, payload_bits, relayed, first_hop_m).as_nanos() as f64
+    data_share(t, payload_bits, saturated_cycle(t, payload_bits, relayed, first_hop_m))
 }
 
 #[cfg(test)]

@@ -61,7 +61,7 @@
 //! with the default `t_a = 0` this is DESIGN's
 //! `U = T_data / (T_rts + T_cts + T_data + T_ack + 4τ)`.
 
-use super::common::frame_bits;
+use super::common::{data_share, frame_bits};
 use super::handshake::{Flavor, Handshake};
 use super::{FrameKind, MacConfig, MacTiming};
 use crate::kernel::{NodeId, SimDuration};
@@ -86,8 +86,7 @@ pub fn saturated_cycle(t: &MacTiming, payload_bits: u32, distance_m: f64) -> Sim
 
 /// Saturated single-link normalised throughput `U = T_DATA / C`.
 pub fn saturated_utilization(t: &MacTiming, payload_bits: u32, distance_m: f64) -> f64 {
-    let data = t.airtime(frame_bits(FrameKind::Data, 0, payload_bits));
-    data.as_nanos() as f64 / saturated_cycle(t, payload_bits, distance_m).as_nanos() as f64
+    data_share(t, payload_bits, saturated_cycle(t, payload_bits, distance_m))
 }
 
 #[cfg(test)]

@@ -74,26 +74,14 @@ pub fn run_report(s: &Summary, label: Option<&str>, compared: Option<(&str, &Sum
                 _ => String::new(),
             };
             out.push_str(&row("localization error", opt(la, 3, " m"), opt(lb, 3, " m") + &gain));
-            out.push_str(&row(
-                "  dead reckoning alone",
-                opt(s.localization.uncompensated_mean_error_m, 3, " m"),
-                opt(c.localization.uncompensated_mean_error_m, 3, " m"),
-            ));
-            out.push_str(&row(
-                "region error",
-                opt(s.formation.mean_region_error_m, 3, " m"),
-                opt(c.formation.mean_region_error_m, 3, " m"),
-            ));
-            out.push_str(&row(
-                "shape error",
-                opt(s.formation.mean_shape_error_m, 3, " m"),
-                opt(c.formation.mean_shape_error_m, 3, " m"),
-            ));
-            out.push_str(&row(
-                "min separation",
-                opt(s.formation.min_separation_m, 2, " m"),
-                opt(c.formation.min_separation_m, 2, " m"),
-            ));
+            // A length in metres, of this run and of the compared one.
+            let metres = |name: &str, digits: usize, of: fn(&Summary) -> Option<f64>| {
+                row(name, opt(of(s), digits, " m"), opt(of(c), digits, " m"))
+            };
+            out.push_str(&metres("  dead reckoning alone", 3, |r| r.localization.uncompensated_mean_error_m));
+            out.push_str(&metres("region error", 3, |r| r.formation.mean_region_error_m));
+            out.push_str(&metres("shape error", 3, |r| r.formation.mean_shape_error_m));
+            out.push_str(&metres("min separation", 2, |r| r.formation.min_separation_m));
             out.push_str(&row(
                 "lost receptions",
                 format!("{} of {}", n.receptions.lost, n.receptions.audience),
@@ -129,13 +117,18 @@ mod tests {
         a.network.delivery_ratio = Some(0.5);
         a.network.data_delivered = 4;
         a.network.packets_generated = 8;
+        a.formation.min_separation_m = Some(3.0);
         let mut b = a.clone();
         b.localization.mean_error_m = Some(0.25);
+        b.formation.min_separation_m = Some(2.5);
         let w = Written { dir: Path::new("out/q"), view: Some(Path::new("out/q/view.html")), plots: true, wall_s: 0.5 };
         let r = run_report(&a, Some("with RBF"), Some(("without RBF", &b)), &w);
         assert!(r.contains("with RBF") && r.contains("without RBF"), "{r}");
         assert!(r.contains("0.150 m") && r.contains("0.250 m  (-40.0 %)"), "{r}");
         assert!(r.contains("0.500 (4/8)"), "{r}");
+        let sep = r.lines().find(|l| l.trim_start().starts_with("min separation")).unwrap();
+        assert!(sep.contains("3.00 m") && sep.ends_with("  2.50 m"), "{sep}");
+        assert!(r.lines().any(|l| l.trim_start().starts_with("shape error") && l.ends_with("  -")), "{r}");
         assert!(r.contains("viewer: out/q/view.html"), "{r}");
     }
 }

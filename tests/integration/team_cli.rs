@@ -13,8 +13,16 @@ use mauv::scenario::CompareSpec;
 fn one_run_compares_with_and_without_compensation() {
     let dir = common::tempdir("team-cli-compare");
     let d = dir.to_str().unwrap();
-    let out = common::mauv(&["run", "experiments/round_curve.ron", "--quiet", "--out", d, "--set", "duration_s=150.0"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // `mauv run` of the shipped team experiment into `dir`, with `--set`s.
+    let run = |sets: &[&str]| {
+        let mut args = vec!["run", "experiments/round_curve.ron", "--quiet", "--out", d];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let out = common::mauv(&args);
+        assert!(out.status.success(), "{sets:?}: {}", String::from_utf8_lossy(&out.stderr));
+    };
+    run(&["duration_s=150.0"]);
     let s: serde_json::Value = serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let c: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(dir.join("compare/summary.json")).unwrap()).unwrap();
@@ -56,35 +64,13 @@ fn one_run_compares_with_and_without_compensation() {
     let loc = fs::read_to_string(dir.join("localization.csv")).unwrap();
     assert!(loc.starts_with(mauv::output::formation::LOCALIZATION_HEADER));
     // A plain run in the same directory leaves no comparison behind.
-    let out = common::mauv(&[
-        "run",
-        "experiments/round_curve.ron",
-        "--quiet",
-        "--out",
-        d,
-        "--set",
-        "duration_s=60.0",
-        "--set",
-        "compare=None",
-    ]);
-    assert!(out.status.success());
+    run(&["duration_s=60.0", "compare=None"]);
     assert!(!dir.join("localization_comparison.svg").exists());
     assert!(!dir.join("compare/summary.json").exists());
     let html = fs::read_to_string(dir.join("view.html")).unwrap();
     assert!(!html.contains(r#""dir":"compare""#), "the view shows no stale comparison");
     // Without a view, the compared run writes no trace either.
-    let out = common::mauv(&[
-        "run",
-        "experiments/round_curve.ron",
-        "--quiet",
-        "--out",
-        d,
-        "--set",
-        "duration_s=60.0",
-        "--set",
-        "output.view=false",
-    ]);
-    assert!(out.status.success());
+    run(&["duration_s=60.0", "output.view=false"]);
     assert!(!dir.join("view.html").exists() && !dir.join("compare/trace.tr").exists());
     assert!(dir.join("trace.tr").exists() && dir.join("compare/summary.json").exists());
     fs::remove_dir_all(dir).ok();
