@@ -33,7 +33,7 @@ const OUTCOME_HORIZON_NS: u64 = 600_000_000_000;
 
 /// Frames and reception outcomes of one run.
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct TraceData {
+pub(super) struct TraceData {
     /// Frame type names, by index (`kind`).
     pub kinds: Vec<String>,
     /// Outcome codes, by index (`why`): `---` (decoded) first, then the
@@ -73,7 +73,7 @@ pub struct TraceData {
 
 /// Track of one vehicle.
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct VehicleTrack {
+pub(super) struct VehicleTrack {
     /// Vehicle name.
     pub name: String,
     /// Node id.
@@ -98,7 +98,7 @@ pub struct VehicleTrack {
 
 /// Neighbour estimates of a team run (`localization.csv`).
 #[derive(Clone, Debug, Default, Serialize)]
-pub struct LocData {
+pub(super) struct LocData {
     /// Sample time, s.
     pub t: Vec<f64>,
     /// Observer (node id).
