@@ -22,6 +22,7 @@
 //!   still runs (and times out), its frames reach nobody, and it is left
 //!   out of every audience.
 
+mod audience;
 mod ledger;
 mod near;
 mod power;
@@ -241,6 +242,13 @@ pub struct Network {
     candidates: Vec<NodeId>,
     /// Per static sender, who may hear it (see [`near`]).
     near: near::Near,
+    /// Per sender, its fixed audience (see [`audience`]).
+    fixed: Vec<audience::FixedAudience>,
+    /// Some modem has been silenced (a fault): fixed audiences must check.
+    any_silenced: bool,
+    /// Tests: take the general path even for fixed audiences.
+    #[cfg(test)]
+    fixed_off: bool,
     /// Per sender, per position in its audience: memoised link figures.
     link_memo: Vec<Vec<LinkMemo>>,
     /// Packet-error brackets per frame size.
@@ -351,6 +359,10 @@ impl Network {
             grid: None,
             candidates: Vec::new(),
             near: near::Near::new(n),
+            fixed: vec![audience::FixedAudience::default(); n],
+            any_silenced: false,
+            #[cfg(test)]
+            fixed_off: false,
             link_memo: vec![Vec::new(); n],
             per_brackets: Vec::new(),
             observations: std::collections::VecDeque::new(),
@@ -419,6 +431,7 @@ impl Network {
 
     /// Silence node `n`'s modem from `at` on (a fault).
     pub fn silence(&mut self, n: NodeId, at: SimTime) {
+        self.any_silenced = true;
         let s = &mut self.place[n as usize].silenced_from;
         *s = (*s).min(at);
     }

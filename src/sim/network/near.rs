@@ -33,6 +33,11 @@ impl Near {
         Near { epoch: 1, lists: vec![NearList::default(); nodes] }
     }
 
+    /// The epoch of the world the current lists describe.
+    pub(super) fn epoch(&self) -> u64 {
+        self.epoch
+    }
+
     /// Something a list depends on has changed: every list is stale.
     pub(super) fn invalidate(&mut self) {
         self.epoch += 1;

@@ -355,3 +355,50 @@ fn who_may_hear_a_static_sender_follows_nodes_that_move() {
         assert_eq!(heard_by(&seen, 2), 1, "grid {grid}: a moving node in range");
     }
 }
+
+/// A static sender's fixed audience (`audience`) is only a cache: a
+/// static network under load, with a modem silenced half-way (from then
+/// on its neighbours' audiences fall back to the general path), decides
+/// and records exactly what the general path decides and records, ties
+/// included, and every sender uses the cache.
+#[test]
+fn a_fixed_audience_decides_what_the_general_path_decides() {
+    let end = SimTime::from_secs_f64(3000.0);
+    let run = |fixed: bool| {
+        let m = modem();
+        let ch = ChannelModel::default();
+        // Mirror pairs about the x axis, which node 5 is on: its arrivals
+        // at 1 and 2, and at 3 and 4, end at the same instant, in queue
+        // order.
+        let xy = [(0.0, 0.0), (1200.0, 300.0), (1200.0, -300.0), (-800.0, 900.0), (-800.0, -900.0), (2100.0, 0.0)];
+        let nodes = xy.iter().map(|&(x, y)| Kinematics { pos: [x, y, 30.0], vel: [0.0; 3], t_ref: SimTime::ZERO });
+        let cfg = aloha(false);
+        let mut setup = setup_of(&m, &ch, nodes.collect(), &cfg, end);
+        setup.sources = (1..6)
+            .map(|i| TrafficSource {
+                node: i,
+                arrivals: Arrivals::Poisson(0.06),
+                dest: DestRule::Node(0),
+                payload_bits: 1000,
+                rng: stream_rng(1, i as u64, Purpose::Traffic),
+            })
+            .collect();
+        let mut net = Network::new(setup, Recorder::new(None));
+        net.fixed_off = !fixed;
+        net.silence(4, SimTime::from_secs_f64(1500.0));
+        run_alone(&mut net, end, |_, _| {});
+        let cached = net.fixed.iter().filter(|f| f.is_fixed()).count();
+        (net.rec.digest().hex(), net.summary(end, "aloha", 1000), cached)
+    };
+    let (digest, summary, cached) = run(true);
+    let (general_digest, general_summary, none) = run(false);
+    assert_eq!(
+        (cached, none),
+        (5, 0),
+        "every source's audience is fixed (the sink sends nothing), and the switch turns the cache off"
+    );
+    assert!(summary.data_delivered > 100 && summary.losses.collision > 10, "{summary:?}");
+    assert!(summary.losses.half_duplex > 0, "the silenced modem loses what reaches it");
+    assert_eq!(digest, general_digest);
+    assert_eq!(summary, general_summary);
+}

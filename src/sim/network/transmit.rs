@@ -72,13 +72,13 @@ impl Network {
         };
         let mut train = self.train_pool.pop().unwrap_or_default();
         train.clear();
-        let dst_reached = self.propagate(&on_air, f.dst, &mut train);
+        let Audience { dst_reached, in_order } = self.propagate(&on_air, f.dst, &mut train);
         let dst = f.dst;
         if !dst_reached && dst != n && (dst as usize) < self.nodes.len() && !self.place[dst as usize].silent(now) {
             self.out_of_range(now, uid, &f, bits);
         }
         let pending = 1 + train.len() as u32;
-        let seq_base = self.launch_train(n, tx, &mut train);
+        let seq_base = self.launch_train(n, tx, &mut train, in_order);
         self.txs[tx as usize] = Some(TxSlot { frame: f, uid, bits, pending, train, next: 0, seq_base });
         self.queue.schedule(now + airtime, NetEvent::TxEnd { node: n, tx }.into());
     }
@@ -120,10 +120,15 @@ impl Network {
     }
 
     /// The audience of `on_air`: every other working node within range,
-    /// its arrival announced to its receiver and entered in `train` in
-    /// audience order. Returns whether `dst` is among them.
-    fn propagate(&mut self, on_air: &OnAir, dst: NodeId, train: &mut Vec<TrainEntry>) -> bool {
+    /// its arrival announced to its receiver and entered in `train` (in
+    /// audience order, or already in arrival order from a fixed audience,
+    /// see [`super::audience`]).
+    fn propagate(&mut self, on_air: &OnAir, dst: NodeId, train: &mut Vec<TrainEntry>) -> Audience {
         let near = self.take_near(on_air.node, on_air.first_bit_at);
+        if let Some(dst_reached) = self.propagate_fixed(on_air, &near, dst, train) {
+            self.put_near(on_air.node, near);
+            return Audience { dst_reached, in_order: true };
+        }
         let mut dst_reached = false;
         for &r in &near {
             if self.place[r as usize].silent(on_air.now) {
@@ -135,7 +140,7 @@ impl Network {
             }
         }
         self.put_near(on_air.node, near);
-        dst_reached
+        Audience { dst_reached, in_order: false }
     }
 
     /// The arrival of `on_air` at receiver `r`, position `k` of the
@@ -203,14 +208,17 @@ impl Network {
         self.rec.rx(now, f.dst, uid, f, bits, RxOutcome::Lost(LossReason::OutOfRange));
     }
 
-    /// Put node `n`'s `train` (in audience order) in arrival order and its
-    /// first arrival end on the queue; returns the first of the sequence
-    /// numbers reserved for it. The arrival ends take the sequence numbers
-    /// they would have taken if each were scheduled now, in audience
-    /// order: the queue pops them exactly as if they were all on it.
-    fn launch_train(&mut self, n: NodeId, tx: u32, train: &mut Vec<TrainEntry>) -> u64 {
+    /// Put node `n`'s `train` in arrival order (unless it is `in_order`
+    /// already) and its first arrival end on the queue; returns the first
+    /// of the sequence numbers reserved for it. The arrival ends take the
+    /// sequence numbers they would have taken if each were scheduled now,
+    /// in audience order: the queue pops them exactly as if they were all
+    /// on it.
+    fn launch_train(&mut self, n: NodeId, tx: u32, train: &mut Vec<TrainEntry>, in_order: bool) -> u64 {
         let seq_base = self.queue.reserve_seqs(train.len() as u64);
-        sort_train(&mut self.nodes[n as usize].train_order, train, &mut self.train_scratch);
+        if !in_order {
+            sort_train(&mut self.nodes[n as usize].train_order, train, &mut self.train_scratch);
+        }
         if let Some(e) = train.first() {
             self.queue.schedule_reserved(e.end, seq_base + e.offset, NetEvent::ArrivalEnd { rx: e.rx, tx }.into());
         }
@@ -346,25 +354,33 @@ impl Network {
 }
 
 /// What a transmission going on the air is, for each of its arrivals.
-struct OnAir {
+pub(super) struct OnAir {
     /// When it starts.
-    now: SimTime,
+    pub now: SimTime,
     /// The sender.
-    node: NodeId,
+    pub node: NodeId,
     /// Its transmission slot.
-    tx: u32,
+    pub tx: u32,
     /// Power level index.
-    level: usize,
+    pub level: usize,
     /// Time on the air.
-    airtime: SimDuration,
+    pub airtime: SimDuration,
     /// Where the sender is at the first bit, m (NED).
-    first_bit_at: [f64; 3],
+    pub first_bit_at: [f64; 3],
     /// And at the last bit, m (NED).
-    last_bit_at: [f64; 3],
+    pub last_bit_at: [f64; 3],
     /// Does the sender move?
-    moves: bool,
+    pub moves: bool,
     /// Bits on the air.
-    bits: u32,
+    pub bits: u32,
+}
+
+/// What [`Network::propagate`] found.
+struct Audience {
+    /// The addressed receiver is in it.
+    dst_reached: bool,
+    /// The train is in arrival order already.
+    in_order: bool,
 }
 
 /// One arrival of a transmission's train.
