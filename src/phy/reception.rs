@@ -194,58 +194,61 @@ impl RxState {
     /// The arrival of `tx` ends at `now`: its interference, overlap and
     /// half-duplex status over its whole interval.
     pub fn finish(&mut self, tx: u64, now: SimTime) -> Option<Reception> {
-        let j = self.arrivals.iter().position(|a| a.tx == tx && !a.decided)?;
-        let (s, e, signal) = (self.arrivals[j].start, self.arrivals[j].end, self.arrivals[j].signal);
-        self.arrivals[j].decided = true;
-        // One pass: the others overlapping [s, e), and the earliest start
-        // of an arrival still undecided (what the pruning must keep).
-        let mut ov = std::mem::take(&mut self.scratch);
+        let arrivals = &mut self.arrivals;
+        let j = arrivals.iter().position(|a| a.tx == tx && !a.decided)?;
+        arrivals[j].decided = true;
+        let (s, e, signal) = (arrivals[j].start, arrivals[j].end, arrivals[j].signal);
+        // One pass over the others: those overlapping [s, e) (`ov`, in
+        // ledger order), the interference at s (the sum, in that order, of
+        // the overlapping ones that started by then), whether any starts
+        // later, and the earliest start of an arrival still undecided (what
+        // the pruning must keep).
+        let ov = &mut self.scratch;
         ov.clear();
+        let mut at_s = 0.0f64;
+        let mut any_late = false;
         let mut horizon = now;
-        // Non-short-circuit tests and a min: fewer branches to mispredict
-        // on the arrivals' data.
-        for (i, a) in self.arrivals.iter().enumerate() {
+        for (i, a) in arrivals.iter().enumerate() {
             if (i != j) & (a.start < e) & (s < a.end) {
                 ov.push((a.start, a.end, a.signal));
+                if a.start <= s {
+                    at_s += a.signal;
+                } else {
+                    any_late = true;
+                }
             }
             horizon = horizon.min(if a.decided { horizon } else { a.start });
+        }
+        let overlapped = !ov.is_empty();
+        // Interference can only rise at s and at the starts of the others
+        // inside the interval: at a later start t it is the sum, in ledger
+        // order, of the overlapping arrivals on at t.
+        let mut worst = at_s;
+        if any_late {
+            for &(t, _, _) in ov.iter().filter(|o| o.0 > s) {
+                let mut at_t = 0.0;
+                for &(b0, b1, p) in ov.iter() {
+                    if (b0 <= t) & (t < b1) {
+                        at_t += p;
+                    }
+                }
+                if at_t > worst {
+                    worst = at_t;
+                }
+            }
         }
         // Drop what can no longer overlap an undecided or future arrival:
         // decided arrivals over by the horizon (an arrival announced later
         // starts no earlier than now).
         let mut i = 0;
-        while i < self.arrivals.len() {
-            let a = &self.arrivals[i];
+        while i < arrivals.len() {
+            let a = &arrivals[i];
             if a.decided & (a.end <= horizon) {
-                self.arrivals.swap_remove(i);
+                arrivals.swap_remove(i);
             } else {
                 i += 1;
             }
         }
-        // Interference can only rise at our start and at the starts of
-        // the others inside our interval.
-        let worst = match ov.len() {
-            0 => 0.0,
-            1 => ov[0].2,
-            _ => {
-                let mut worst = 0.0f64;
-                for &(start, _, _) in &ov {
-                    let t = if start > s { start } else { s };
-                    let mut at_t = 0.0;
-                    for &(b0, b1, p) in &ov {
-                        if b0 <= t && t < b1 {
-                            at_t += p;
-                        }
-                    }
-                    if at_t > worst {
-                        worst = at_t;
-                    }
-                }
-                worst
-            }
-        };
-        let overlapped = !ov.is_empty();
-        self.scratch = ov;
         let half_duplex = !self.own_tx.is_empty() && self.own_tx.iter().any(|&(a, b)| a < e && s < b);
         if !self.own_tx.is_empty() {
             self.own_tx.retain(|&(_, b)| b > horizon);
