@@ -57,6 +57,19 @@ impl TraceDigest {
         self.buf.extend_from_slice(fields);
     }
 
+    /// Append a whole 16-byte record (tag, time and fields, already
+    /// encoded): the same bytes as [`TraceDigest::record_bytes`], in one
+    /// fixed-size copy.
+    #[inline]
+    pub fn record16(&mut self, record: &[u8; 16]) {
+        self.records += 1;
+        if self.buf.len() >= FLUSH_AT {
+            self.hasher.update(&self.buf);
+            self.buf.clear();
+        }
+        self.buf.extend_from_slice(record);
+    }
+
     /// Append a `u8`.
     pub fn u8(&mut self, v: u8) -> &mut Self {
         self.buf.push(v);
@@ -141,6 +154,17 @@ mod tests {
             packed.record_bytes(7, SimTime(i), &(i as u32).to_le_bytes());
         }
         assert_eq!(packed.hex(), big.hex());
+        let (mut a16, mut b16) = (TraceDigest::new(), TraceDigest::new());
+        for i in 0..10_000u64 {
+            let fields = [(i % 251) as u8, 1, 2, 3, 4, 5, 6];
+            a16.record_bytes(9, SimTime(i * 7), &fields);
+            let mut r = [0u8; 16];
+            r[0] = 9;
+            r[1..9].copy_from_slice(&(i * 7).to_le_bytes());
+            r[9..].copy_from_slice(&fields);
+            b16.record16(&r);
+        }
+        assert_eq!((a16.hex(), a16.records()), (b16.hex(), b16.records()));
         // Known BLAKE3 value of the empty input.
         assert_eq!(TraceDigest::new().hex(), "af1349b9f5f9a1a6a0404dea36dcc9499bcb25c9adc112b7cc9a93cae41f3262");
     }

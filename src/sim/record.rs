@@ -123,13 +123,16 @@ impl Recorder {
             RxOutcome::Received => 0u8,
             RxOutcome::Lost(r) => 1 + r.index() as u8,
         };
-        // Node ids fit 16 bits (the wire format's), and the low 32 bits of
-        // the transmission id with the time identify the frame.
-        let mut b = [0u8; 7];
-        b[..2].copy_from_slice(&(node as u16).to_le_bytes());
-        b[2..6].copy_from_slice(&(uid as u32).to_le_bytes());
-        b[6] = code;
-        self.digest.record_bytes(Tag::Rx as u8, now, &b);
+        // Tag, time, then the node (ids fit 16 bits, the wire format's),
+        // the low 32 bits of the transmission id (with the time they
+        // identify the frame) and the outcome: 16 bytes.
+        let mut b = [0u8; 16];
+        b[0] = Tag::Rx as u8;
+        b[1..9].copy_from_slice(&now.as_nanos().to_le_bytes());
+        b[9..11].copy_from_slice(&(node as u16).to_le_bytes());
+        b[11..15].copy_from_slice(&(uid as u32).to_le_bytes());
+        b[15] = code;
+        self.digest.record16(&b);
         if self.trace.is_some() {
             use std::fmt::Write as _;
             self.line.clear();

@@ -627,15 +627,21 @@ impl Network {
         }
     }
 
+    #[inline]
     fn release(&mut self, tx: u32) {
         let slot = self.txs[tx as usize].as_mut().expect("live tx");
         slot.pending -= 1;
         if slot.pending == 0 {
-            if let Some(done) = self.txs[tx as usize].take() {
-                self.train_pool.push(done.train);
-            }
-            self.free.push(tx);
+            self.free_slot(tx);
         }
+    }
+
+    /// Free slot `tx`: all its arrivals are decided and it has left the air.
+    fn free_slot(&mut self, tx: u32) {
+        if let Some(done) = self.txs[tx as usize].take() {
+            self.train_pool.push(done.train);
+        }
+        self.free.push(tx);
     }
 }
 
