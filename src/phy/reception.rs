@@ -193,6 +193,7 @@ impl RxState {
 
     /// The arrival of `tx` ends at `now`: its interference, overlap and
     /// half-duplex status over its whole interval.
+    #[inline]
     pub fn finish(&mut self, tx: u64, now: SimTime) -> Option<Reception> {
         let arrivals = &mut self.arrivals;
         let j = arrivals.iter().position(|a| a.tx == tx && !a.decided)?;
