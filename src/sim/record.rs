@@ -118,6 +118,7 @@ impl Recorder {
     }
 
     /// A reception at `node` ends with `outcome`.
+    #[inline]
     pub fn rx(&mut self, now: SimTime, node: NodeId, uid: u64, f: &Frame, bits: u32, outcome: RxOutcome) {
         let code = match outcome {
             RxOutcome::Received => 0u8,
@@ -134,21 +135,28 @@ impl Recorder {
         b[15] = code;
         self.digest.record16(&b);
         if self.trace.is_some() {
-            use std::fmt::Write as _;
-            self.line.clear();
-            let (ev, why) = match outcome {
-                RxOutcome::Received => ('r', "---"),
-                RxOutcome::Lost(r) => ('d', r.code()),
-            };
-            let _ = write!(
-                self.line,
-                "{ev} {now} _{node}_ MAC {why} {uid} {} {bits} [{} -> {}]",
-                f.kind.name(),
-                f.src,
-                node_str(f.dst)
-            );
-            self.emit();
+            self.rx_line(now, node, uid, f, bits, outcome);
         }
+    }
+
+    /// The trace line of a reception's outcome (kept out of the digest's
+    /// hot path).
+    #[cold]
+    fn rx_line(&mut self, now: SimTime, node: NodeId, uid: u64, f: &Frame, bits: u32, outcome: RxOutcome) {
+        use std::fmt::Write as _;
+        self.line.clear();
+        let (ev, why) = match outcome {
+            RxOutcome::Received => ('r', "---"),
+            RxOutcome::Lost(r) => ('d', r.code()),
+        };
+        let _ = write!(
+            self.line,
+            "{ev} {now} _{node}_ MAC {why} {uid} {} {bits} [{} -> {}]",
+            f.kind.name(),
+            f.src,
+            node_str(f.dst)
+        );
+        self.emit();
     }
 
     /// A packet is handed to the MAC of `node`.

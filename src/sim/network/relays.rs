@@ -75,6 +75,12 @@ impl RelayView {
         }
     }
 
+    /// Does it keep what each node decodes (relays chosen from heard
+    /// positions)? If not, [`RelayView::heard`] does nothing.
+    pub fn tracks_heard(&self) -> bool {
+        !self.known.is_empty()
+    }
+
     /// `rx` decoded `f`.
     #[inline]
     pub fn heard(&mut self, rx: NodeId, f: &Frame) {

@@ -200,6 +200,46 @@ impl Network {
         Some(TrainEntry { end, offset: k as u64, rx: r, per_noise })
     }
 
+    /// `rx` decoded the frame of `tx` at `now`, received at power `signal`
+    /// (linear): what it tells the relay view, the power learner, the
+    /// observer and the MAC, in that order. Kept out of the decision's hot
+    /// path: most decoded frames are overheard by nodes that ignore them.
+    #[inline(never)]
+    fn hear(&mut self, now: SimTime, rx: NodeId, tx: u32, signal: f64) {
+        // The frame is borrowed from its slot, not cloned.
+        let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
+        self.relay_view.heard(rx, frame);
+        if self.recv[rx as usize].learns {
+            // The SNR the receiver measures, over its threshold.
+            let margin_db = crate::acoustic::db(signal / (self.budget.noise_power * self.budget.detect_snr));
+            self.nodes[rx as usize].power.heard(frame, now, margin_db);
+        }
+        if self.observes(rx) {
+            let h = Heard {
+                at: now,
+                rx,
+                kind: frame.kind,
+                src: frame.src,
+                origin: frame.origin,
+                pos: frame.pos,
+                vel: frame.vel,
+                stamp_ns: frame.stamp_ns,
+                hops: frame.hops.clone(),
+                final_dst: frame.final_dst,
+                data_bits: if frame.kind == FrameKind::Data { frame.data_bits } else { 0 },
+                created_ns: if frame.kind == FrameKind::Data { frame.created_ns } else { 0 },
+            };
+            self.push_observation(now, Observation::Decoded(h));
+        }
+        let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
+        if frame.is_for(rx) || !self.recv[rx as usize].ignores_overheard {
+            let mut out = self.action_pool.pop().unwrap_or_default();
+            let kin = self.place[rx as usize].kin;
+            call_mac(&mut self.nodes[rx as usize], kin, &self.timing, now, rx, MacInput::Received(frame), &mut out);
+            self.apply_all(now, rx, out);
+        }
+    }
+
     /// The addressed receiver of `f` is beyond range: its loss is recorded.
     fn out_of_range(&mut self, now: SimTime, uid: u64, f: &Frame, bits: u32) {
         self.stats.audience += 1;
@@ -295,46 +335,11 @@ impl Network {
             RxOutcome::Received => {
                 self.stats.received += 1;
                 self.bin_of(now).received += 1;
-                // The frame is borrowed from its slot, not cloned.
+                let r = &self.recv[rx as usize];
                 let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
-                self.relay_view.heard(rx, frame);
-                if self.recv[rx as usize].learns {
-                    // The SNR the receiver measures, over its threshold.
-                    let margin_db =
-                        crate::acoustic::db(rec.signal / (self.budget.noise_power * self.budget.detect_snr));
-                    self.nodes[rx as usize].power.heard(frame, now, margin_db);
-                }
-                if self.observes(rx) {
-                    let h = Heard {
-                        at: now,
-                        rx,
-                        kind: frame.kind,
-                        src: frame.src,
-                        origin: frame.origin,
-                        pos: frame.pos,
-                        vel: frame.vel,
-                        stamp_ns: frame.stamp_ns,
-                        hops: frame.hops.clone(),
-                        final_dst: frame.final_dst,
-                        data_bits: if frame.kind == FrameKind::Data { frame.data_bits } else { 0 },
-                        created_ns: if frame.kind == FrameKind::Data { frame.created_ns } else { 0 },
-                    };
-                    self.push_observation(now, Observation::Decoded(h));
-                }
-                let frame = &self.txs[tx as usize].as_ref().expect("live tx").frame;
-                if frame.is_for(rx) || !self.recv[rx as usize].ignores_overheard {
-                    let mut out = self.action_pool.pop().unwrap_or_default();
-                    let kin = self.place[rx as usize].kin;
-                    call_mac(
-                        &mut self.nodes[rx as usize],
-                        kin,
-                        &self.timing,
-                        now,
-                        rx,
-                        MacInput::Received(frame),
-                        &mut out,
-                    );
-                    self.apply_all(now, rx, out);
+                let reacts = frame.is_for(rx) || !r.ignores_overheard || r.learns;
+                if reacts || self.relay_view.tracks_heard() || self.observes(rx) {
+                    self.hear(now, rx, tx, rec.signal);
                 }
             }
             RxOutcome::Lost(r) => {
