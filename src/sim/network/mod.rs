@@ -627,7 +627,7 @@ impl Network {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn release(&mut self, tx: u32) {
         let slot = self.txs[tx as usize].as_mut().expect("live tx");
         slot.pending -= 1;
