@@ -14,7 +14,7 @@
 //! silent receiver shifts the positions of the ones after it.
 
 use super::transmit::{OnAir, TrainEntry};
-use super::{distance, LinkMemo, Network};
+use super::{distance, LinkMemo, Network, Received};
 use crate::kernel::{NodeId, SimDuration};
 
 /// One link of a fixed audience.
@@ -75,15 +75,9 @@ impl Network {
             return None;
         }
         let mut dst_reached = false;
-        let noise = self.budget.noise_power;
         for l in links.iter_mut() {
-            let signal = self.budget.rx_power_gain(on_air.level, l.memo.gain);
-            let snr = signal / noise;
-            let per_noise = if self.ns3.is_none() && self.budget.detects(snr) {
-                l.memo.noise_per(signal, snr, on_air.bits, &self.budget)
-            } else {
-                f64::NAN
-            };
+            let Received { signal, per_noise } =
+                l.memo.reception(&self.budget, on_air.level, on_air.bits, self.ns3.is_none());
             let start = on_air.now + l.delay;
             let end = start + on_air.airtime;
             self.recv[l.rx as usize].rx.announce(on_air.tx as u64, signal, start, end);
@@ -113,8 +107,8 @@ impl Network {
                 continue;
             }
             let mut memo = LinkMemo::EMPTY;
-            let dg = memo.delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
-            links.push(FixedLink { rx: r, offset: links.len() as u32, delay: dg.delay, memo });
+            let delay = memo.delay(tau, d, &self.channel, self.modem.carrier_khz);
+            links.push(FixedLink { rx: r, offset: links.len() as u32, delay, memo });
         }
         links.sort_unstable_by_key(|l| (l.delay, l.offset));
         Some(links)

@@ -105,16 +105,6 @@ struct NetNode {
     train_order: Vec<u32>,
 }
 
-/// A link's propagation delay and channel gain ([`LinkMemo::delay_gain`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct DelayGain {
-    /// Propagation delay, rounded to the nanosecond.
-    delay: SimDuration,
-    /// Channel gain `10^(−TL/10)`: received over source power, linear
-    /// (dimensionless).
-    gain: f64,
-}
-
 /// Memoised figures of one link, pure functions of their keys: the delay
 /// rounded to the nanosecond and the channel gain `10^(−loss/10)` of a
 /// delay `tau` (bits of the `f64`, s; the distance is `c·tau`), and the
@@ -141,15 +131,31 @@ impl LinkMemo {
         per: 0.0,
     };
 
-    /// Delay and gain over `d = c·tau_s` metres.
+    /// The link over `d = c·tau_s` metres: its delay and gain memoised,
+    /// the delay returned (the gain is read by [`LinkMemo::reception`]).
     #[inline]
-    fn delay_gain(&mut self, tau_s: f64, d: f64, channel: &ChannelModel, carrier_khz: f64) -> DelayGain {
+    fn delay(&mut self, tau_s: f64, d: f64, channel: &ChannelModel, carrier_khz: f64) -> SimDuration {
         if self.tau_bits != tau_s.to_bits() {
             self.tau_bits = tau_s.to_bits();
             self.delay = SimDuration::from_secs_f64_trusted(tau_s);
             self.gain = crate::acoustic::from_db(-channel.path_loss_db(d, carrier_khz));
         }
-        DelayGain { delay: self.delay, gain: self.gain }
+        self.delay
+    }
+
+    /// A `bits`-bit frame sent at power level `level` over this link, with
+    /// the gain of its last [`LinkMemo::delay`]: its received power
+    /// and, when `by_sinr` (mauv's SINR rule decides it, not ns-3's) and it
+    /// is detected, its noise-only packet error, which `decide_with` would
+    /// ask for (the same SNR and threshold test) and is looked up here
+    /// ahead of time (otherwise NaN, never read).
+    #[inline]
+    fn reception(&mut self, budget: &LinkBudget, level: usize, bits: u32, by_sinr: bool) -> Received {
+        let signal = budget.rx_power_gain(level, self.gain);
+        let snr = signal / budget.noise_power;
+        let per_noise =
+            if by_sinr && budget.detects(snr) { self.noise_per(signal, snr, bits, budget) } else { f64::NAN };
+        Received { signal, per_noise }
     }
 
     /// Noise-only packet error of a `bits`-bit frame received at power
@@ -163,6 +169,15 @@ impl LinkMemo {
         }
         self.per
     }
+}
+
+/// What a frame brings a receiver over one link ([`LinkMemo::reception`]).
+#[derive(Clone, Copy, Debug)]
+struct Received {
+    /// Received power, linear (µPa²).
+    signal: f64,
+    /// Noise-only packet error (NaN when not looked up).
+    per_noise: f64,
 }
 
 /// A time bin's span `[start_ns, end_ns)` and its index (an empty span

@@ -5,7 +5,7 @@
 use rand::RngExt;
 
 use super::power::FrameLevel;
-use super::{call_mac, distance, DelayGain, Heard, Kinematics, LinkMemo, NetEvent, Network, Observation, TxSlot};
+use super::{call_mac, distance, Heard, Kinematics, LinkMemo, NetEvent, Network, Observation, Received, TxSlot};
 use crate::acoustic::propagation_delay_s;
 use crate::kernel::{NodeId, SimDuration, SimTime};
 use crate::mac::{Frame, FrameKind, MacInput};
@@ -167,17 +167,10 @@ impl Network {
         if memo.len() <= k {
             memo.resize(k + 1, LinkMemo::EMPTY);
         }
-        let DelayGain { delay, gain } = memo[k].delay_gain(tau, d, &self.channel, self.modem.carrier_khz);
-        let signal = self.budget.rx_power_gain(on_air.level, gain);
-        // What `decide_with` asks of its `per_noise` for a detected frame
-        // (the same SNR and threshold test), ahead of time: the memo is a
-        // pure cache, so when it is filled changes nothing.
-        let snr = signal / self.budget.noise_power;
-        let per_noise = if self.ns3.is_none() && self.budget.detects(snr) {
-            memo[k].noise_per(signal, snr, on_air.bits, &self.budget)
-        } else {
-            f64::NAN
-        };
+        let delay = memo[k].delay(tau, d, &self.channel, self.modem.carrier_khz);
+        // The memo is a pure cache, so when it is filled changes nothing.
+        let Received { signal, per_noise } =
+            memo[k].reception(&self.budget, on_air.level, on_air.bits, self.ns3.is_none());
         let start = now + delay;
         let t_end = now + on_air.airtime;
         let end = if on_air.moves || rk.vel != [0.0; 3] {
