@@ -209,6 +209,9 @@ impl RxState {
         let mut at_s = 0.0f64;
         let mut any_late = false;
         let mut horizon = now;
+        // The earliest end among the decided ones (this one included):
+        // when it is past the horizon, the pruning below removes nothing.
+        let mut first_decided_end = SimTime::MAX;
         for (i, a) in arrivals.iter().enumerate() {
             if (i != j) & (a.start < e) & (s < a.end) {
                 ov.push((a.start, a.end, a.signal));
@@ -218,7 +221,11 @@ impl RxState {
                     any_late = true;
                 }
             }
-            horizon = horizon.min(if a.decided { horizon } else { a.start });
+            if a.decided {
+                first_decided_end = first_decided_end.min(a.end);
+            } else {
+                horizon = horizon.min(a.start);
+            }
         }
         let overlapped = !ov.is_empty();
         // Interference can only rise at s and at the starts of the others
@@ -242,7 +249,7 @@ impl RxState {
         // decided arrivals over by the horizon (an arrival announced later
         // starts no earlier than now).
         let mut i = 0;
-        while i < arrivals.len() {
+        while first_decided_end <= horizon && i < arrivals.len() {
             let a = &arrivals[i];
             if a.decided & (a.end <= horizon) {
                 arrivals.swap_remove(i);
