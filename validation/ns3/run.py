@@ -61,6 +61,11 @@ def find_peer():
     sys.exit("validation/ns3: peer not found; set MAUV_NS3_PEER to the directory of uan_bench.cc and build.sh")
 
 
+def work_dir():
+    """Where the venv and the built peer go (MAUV_NS3_WORK)."""
+    return Path(os.environ.get("MAUV_NS3_WORK", Path.home() / ".cache" / "mauv-ns3"))
+
+
 def build_peer(peer, work):
     work.mkdir(parents=True, exist_ok=True)
     venv = work / "venv"
@@ -180,7 +185,7 @@ def main():
     ap.add_argument("--quick", action="store_true", help="2 runs per row, no 100,000 s row")
     a = ap.parse_args()
     peer = find_peer()
-    work = Path(os.environ.get("MAUV_NS3_WORK", Path.home() / ".cache" / "mauv-ns3"))
+    work = work_dir()
     ns3 = build_peer(peer, work)
     mauv = build_mauv()
     grid = [(n, g, t, 2) for n, g, t, _ in GRID if t <= 10000] if a.quick else GRID

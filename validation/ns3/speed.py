@@ -16,7 +16,6 @@ Environment: as validation/ns3/run.py (MAUV_NS3_PEER, MAUV_NS3_WORK, MAUV_BIN).
 """
 
 import argparse
-import os
 import re
 import shutil
 import statistics
@@ -27,7 +26,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run import REPO, build_mauv, build_peer, find_peer, log  # noqa: E402
+from run import REPO, build_mauv, build_peer, find_peer, log, work_dir  # noqa: E402
 
 SCENARIO = REPO / "experiments" / "ns3_star_aloha.ron"
 
@@ -58,7 +57,7 @@ def instructions(cmd):
     return int(m.group(1))
 
 
-def spread(xs, digits=3):
+def min_median_max(xs, digits=3):
     return f"min {min(xs):.{digits}f}  median {statistics.median(xs):.{digits}f}  max {max(xs):.{digits}f}"
 
 
@@ -71,7 +70,7 @@ def main():
         sys.exit("validation/ns3/speed.py: --rounds must be at least 1")
     if a.instructions and shutil.which("valgrind") is None:
         sys.exit("validation/ns3/speed.py: --instructions needs valgrind (apt-get install valgrind)")
-    ns3 = build_peer(find_peer(), Path(os.environ.get("MAUV_NS3_WORK", Path.home() / ".cache" / "mauv-ns3")))
+    ns3 = build_peer(find_peer(), work_dir())
     mauv = build_mauv()
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "out"
@@ -88,9 +87,9 @@ def main():
             log(f"round {k}: ns-3 {ns_s[-1]:.3f} s, mauv {m_s[-1]:.3f} s, {ns_s[-1] / m_s[-1]:.1f}x")
         ratios = sorted(n / m for n, m in zip(ns_s, m_s))
         print(f"ns3_star_aloha, whole process, {a.rounds} alternated pairs")
-        print(f"  ns-3 s   {spread(ns_s)}")
-        print(f"  mauv s   {spread(m_s)}")
-        print(f"  ratio    {spread(ratios, 1)}   pair by pair: {' '.join(f'{r:.1f}' for r in ratios)}")
+        print(f"  ns-3 s   {min_median_max(ns_s)}")
+        print(f"  mauv s   {min_median_max(m_s)}")
+        print(f"  ratio    {min_median_max(ratios, 1)}   pair by pair: {' '.join(f'{r:.1f}' for r in ratios)}")
         if a.instructions:
             log("counting instructions under callgrind (minutes)")
             ni = instructions(peer_cmd(ns3, 1))
